@@ -1,0 +1,466 @@
+//! The von Mises distribution (the orientation potential psi_o of Sec. V-A) and
+//! the product of several independent von Mises (psi_o over the four joint angles).
+
+use std::f64::consts::{PI, TAU};
+
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::angle::wrap_angle;
+use crate::bessel::{bessel_ratio, bessel_ratio_derivative, ln_i0};
+use crate::error::{DistError, check_finite, check_param};
+use crate::{LogDensity, SufficientStats};
+
+/// The von Mises distribution on the circle, `p(x) = exp(kappa cos(x - mu)) / (2 pi I0(kappa))`.
+///
+/// `mu` is kept wrapped into `(-pi, pi]`. The normaliser is computed once at
+/// construction, so [`VonMises::ln_pdf`] costs one cosine.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "VonMisesParams", into = "VonMisesParams")]
+pub struct VonMises {
+    mu: f64,
+    kappa: f64,
+    ln_norm: f64,
+}
+
+/// The serialised form of a [`VonMises`]: its two parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VonMisesParams {
+    /// Mean direction, radians.
+    pub mu: f64,
+    /// Concentration, `>= 0`.
+    pub kappa: f64,
+}
+
+impl TryFrom<VonMisesParams> for VonMises {
+    type Error = DistError;
+    fn try_from(p: VonMisesParams) -> Result<Self, DistError> {
+        VonMises::new(p.mu, p.kappa)
+    }
+}
+
+impl From<VonMises> for VonMisesParams {
+    fn from(d: VonMises) -> Self {
+        VonMisesParams {
+            mu: d.mu,
+            kappa: d.kappa,
+        }
+    }
+}
+
+impl VonMises {
+    /// The largest concentration a fit returns. Data whose mean resultant
+    /// length is too close to 1 (all angles equal, or a single angle) would
+    /// have an infinite MLE; the fit returns this value instead. It is a
+    /// circular standard deviation of about 0.18 degrees.
+    pub const MAX_KAPPA: f64 = 1e5;
+
+    /// Below this concentration the sampler draws uniformly: the density
+    /// differs from uniform by less than `1e-8` relative.
+    const UNIFORM_KAPPA: f64 = 1e-8;
+
+    /// A von Mises with mean direction `mu` (any finite angle, wrapped) and
+    /// concentration `kappa >= 0` (any finite value).
+    pub fn new(mu: f64, kappa: f64) -> Result<Self, DistError> {
+        check_param("mu", mu, false)?;
+        check_param("kappa", kappa, false)?;
+        if kappa < 0.0 {
+            return Err(DistError::InvalidParameter {
+                name: "kappa",
+                value: kappa,
+                reason: "must be non-negative",
+            });
+        }
+        Ok(VonMises {
+            mu: wrap_angle(mu),
+            kappa,
+            ln_norm: TAU.ln() + ln_i0(kappa),
+        })
+    }
+
+    /// The uniform distribution on the circle (`kappa = 0`).
+    pub fn uniform() -> Self {
+        VonMises {
+            mu: 0.0,
+            kappa: 0.0,
+            ln_norm: TAU.ln(),
+        }
+    }
+
+    /// Mean direction in `(-pi, pi]`.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// Concentration.
+    pub fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// The mean resultant length `A(kappa) = I1(kappa) / I0(kappa)`.
+    pub fn mean_resultant_length(&self) -> f64 {
+        bessel_ratio(self.kappa)
+    }
+
+    /// Log density at angle `x` (any finite angle; the density is periodic).
+    /// Non-finite `x` has density zero: `-inf`.
+    pub fn ln_pdf(&self, x: f64) -> f64 {
+        if !x.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        self.kappa * (x - self.mu).cos() - self.ln_norm
+    }
+
+    /// Maximum-likelihood fit: circular mean, and `kappa` the root of
+    /// `A(kappa) = R` (`R` the mean resultant length), found by Newton's
+    /// method from Fisher's closed-form approximation, safeguarded by
+    /// bisection. Capped at [`VonMises::MAX_KAPPA`].
+    ///
+    /// Errors: [`DistError::Empty`] for no data, [`DistError::NonFinite`] for
+    /// NaN or infinite angles.
+    pub fn fit(data: &[f64]) -> Result<Self, DistError> {
+        let mut stats = VonMisesStats::new();
+        check_finite(data)?;
+        for &x in data {
+            stats.push(x);
+        }
+        stats.fit()
+    }
+
+    /// Draws one angle in `(-pi, pi]` by the rejection method of Best and
+    /// Fisher (1979). For `kappa < 1e-8` the draw is uniform; for
+    /// `kappa > 1e6` it is the wrapped normal with variance `1/kappa`, which
+    /// agrees with the von Mises to `O(1/kappa)`.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        let k = self.kappa;
+        if k < Self::UNIFORM_KAPPA {
+            return wrap_angle(PI * (2.0 * rng.random::<f64>() - 1.0));
+        }
+        if k > 1e6 {
+            let z: f64 = rng.sample(StandardNormal);
+            return wrap_angle(self.mu + z / k.sqrt());
+        }
+        // s = (1 + rho^2) / (2 rho) in Best and Fisher's notation; for small
+        // kappa its Taylor form avoids the cancellation in tau - sqrt(2 tau).
+        let s = if k < 1e-5 {
+            1.0 / k + k
+        } else {
+            let tau = 1.0 + (1.0 + 4.0 * k * k).sqrt();
+            let rho = (tau - (2.0 * tau).sqrt()) / (2.0 * k);
+            (1.0 + rho * rho) / (2.0 * rho)
+        };
+        let w = loop {
+            let u1: f64 = rng.random();
+            let z = (PI * u1).cos();
+            let w = (1.0 + s * z) / (s + z);
+            let y = k * (s - w);
+            let u2: f64 = rng.random();
+            // u2 may be 0: y (2 - y) - 0 >= 0 is then accepted when y <= 2,
+            // and ln(y / 0) = inf accepts otherwise, so no NaN can stop the loop.
+            if y * (2.0 - y) - u2 >= 0.0 || (y / u2).ln() + 1.0 - y >= 0.0 {
+                break w;
+            }
+        };
+        let angle = w.clamp(-1.0, 1.0).acos();
+        let signed = if rng.random::<f64>() < 0.5 {
+            -angle
+        } else {
+            angle
+        };
+        wrap_angle(self.mu + signed)
+    }
+}
+
+impl LogDensity<f64> for VonMises {
+    fn ln_pdf(&self, x: &f64) -> f64 {
+        VonMises::ln_pdf(self, *x)
+    }
+}
+
+impl rand::distr::Distribution<f64> for VonMises {
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        VonMises::sample(self, rng)
+    }
+}
+
+/// Solves `A(kappa) = rbar` for `kappa` in `[0, MAX_KAPPA]`.
+pub(crate) fn solve_kappa(rbar: f64) -> f64 {
+    let rbar = rbar.clamp(0.0, 1.0);
+    if rbar <= 0.0 {
+        return 0.0;
+    }
+    let max = VonMises::MAX_KAPPA;
+    if rbar >= bessel_ratio(max) {
+        return max;
+    }
+    // Fisher (1993), Statistical Analysis of Circular Data, eq. 4.40.
+    let mut k = if rbar < 0.53 {
+        2.0 * rbar + rbar.powi(3) + 5.0 * rbar.powi(5) / 6.0
+    } else if rbar < 0.85 {
+        -0.4 + 1.39 * rbar + 0.43 / (1.0 - rbar)
+    } else {
+        1.0 / (rbar.powi(3) - 4.0 * rbar * rbar + 3.0 * rbar)
+    };
+    let (mut lo, mut hi) = (0.0_f64, max);
+    k = k.clamp(lo, hi);
+    for _ in 0..200 {
+        let f = bessel_ratio(k) - rbar;
+        if f == 0.0 {
+            return k;
+        }
+        if f > 0.0 {
+            hi = k;
+        } else {
+            lo = k;
+        }
+        let step = f / bessel_ratio_derivative(k);
+        let mut next = k - step;
+        if !(next > lo && next < hi && next.is_finite()) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - k).abs() <= 1e-15 * k.max(1e-300) || hi - lo <= 1e-15 * hi {
+            return next;
+        }
+        k = next;
+    }
+    k
+}
+
+/// Sufficient statistics of the von Mises: the count and the sums of cosines
+/// and sines. Adding and removing an observation is O(1), and so is refitting.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct VonMisesStats {
+    n: usize,
+    sum_cos: f64,
+    sum_sin: f64,
+}
+
+impl VonMisesStats {
+    /// No observations.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn push(&mut self, x: f64) {
+        self.n += 1;
+        self.sum_cos += x.cos();
+        self.sum_sin += x.sin();
+    }
+
+    /// The mean resultant length of the observations held (0 when empty).
+    pub fn mean_resultant_length(&self) -> f64 {
+        if self.n == 0 {
+            return 0.0;
+        }
+        (self.sum_cos.hypot(self.sum_sin) / self.n as f64).min(1.0)
+    }
+
+    /// The circular mean of the observations held (0 when empty or balanced).
+    pub fn circular_mean(&self) -> f64 {
+        wrap_angle(self.sum_sin.atan2(self.sum_cos))
+    }
+}
+
+impl SufficientStats<f64> for VonMisesStats {
+    type Model = VonMises;
+
+    fn add(&mut self, x: &f64) -> Result<(), DistError> {
+        if !x.is_finite() {
+            return Err(DistError::NonFinite {
+                index: self.n,
+                value: *x,
+            });
+        }
+        self.push(*x);
+        Ok(())
+    }
+
+    fn remove(&mut self, x: &f64) -> Result<(), DistError> {
+        if !x.is_finite() {
+            return Err(DistError::NonFinite {
+                index: self.n,
+                value: *x,
+            });
+        }
+        if self.n == 0 {
+            return Err(DistError::NotPresent);
+        }
+        self.n -= 1;
+        if self.n == 0 {
+            *self = Self::default();
+        } else {
+            self.sum_cos -= x.cos();
+            self.sum_sin -= x.sin();
+        }
+        Ok(())
+    }
+
+    fn count(&self) -> usize {
+        self.n
+    }
+
+    fn fit(&self) -> Result<VonMises, DistError> {
+        if self.n == 0 {
+            return Err(DistError::Empty);
+        }
+        let kappa = solve_kappa(self.mean_resultant_length());
+        VonMises::new(self.circular_mean(), kappa)
+    }
+}
+
+/// A product of `N` independent von Mises, one per angle (psi_o over the
+/// joint angles `(s0, s1, e0, e1)` of an arm is `VonMisesProduct<4>`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<VonMises>", into = "Vec<VonMises>")]
+pub struct VonMisesProduct<const N: usize> {
+    factors: [VonMises; N],
+}
+
+impl<const N: usize> TryFrom<Vec<VonMises>> for VonMisesProduct<N> {
+    type Error = DistError;
+    fn try_from(v: Vec<VonMises>) -> Result<Self, DistError> {
+        let got = v.len();
+        let factors: [VonMises; N] = v
+            .try_into()
+            .map_err(|_| DistError::DimensionMismatch { expected: N, got })?;
+        Ok(Self { factors })
+    }
+}
+
+impl<const N: usize> From<VonMisesProduct<N>> for Vec<VonMises> {
+    fn from(p: VonMisesProduct<N>) -> Self {
+        p.factors.to_vec()
+    }
+}
+
+impl<const N: usize> VonMisesProduct<N> {
+    /// The product of the given factors.
+    pub fn new(factors: [VonMises; N]) -> Self {
+        Self { factors }
+    }
+
+    /// The factors, one per angle.
+    pub fn factors(&self) -> &[VonMises; N] {
+        &self.factors
+    }
+
+    /// Sum of the factors' log densities.
+    pub fn ln_pdf(&self, x: &[f64; N]) -> f64 {
+        self.factors
+            .iter()
+            .zip(x)
+            .map(|(d, &xi)| d.ln_pdf(xi))
+            .sum()
+    }
+
+    /// Fits each factor by maximum likelihood on its own column.
+    pub fn fit(data: &[[f64; N]]) -> Result<Self, DistError> {
+        let mut stats = VonMisesProductStats::<N>::new();
+        for x in data {
+            stats.add(x)?;
+        }
+        stats.fit()
+    }
+
+    /// One draw of every factor.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> [f64; N] {
+        self.factors.map(|d| d.sample(rng))
+    }
+}
+
+impl<const N: usize> LogDensity<[f64; N]> for VonMisesProduct<N> {
+    fn ln_pdf(&self, x: &[f64; N]) -> f64 {
+        VonMisesProduct::ln_pdf(self, x)
+    }
+}
+
+impl<const N: usize> rand::distr::Distribution<[f64; N]> for VonMisesProduct<N> {
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> [f64; N] {
+        VonMisesProduct::sample(self, rng)
+    }
+}
+
+/// Sufficient statistics of a [`VonMisesProduct`], one [`VonMisesStats`] per angle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<VonMisesStats>", into = "Vec<VonMisesStats>")]
+pub struct VonMisesProductStats<const N: usize> {
+    parts: [VonMisesStats; N],
+}
+
+impl<const N: usize> Default for VonMisesProductStats<N> {
+    fn default() -> Self {
+        Self {
+            parts: [VonMisesStats::default(); N],
+        }
+    }
+}
+
+impl<const N: usize> TryFrom<Vec<VonMisesStats>> for VonMisesProductStats<N> {
+    type Error = DistError;
+    fn try_from(v: Vec<VonMisesStats>) -> Result<Self, DistError> {
+        let got = v.len();
+        let parts: [VonMisesStats; N] = v
+            .try_into()
+            .map_err(|_| DistError::DimensionMismatch { expected: N, got })?;
+        Ok(Self { parts })
+    }
+}
+
+impl<const N: usize> From<VonMisesProductStats<N>> for Vec<VonMisesStats> {
+    fn from(p: VonMisesProductStats<N>) -> Self {
+        p.parts.to_vec()
+    }
+}
+
+impl<const N: usize> VonMisesProductStats<N> {
+    /// No observations.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+impl<const N: usize> SufficientStats<[f64; N]> for VonMisesProductStats<N> {
+    type Model = VonMisesProduct<N>;
+
+    fn add(&mut self, x: &[f64; N]) -> Result<(), DistError> {
+        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
+            return Err(DistError::NonFinite {
+                index: self.count(),
+                value: *bad,
+            });
+        }
+        for (p, v) in self.parts.iter_mut().zip(x) {
+            p.push(*v);
+        }
+        Ok(())
+    }
+
+    fn remove(&mut self, x: &[f64; N]) -> Result<(), DistError> {
+        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
+            return Err(DistError::NonFinite {
+                index: self.count(),
+                value: *bad,
+            });
+        }
+        if self.count() == 0 {
+            return Err(DistError::NotPresent);
+        }
+        for (p, v) in self.parts.iter_mut().zip(x) {
+            p.remove(v)?;
+        }
+        Ok(())
+    }
+
+    fn count(&self) -> usize {
+        self.parts.first().map_or(0, |p| p.n)
+    }
+
+    fn fit(&self) -> Result<VonMisesProduct<N>, DistError> {
+        let mut factors = [VonMises::uniform(); N];
+        for (f, p) in factors.iter_mut().zip(&self.parts) {
+            *f = p.fit()?;
+        }
+        Ok(VonMisesProduct { factors })
+    }
+}

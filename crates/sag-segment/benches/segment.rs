@@ -1,0 +1,2 @@
+//! Benches of sag-segment (being written).
+fn main() {}

@@ -1,0 +1,1 @@
+//! Turning-point segmentation (being written).

@@ -1,0 +1,2 @@
+//! Example programs (being written).
+fn main() {}

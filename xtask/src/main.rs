@@ -1,0 +1,2 @@
+//! Project chores (being written).
+fn main() {}
