@@ -270,17 +270,20 @@ fn seeded_sampling_is_reproducible() {
 
 #[test]
 fn the_test_rejects_a_wrong_sampler() {
-    // Power check of the machinery above: draws from kappa = 2.4 judged
-    // against kappa = 2 must be rejected at the same alpha.
+    // Power check of the machinery above. At n = 20 000 the KS critical
+    // distance at alpha = 0.001 is 1.9495 / sqrt(n) = 0.0138; a von Mises
+    // with kappa 2.4 judged against kappa 2, and a Weibull of shape 2.2
+    // judged against 2.0, differ from the claimed CDF by 0.026 at most, twice
+    // that, so both must be rejected.
+    const POWER_N: usize = 20_000;
     let wrong = VonMises::new(0.0, 2.4).unwrap();
     let claimed = VonMises::new(0.0, 2.0).unwrap();
     let mut r = rng(3);
-    let xs: Vec<f64> = (0..N).map(|_| wrong.sample(&mut r)).collect();
+    let xs: Vec<f64> = (0..POWER_N).map(|_| wrong.sample(&mut r)).collect();
     let cdf = von_mises_cdf(claimed);
     assert!(ks_test(xs, |x| cdf.eval(x)) < ALPHA);
-    // And a Weibull whose shape is off by 10 %.
     let w = Weibull::new(2.2, 1.0).unwrap();
-    let xs: Vec<f64> = (0..N).map(|_| w.sample(&mut r)).collect();
+    let xs: Vec<f64> = (0..POWER_N).map(|_| w.sample(&mut r)).collect();
     let claimed = Weibull::new(2.0, 1.0).unwrap();
     assert!(ks_test(xs, |x| claimed.cdf(x)) < ALPHA);
 }

@@ -1,2 +1,0 @@
-//! Example programs (being written).
-fn main() {}
