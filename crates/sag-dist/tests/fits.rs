@@ -1,6 +1,6 @@
 //! Maximum-likelihood fits: recovery of true parameters, equivariance,
 //! normalisation of every density, and agreement with SciPy.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
 

@@ -5,7 +5,7 @@
 //! deterministic; over the 64 cases of a property the chance that a correct
 //! sampler fails at least one case is at most 64 x 0.001 = 6.4 %, which is
 //! why the seed is fixed rather than fresh, and why a failure is a real signal.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
 

@@ -1,6 +1,6 @@
 //! Sufficient statistics: add then remove restores the fit, incremental fits
 //! equal batch fits, and degenerate input gets errors or finite fallbacks.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
 

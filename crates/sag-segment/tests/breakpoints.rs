@@ -9,7 +9,7 @@
 //! range per frame; the others change slope arbitrarily, possibly not at
 //! all. Gaussian noise of standard deviation up to 1 % of each channel's
 //! range is added.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;

@@ -5,7 +5,7 @@
 //! normalised coordinates (the dataset's conversion to millimetres is affine
 //! per axis, and the segmentation is invariant to affine changes of a
 //! channel, so the result is the same in millimetres).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::{Path, PathBuf};
 
