@@ -21,15 +21,15 @@ fn runs_on_the_shipped_recordings() {
     );
     let text = String::from_utf8(out.stdout).unwrap();
     // 28 recordings x 2 people, then one summary line per class.
-    assert_eq!(text.lines().filter(|l| l.contains(" person ")).count(), 56);
+    assert_eq!(text.lines().filter(|l| l.contains(" agent ")).count(), 56);
     let shake = text
         .lines()
-        .find(|l| l.starts_with("05 shaking hands"))
+        .find(|l| l.starts_with("shaking-hands "))
         .unwrap();
     assert!(shake.contains(" 9 sequences"), "{shake}");
     let exchange = text
         .lines()
-        .find(|l| l.starts_with("07 exchanging an object"))
+        .find(|l| l.starts_with("exchanging-object "))
         .unwrap();
     assert!(exchange.contains("19 sequences"), "{exchange}");
 }

@@ -1,0 +1,278 @@
+//! `sag`: the command-line front end of the sag workspace.
+//!
+//! Today: `sag synth` (the synthetic corpus), `sag convert` (SBU and NTU
+//! RGB+D into our format) and `sag inspect` (what is in a recording, and its
+//! motion grounding). Learning, showing grammars and running the robot come
+//! with the crates that implement them.
+//!
+//! Depends on: the data crates (`sag-skeleton`, `sag-synth`) and `clap`.
+//! It is a front end: the work is in the libraries.
+#![allow(clippy::print_stdout)]
+
+mod inspect;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use sag_skeleton::{Sequence, datasets, format};
+use sag_synth::{Category, SynthConfig};
+
+#[derive(Parser)]
+#[command(
+    name = "sag",
+    version,
+    about = "Social affordance grammar: learn human-human interactions, replay them on a robot",
+    long_about = "sag works with recordings of two people interacting (agent 1 stays human, agent 2 is the \
+                  one a robot will replace).\n\nStart with `sag synth --out corpus/` to generate the synthetic \
+                  corpus, or `sag convert --from sbu DATASET/ --out data/` to bring in real recordings, then \
+                  `sag inspect data/` to see what is in them."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate synthetic two-person interactions (the paper's Table I by default).
+    #[command(
+        long_about = "Generate synthetic two-person interactions with ground-truth phase labels.\n\n\
+        With no --category, every category and scenario of the paper's Table I is generated with its \
+        instance count (224 sequences). Scenarios: 1 both stand; 2 agent 1 stands, agent 2 approaches; \
+        3 agent 1 sits, agent 2 stands nearby; 4 agent 1 sits, agent 2 approaches. For pull-up: 1 agent 1 \
+        on the floor; 2 in a chair; 3 in a chair while agent 2 approaches. Output files are named \
+        CATEGORY-sSCENARIO-INDEX.sagseq; the same seed always gives the same files."
+    )]
+    Synth {
+        /// Only this category.
+        #[arg(long, value_enum)]
+        category: Option<CategoryArg>,
+        /// Only this scenario (needs --category).
+        #[arg(long, requires = "category")]
+        scenario: Option<u8>,
+        /// Instances per scenario, instead of Table I's counts.
+        #[arg(long)]
+        count: Option<usize>,
+        /// Random seed; the output depends on nothing else.
+        #[arg(long, default_value_t = 2017)]
+        seed: u64,
+        /// Skip the Kinect-like noise, dropouts and inferred joints (ground-truth skeletons).
+        #[arg(long)]
+        clean: bool,
+        /// Write the small sample committed in fixtures/synth (instance 0 of every scenario, seed 2017).
+        #[arg(long, conflicts_with_all = ["category", "scenario", "count", "seed", "clean"])]
+        sample: bool,
+        /// Output folder (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Convert SBU or NTU RGB+D recordings into sag's own format.
+    Convert {
+        /// The dataset format of the input.
+        #[arg(long, value_enum)]
+        from: Source,
+        /// A file, or a folder searched recursively.
+        input: PathBuf,
+        /// Output folder (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Summarise recordings: frames, joints, tracking, bone lengths and motion grounding.
+    #[command(
+        long_about = "Summarise recordings in any format sag reads (.sagseq, SBU skeleton_pos.txt, \
+        NTU .skeleton; folders are searched recursively): frames, frame rate, duration, joints present, \
+        share of untracked joint-frames, bone-length spread, and a grounding summary (range of the eight \
+        Baxter-mapped arm angles of each agent, closest approach of each pair of hands, base distance and \
+        facing at the first and last frame). Exits non-zero with the error on a file it cannot read."
+    )]
+    Inspect {
+        /// Files or folders.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// One JSON object per sequence instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Source {
+    /// SBU Kinect Interaction (skeleton_pos.txt in <set>/<class>/<seq>/)
+    Sbu,
+    /// NTU RGB+D (.skeleton)
+    Ntu,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum CategoryArg {
+    ShakeHands,
+    HighFive,
+    PullUp,
+    WaveHands,
+    HandOver,
+}
+
+impl From<CategoryArg> for Category {
+    fn from(c: CategoryArg) -> Category {
+        match c {
+            CategoryArg::ShakeHands => Category::ShakeHands,
+            CategoryArg::HighFive => Category::HighFive,
+            CategoryArg::PullUp => Category::PullUp,
+            CategoryArg::WaveHands => Category::WaveHands,
+            CategoryArg::HandOver => Category::HandOver,
+        }
+    }
+}
+
+type Result<T> = std::result::Result<T, String>;
+
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))
+}
+
+fn file_name_of(seq: &Sequence) -> String {
+    let safe: String = seq
+        .meta
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{safe}.{}", format::EXTENSION)
+}
+
+fn write_all(seqs: &[Sequence], out: &Path) -> Result<usize> {
+    create_dir(out)?;
+    let mut bytes = 0;
+    for s in seqs {
+        let path = out.join(file_name_of(s));
+        format::write_file(&path, s).map_err(|e| e.to_string())?;
+        bytes += std::fs::metadata(&path)
+            .map(|m| m.len() as usize)
+            .unwrap_or(0);
+    }
+    Ok(bytes)
+}
+
+fn synth(
+    category: Option<Category>,
+    scenario: Option<u8>,
+    count: Option<usize>,
+    seed: u64,
+    clean: bool,
+    sample: bool,
+    out: &Path,
+) -> Result<()> {
+    let cfg = SynthConfig {
+        kinect: if clean {
+            None
+        } else {
+            SynthConfig::default().kinect
+        },
+        ..SynthConfig::default()
+    };
+    let seqs = if sample {
+        sag_synth::sample(&cfg).map_err(|e| e.to_string())?
+    } else {
+        let mut plan = Vec::new();
+        for (c, s, n) in sag_synth::table1() {
+            if category.is_some_and(|k| k != c) || scenario.is_some_and(|k| k != s) {
+                continue;
+            }
+            plan.push((c, s, count.unwrap_or(n)));
+        }
+        // A scenario with no instances in Table I (or none at all): generate
+        // it when asked by name; `generate` refuses scenarios that do not exist.
+        if let (Some(c), Some(s)) = (category, scenario)
+            && plan.is_empty()
+        {
+            plan.push((c, s, count.unwrap_or(1)));
+        }
+        let mut v = Vec::new();
+        for (c, s, n) in plan {
+            for i in 0..n {
+                v.push(sag_synth::generate(c, s, i, seed, &cfg).map_err(|e| e.to_string())?);
+            }
+        }
+        v
+    };
+    let bytes = write_all(&seqs, out)?;
+    let frames: usize = seqs.iter().map(Sequence::len).sum();
+    println!(
+        "wrote {} sequences ({frames} frames, {:.1} MB) to {}",
+        seqs.len(),
+        bytes as f64 / 1e6,
+        out.display()
+    );
+    Ok(())
+}
+
+fn convert(from: Source, input: &Path, out: &Path) -> Result<()> {
+    let seqs = match from {
+        Source::Sbu => datasets::sbu::read(input).map_err(|e| e.to_string())?,
+        Source::Ntu => {
+            let files = if input.is_dir() {
+                inspect::find(input)?
+                    .into_iter()
+                    .filter(|p| p.extension().is_some_and(|e| e == "skeleton"))
+                    .collect()
+            } else {
+                vec![input.to_path_buf()]
+            };
+            files
+                .iter()
+                .map(|f| datasets::ntu::read_file(f))
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|e| e.to_string())?
+        }
+    };
+    if seqs.is_empty() {
+        return Err(format!("{}: no recordings found", input.display()));
+    }
+    let bytes = write_all(&seqs, out)?;
+    println!(
+        "converted {} sequences ({:.1} MB) into {}",
+        seqs.len(),
+        bytes as f64 / 1e6,
+        out.display()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Synth {
+            category,
+            scenario,
+            count,
+            seed,
+            clean,
+            sample,
+            out,
+        } => synth(
+            category.map(Into::into),
+            scenario,
+            count,
+            seed,
+            clean,
+            sample,
+            &out,
+        ),
+        Command::Convert { from, input, out } => convert(from, &input, &out),
+        Command::Inspect { paths, json } => inspect::run(&paths, json),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sag: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,191 @@
+//! The `sag` program, run as a user runs it.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn sag(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sag"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sag-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn synth_is_reproducible_and_the_sample_matches_the_fixture() {
+    let (a, b) = (tmp("synth-a"), tmp("synth-b"));
+    for d in [&a, &b] {
+        ok(&sag(&[
+            "synth",
+            "--category",
+            "shake-hands",
+            "--scenario",
+            "1",
+            "--count",
+            "2",
+            "--seed",
+            "7",
+            "--out",
+            d.to_str().unwrap(),
+        ]));
+    }
+    let (fa, fb) = (files(&a), files(&b));
+    assert_eq!(fa.len(), 2);
+    for (x, y) in fa.iter().zip(&fb) {
+        assert_eq!(std::fs::read(x).unwrap(), std::fs::read(y).unwrap());
+    }
+    let s = tmp("sample");
+    ok(&sag(&["synth", "--sample", "--out", s.to_str().unwrap()]));
+    let committed = files(&fixtures().join("synth"))
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "sagseq"))
+        .collect::<Vec<_>>();
+    let fresh = files(&s);
+    assert_eq!(committed.len(), 14);
+    assert_eq!(fresh.len(), 14);
+    for (x, y) in committed.iter().zip(&fresh) {
+        assert_eq!(x.file_name(), y.file_name());
+        assert!(
+            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+            "{} differs",
+            x.display()
+        );
+    }
+    let bad = sag(&[
+        "synth",
+        "--category",
+        "pull-up",
+        "--scenario",
+        "4",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("scenarios 1 to 3"));
+    for d in [a, b, s] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn convert_then_inspect_real_recordings() {
+    let out = tmp("convert");
+    let text = ok(&sag(&[
+        "convert",
+        "--from",
+        "sbu",
+        fixtures().join("sbu").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(text.contains("converted 28 sequences"), "{text}");
+    assert_eq!(files(&out).len(), 28);
+    let ntu = ok(&sag(&[
+        "convert",
+        "--from",
+        "ntu",
+        fixtures().join("ntu").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(ntu.contains("converted 1 sequences"), "{ntu}");
+    let json = ok(&sag(&["inspect", "--json", out.to_str().unwrap()]));
+    let rows: Vec<serde_json::Value> = json
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 29);
+    let shakes: Vec<&serde_json::Value> = rows
+        .iter()
+        .filter(|r| r["category"] == "shaking-hands")
+        .collect();
+    assert_eq!(shakes.len(), 9);
+    // Right hands meet in most handshakes.
+    let met = shakes
+        .iter()
+        .filter(|r| {
+            let hands = r["grounding"]["Ok"]["hands"].as_array().unwrap();
+            let rr = hands
+                .iter()
+                .find(|h| h["pair"] == "agent 1 right - agent 2 right")
+                .unwrap();
+            rr["min_distance_m"].as_f64().unwrap() < 0.15
+        })
+        .count();
+    assert!(met >= 6, "{met}/9");
+    assert_eq!(shakes[0]["fps"], 15.0);
+    assert_eq!(shakes[0]["joints"].as_array().unwrap().len(), 15);
+    let ntu = rows
+        .iter()
+        .find(|r| r["category"] == "handshaking")
+        .unwrap();
+    assert_eq!(ntu["fps"], 30.0);
+    assert_eq!(ntu["joints"].as_array().unwrap().len(), 25);
+    // The text form names every part of the summary.
+    let text = ok(&sag(&[
+        "inspect",
+        out.join("s01s02_05_001.sagseq").to_str().unwrap(),
+    ]));
+    for part in [
+        "frames at 15 fps",
+        "untracked",
+        "bones",
+        "arm angles",
+        "closest hands",
+        "base distance",
+    ] {
+        assert!(text.contains(part), "missing {part:?} in\n{text}");
+    }
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn bad_input_exits_non_zero_with_the_error() {
+    let d = tmp("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("broken.sagseq");
+    std::fs::write(
+        &f,
+        "sag-sequence 1\nname x\ncategory c\nsource s\nfps abc\n",
+    )
+    .unwrap();
+    let out = sag(&["inspect", f.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("broken.sagseq:5: fps:"), "{err}");
+    let out = sag(&["inspect", "/nonexistent/file.sagseq"]);
+    assert!(!out.status.success());
+    let help = ok(&sag(&["--help"]));
+    for cmd in ["synth", "convert", "inspect"] {
+        assert!(help.contains(cmd));
+    }
+    std::fs::remove_dir_all(d).unwrap();
+}
