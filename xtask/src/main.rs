@@ -41,7 +41,9 @@ fn ci() -> Result<(), String> {
 
 fn bench() -> Result<(), String> {
     cargo(&["bench", "-p", "sag-dist"])?;
-    cargo(&["bench", "-p", "sag-segment"])
+    cargo(&["bench", "-p", "sag-segment"])?;
+    cargo(&["bench", "-p", "sag-skeleton"])?;
+    cargo(&["bench", "-p", "sag-synth"])
 }
 
 fn main() -> ExitCode {
