@@ -15,9 +15,11 @@
 //!
 //! 1. **Normalisation.** Each channel is mapped to `[0, 1]` by its minimum and
 //!    maximum over the sequence (as the paper says). A channel whose range is
-//!    below [`SegmentConfig::constant_range`] is constant and contributes
-//!    nothing. This makes the result invariant to an affine change of any
-//!    channel (including a sign flip).
+//!    at most [`SegmentConfig::constant_range`] times its largest magnitude is
+//!    numerically constant and contributes nothing. Both rules are invariant
+//!    to scaling a channel (including a sign flip), so the result is invariant
+//!    to an affine change of any channel that is not within a few orders of
+//!    magnitude of that constancy threshold before and after the change.
 //! 2. **Differences at the window's scale.** For window `w` the differences
 //!    are taken on the channel smoothed by a centred moving average of radius
 //!    `ceil(w * smoothing)` (default `smoothing = 1/3`, so radii 1, 2, 4, 5).
@@ -132,7 +134,9 @@ pub struct SegmentConfig {
     pub nms_radius: usize,
     /// Smallest interval length, in frames.
     pub min_interval: usize,
-    /// A channel whose range (max - min) is at most this is constant.
+    /// A channel whose range (max - min) is at most this fraction of its
+    /// largest absolute value is constant (relative, so that scaling a channel
+    /// does not change the verdict).
     pub constant_range: f64,
 }
 

@@ -87,6 +87,12 @@ fn make(nc: usize, nb: usize, noise: f64, seed: u64) -> Case {
             };
             knots.push(next);
         }
+        // A channel that holds still throughout has no turning points to
+        // find: make its last segment move.
+        if knots.windows(2).all(|w| w[0] == w[1]) {
+            let v = knots[nb];
+            knots[nb + 1] = if v < 0.5 { v + 0.5 } else { v - 0.5 };
+        }
         let mut x = Vec::with_capacity(total);
         let mut start = 0;
         for (k, &l) in lens.iter().enumerate() {
@@ -175,7 +181,7 @@ fn arbitrary_channels() -> impl Strategy<Value = Vec<Vec<f64>>> {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 256, failure_persistence: None, rng_algorithm: RngAlgorithm::ChaCha, ..Config::default() })]
+    #![proptest_config(Config { cases: 1000, failure_persistence: None, rng_algorithm: RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(20170529), ..Config::default() })]
 
     #[test]
     fn intervals_partition_the_sequence(channels in arbitrary_channels()) {

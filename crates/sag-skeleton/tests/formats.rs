@@ -98,7 +98,7 @@ fn normalised(mut s: Sequence) -> Sequence {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20170529), ..ProptestConfig::default() })]
 
     #[test]
     fn canonical_format_round_trips_exactly(seq in sequence()) {

@@ -16,7 +16,7 @@ fn arm() -> impl Strategy<Value = Arm> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20170529), ..ProptestConfig::default() })]
 
     /// Away from the singular poses, angles -> directions -> angles is the identity.
     #[test]
