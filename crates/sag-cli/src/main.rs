@@ -1,14 +1,16 @@
 //! `sag`: the command-line front end of the sag workspace.
 //!
 //! Today: `sag synth` (the synthetic corpus), `sag convert` (SBU and NTU
-//! RGB+D into our format) and `sag inspect` (what is in a recording, and its
-//! motion grounding). Learning, showing grammars and running the robot come
-//! with the crates that implement them.
+//! RGB+D into our format), `sag inspect` (what is in a recording, and its
+//! motion grounding), `sag learn` (a grammar from recordings) and `sag show`
+//! (a grammar's summary and drawing). Running the robot comes with the
+//! crates that implement it.
 //!
-//! Depends on: the data crates (`sag-skeleton`, `sag-synth`) and `clap`.
+//! Depends on: the data and grammar crates, `clap`, `indicatif`.
 //! It is a front end: the work is in the libraries.
 #![allow(clippy::print_stdout)]
 
+mod grammar;
 mod inspect;
 
 use std::path::{Path, PathBuf};
@@ -93,6 +95,53 @@ enum Command {
         /// One JSON object per sequence instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Learn the social affordance grammar (ST-AOG) of one interaction category.
+    #[command(
+        long_about = "Learn the grammar of one interaction category from a folder of recordings         (.sagseq, SBU skeleton_pos.txt or NTU .skeleton; searched recursively), without labels:         turning-point intervals, Gibbs sampling with simulated annealing of the atomic actions of         each agent and then of the joint sub-tasks, and the construction of the ST-AOG (Sec. VI of         the paper). Only recordings of --category are used. The grammar is written as JSON;         `sag show` summarises and draws it."
+    )]
+    Learn {
+        /// The category, as the recordings name it (e.g. shake-hands, or shaking-hands for SBU).
+        #[arg(long)]
+        category: String,
+        /// Folder of recordings.
+        #[arg(long)]
+        data: PathBuf,
+        /// Output grammar file (JSON).
+        #[arg(long)]
+        out: PathBuf,
+        /// Size of the joint sub-task dictionary.
+        #[arg(long, default_value_t = 5)]
+        joint_subtasks: usize,
+        /// Size of each agent's atomic-action dictionary.
+        #[arg(long, default_value_t = 5)]
+        actions: usize,
+        /// Most Gibbs sweeps per chain.
+        #[arg(long, default_value_t = 100)]
+        sweeps: usize,
+        /// Independent restarts per stage (the best posterior wins).
+        #[arg(long, default_value_t = 4)]
+        restarts: usize,
+        /// Random seed; the same seed and data give the same grammar.
+        #[arg(long, default_value_t = 2017)]
+        seed: u64,
+        /// Shortest joint sub-task, seconds (0.3 suits clips of 1-3 s such as SBU's).
+        #[arg(long, default_value_t = 0.6)]
+        subtask_seconds: f64,
+    },
+    /// Summarise a learned grammar and draw it (DOT, and SVG/PNG through Graphviz).
+    Show {
+        /// A grammar file from `sag learn`.
+        grammar: PathBuf,
+        /// Write the graph in Graphviz DOT.
+        #[arg(long)]
+        dot: Option<PathBuf>,
+        /// Render the graph to SVG (needs Graphviz's `dot`).
+        #[arg(long)]
+        svg: Option<PathBuf>,
+        /// Render the graph to PNG (needs Graphviz's `dot`).
+        #[arg(long)]
+        png: Option<PathBuf>,
     },
 }
 
@@ -267,6 +316,34 @@ fn main() -> ExitCode {
         ),
         Command::Convert { from, input, out } => convert(from, &input, &out),
         Command::Inspect { paths, json } => inspect::run(&paths, json),
+        Command::Learn {
+            category,
+            data,
+            out,
+            joint_subtasks,
+            actions,
+            sweeps,
+            restarts,
+            seed,
+            subtask_seconds,
+        } => {
+            let cfg = sag_learn::LearnConfig {
+                joint_subtasks,
+                actions: [actions, actions],
+                sweeps,
+                restarts,
+                seed,
+                subtask_seconds: (subtask_seconds, subtask_seconds * 5.0 / 6.0),
+                ..sag_learn::LearnConfig::default()
+            };
+            grammar::learn(&category, &data, &out, &cfg)
+        }
+        Command::Show {
+            grammar,
+            dot,
+            svg,
+            png,
+        } => grammar::show(&grammar, dot.as_deref(), svg.as_deref(), png.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -189,3 +189,80 @@ fn bad_input_exits_non_zero_with_the_error() {
     }
     std::fs::remove_dir_all(d).unwrap();
 }
+
+#[test]
+fn learn_then_show_a_grammar_from_real_recordings() {
+    let d = tmp("learn");
+    std::fs::create_dir_all(&d).unwrap();
+    let g = d.join("shaking-hands.json");
+    let sbu = fixtures().join("sbu");
+    let text = ok(&sag(&[
+        "learn",
+        "--category",
+        "shaking-hands",
+        "--data",
+        sbu.to_str().unwrap(),
+        "--subtask-seconds",
+        "0.3",
+        "--out",
+        g.to_str().unwrap(),
+    ]));
+    assert!(
+        text.contains("learned shaking-hands from 9 sequences"),
+        "{text}"
+    );
+    let dot = d.join("g.dot");
+    let shown = ok(&sag(&[
+        "show",
+        g.to_str().unwrap(),
+        "--dot",
+        dot.to_str().unwrap(),
+    ]));
+    assert!(
+        shown.contains("holding: agent 2's right hand - agent 1's right hand"),
+        "{shown}"
+    );
+    assert!(shown.contains("atomic actions of agent 2"));
+    assert!(
+        std::fs::read_to_string(&dot)
+            .unwrap()
+            .starts_with("digraph")
+    );
+    // The same command gives the same grammar.
+    let g2 = d.join("again.json");
+    ok(&sag(&[
+        "learn",
+        "--category",
+        "shaking-hands",
+        "--data",
+        sbu.to_str().unwrap(),
+        "--subtask-seconds",
+        "0.3",
+        "--out",
+        g2.to_str().unwrap(),
+    ]));
+    assert_eq!(std::fs::read(&g).unwrap(), std::fs::read(&g2).unwrap());
+    // A category that is not there names the ones that are.
+    let bad = sag(&[
+        "learn",
+        "--category",
+        "hugging",
+        "--data",
+        sbu.to_str().unwrap(),
+        "--out",
+        g2.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("shaking-hands (9)") && err.contains("exchanging-object (19)"),
+        "{err}"
+    );
+    // A damaged grammar file is refused with its line and column.
+    let text = std::fs::read_to_string(&g).unwrap();
+    std::fs::write(&g2, &text[..text.len() / 3]).unwrap();
+    let bad = sag(&["show", g2.to_str().unwrap()]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("again.json:"));
+    std::fs::remove_dir_all(d).unwrap();
+}

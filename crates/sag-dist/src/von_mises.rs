@@ -191,7 +191,8 @@ pub(crate) fn solve_kappa(rbar: f64) -> f64 {
         return 0.0;
     }
     let max = VonMises::MAX_KAPPA;
-    if rbar >= bessel_ratio(max) {
+    static RATIO_AT_MAX: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    if rbar >= *RATIO_AT_MAX.get_or_init(|| bessel_ratio(VonMises::MAX_KAPPA)) {
         return max;
     }
     // Fisher (1993), Statistical Analysis of Circular Data, eq. 4.40.
@@ -205,7 +206,8 @@ pub(crate) fn solve_kappa(rbar: f64) -> f64 {
     let (mut lo, mut hi) = (0.0_f64, max);
     k = k.clamp(lo, hi);
     for _ in 0..200 {
-        let f = bessel_ratio(k) - rbar;
+        let a = bessel_ratio(k);
+        let f = a - rbar;
         if f == 0.0 {
             return k;
         }
@@ -214,7 +216,13 @@ pub(crate) fn solve_kappa(rbar: f64) -> f64 {
         } else {
             lo = k;
         }
-        let step = f / bessel_ratio_derivative(k);
+        // A'(k) = 1 - A/k - A^2, from the same evaluation of A.
+        let slope = if k < 1e-6 {
+            bessel_ratio_derivative(k)
+        } else {
+            1.0 - a / k - a * a
+        };
+        let step = f / slope;
         let mut next = k - step;
         if !(next > lo && next < hi && next.is_finite()) {
             next = 0.5 * (lo + hi);

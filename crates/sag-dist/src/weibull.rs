@@ -146,38 +146,51 @@ impl Weibull {
         } else {
             solve_shape(&ly, mean_ly, var_ly.sqrt())
         };
-        let mean_yk = ly.iter().map(|l| (shape * l).exp()).sum::<f64>() / n;
+        let mean_yk = ly
+            .iter()
+            .map(|l| shape * l)
+            .filter(|e| *e >= -700.0)
+            .map(f64::exp)
+            .sum::<f64>()
+            / n;
         let scale = xmax * mean_yk.powf(1.0 / shape);
         Weibull::new(shape, scale.max(Self::FLOOR))
     }
 }
 
-/// Newton with a bisection bracket on `g(k) = S1(k)/S0(k) - 1/k - mean(ly)`.
+/// Halley's method with a bisection bracket on the profile equation
+/// `g(k) = S1(k)/S0(k) - 1/k - mean(ly) = 0`, where `Sm = sum y^k (ln y)^m`.
+/// One pass over the data per iteration gives `g`, `g'` and `g''` from the
+/// same exponentials; convergence is cubic, so three or four passes suffice.
 fn solve_shape(ly: &[f64], mean_ly: f64, sd_ly: f64) -> f64 {
-    // g, g' at k, where S0 = sum y^k, S1 = sum y^k ln y, S2 = sum y^k (ln y)^2.
     let eval = |k: f64| {
-        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        let (mut s0, mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0, 0.0);
         for &l in ly {
-            let w = (k * l).exp();
+            let e = k * l;
+            // exp underflows to 0 below -745; skipping is exact and avoids
+            // libm's slow underflow path.
+            if e < -700.0 {
+                continue;
+            }
+            let w = e.exp();
             s0 += w;
             s1 += w * l;
             s2 += w * l * l;
+            s3 += w * l * l * l;
         }
-        let m1 = s1 / s0;
+        let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
         let g = m1 - 1.0 / k - mean_ly;
-        let dg = (s2 / s0 - m1 * m1).max(0.0) + 1.0 / (k * k);
-        (g, dg)
+        let dg = (m2 - m1 * m1).max(0.0) + 1.0 / (k * k);
+        let d2g = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1 - 2.0 / (k * k * k);
+        (g, dg, d2g)
     };
     let (mut lo, mut hi) = (Weibull::MIN_SHAPE, Weibull::MAX_SHAPE);
-    if eval(lo).0 >= 0.0 {
-        return lo;
-    }
-    if eval(hi).0 <= 0.0 {
-        return hi;
-    }
+    // The clamp bounds are only evaluated when an iterate tries to cross
+    // them (a root outside them is rare): two passes saved per fit.
+    let (mut lo_checked, mut hi_checked) = (false, false);
     let mut k = (std::f64::consts::PI / (6.0_f64.sqrt() * sd_ly)).clamp(lo, hi);
     for _ in 0..200 {
-        let (g, dg) = eval(k);
+        let (g, dg, d2g) = eval(k);
         if g == 0.0 {
             return k;
         }
@@ -186,11 +199,28 @@ fn solve_shape(ly: &[f64], mean_ly: f64, sd_ly: f64) -> f64 {
         } else {
             lo = k;
         }
-        let mut next = k - g / dg;
+        let denom = 2.0 * dg * dg - g * d2g;
+        let mut next = if denom > 0.0 {
+            k - 2.0 * g * dg / denom
+        } else {
+            k - g / dg
+        };
+        if next <= Weibull::MIN_SHAPE && !lo_checked {
+            lo_checked = true;
+            if eval(Weibull::MIN_SHAPE).0 >= 0.0 {
+                return Weibull::MIN_SHAPE;
+            }
+        }
+        if next >= Weibull::MAX_SHAPE && !hi_checked {
+            hi_checked = true;
+            if eval(Weibull::MAX_SHAPE).0 <= 0.0 {
+                return Weibull::MAX_SHAPE;
+            }
+        }
         if !(next > lo && next < hi && next.is_finite()) {
             next = 0.5 * (lo + hi);
         }
-        if (next - k).abs() <= 1e-15 * k || hi - lo <= 1e-15 * hi {
+        if (next - k).abs() <= 1e-13 * k || hi - lo <= 1e-13 * hi {
             return next;
         }
         k = next;

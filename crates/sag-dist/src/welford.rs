@@ -20,8 +20,6 @@ impl<const D: usize> Default for Moments<D> {
     }
 }
 
-// Index loops read as the formulas they implement.
-#[allow(clippy::needless_range_loop)]
 impl<const D: usize> Moments<D> {
     pub(crate) fn add(&mut self, x: &[f64; D]) {
         self.n += 1;

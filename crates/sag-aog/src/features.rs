@@ -1,0 +1,105 @@
+//! What the likelihood terms of eq. 2-7 look at in one interval: its start
+//! and end states.
+
+use std::ops::Range;
+
+use glam::DVec3;
+use sag_skeleton::Agent;
+use sag_skeleton::grounding::Grounding;
+use serde::{Deserialize, Serialize};
+
+/// One limb over an atomic-action interval (eq. 2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LimbFeatures {
+    /// Change of the joint angles `theta(t') - theta(t)`.
+    pub angle_change: [f64; 4],
+    /// Final joint angles `theta(t')`.
+    pub final_angles: [f64; 4],
+    /// Hand movement `h(t') - h(t)`, in the agent's base frame at `t'`
+    /// (both points expressed in their own frames, as the paper's `h`).
+    pub hand_move: DVec3,
+    /// Final hand position `h(t')`.
+    pub final_hand: DVec3,
+}
+
+/// One agent over an atomic-action interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ActionFeatures {
+    /// `[left, right]`.
+    pub limbs: [LimbFeatures; 2],
+    /// Number of frames `|tau|`.
+    pub frames: usize,
+}
+
+/// The pair over a joint sub-task interval (eq. 6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SubtaskFeatures {
+    /// Final relative facing `o(t')`.
+    pub facing: f64,
+    /// Final relative base position `x(t')`.
+    pub base: [f64; 2],
+    /// Final hand vectors `d[l][l'](t')`.
+    pub final_distance: [[DVec3; 2]; 2],
+    /// Their change `d(t') - d(t)`.
+    pub distance_change: [[DVec3; 2]; 2],
+    /// Object minus agent 2's hands `[l']` at the last frame of the interval
+    /// where the object is seen, and its change from the first such frame.
+    pub object: Option<([DVec3; 2], [DVec3; 2])>,
+    /// Number of frames.
+    pub frames: usize,
+}
+
+/// First and last frame of `range` in a sequence of `len` frames, clamped
+/// into it (an interval past the end scores its last frame).
+fn ends(range: Range<usize>, len: usize) -> (usize, usize) {
+    let last = len.saturating_sub(1);
+    let a = range.start.min(last);
+    (a, range.end.saturating_sub(1).clamp(a, last))
+}
+
+/// Features of agent `agent` over the frames `range` (non-empty, in bounds:
+/// the caller guarantees it; out-of-range intervals are clamped).
+pub fn action_features(g: &Grounding, agent: Agent, range: Range<usize>) -> ActionFeatures {
+    let frames = match agent {
+        Agent::One => &g.agent1,
+        Agent::Two => &g.agent2,
+    };
+    let (a, e) = ends(range, frames.len());
+    let (fa, fe) = (&frames[a], &frames[e]);
+    let limb = |l: usize| LimbFeatures {
+        angle_change: std::array::from_fn(|k| {
+            sag_dist::angle_diff(fe.angles[l][k], fa.angles[l][k])
+        }),
+        final_angles: fe.angles[l],
+        hand_move: fe.hands[l] - fa.hands[l],
+        final_hand: fe.hands[l],
+    };
+    ActionFeatures {
+        limbs: [limb(0), limb(1)],
+        frames: e + 1 - a,
+    }
+}
+
+/// Features of the pair over the frames `range`.
+pub fn subtask_features(g: &Grounding, range: Range<usize>) -> SubtaskFeatures {
+    let (a, e) = ends(range, g.relations.len());
+    let (ra, re) = (&g.relations[a], &g.relations[e]);
+    let change: [[DVec3; 2]; 2] =
+        std::array::from_fn(|l| std::array::from_fn(|lp| re.d[l][lp] - ra.d[l][lp]));
+    let seen: Vec<[[DVec3; 2]; 2]> = (a..=e).filter_map(|f| g.relations[f].object).collect();
+    let object = match (seen.first(), seen.last()) {
+        (Some(first), Some(last)) => Some((
+            last[1],
+            [last[1][0] - first[1][0], last[1][1] - first[1][1]],
+        )),
+        _ => None,
+    };
+    SubtaskFeatures {
+        facing: re.o,
+        base: [re.x.x, re.x.y],
+        final_distance: re.d,
+        distance_change: change,
+        object,
+        frames: e + 1 - a,
+    }
+}

@@ -1,0 +1,728 @@
+//! # sag-learn: weakly supervised learning of the grammar (Sec. VI)
+//!
+//! From the unlabelled training sequences of one interaction category and
+//! the sizes of the dictionaries, [`learn`] finds the parse graphs and builds
+//! the ST-AOG:
+//!
+//! 1. **Atomic actions**, for each agent independently: interval proposals
+//!    from turning points of the eight joint-angle sequences (`sag-segment`),
+//!    random initial labels, then Gibbs sweeps that resample each interval's
+//!    label from eq. 9-10 (likelihood of eq. 4, transitions and duration),
+//!    never equal to a neighbour's, with every affected distribution refitted
+//!    from incremental statistics after each change, under a simulated-
+//!    annealing temperature `T_k = max(t_min, t0 * decay^k)`; a chain stops
+//!    when a sweep changes nothing, or after `sweeps` sweeps.
+//! 2. **Joint sub-tasks**: proposals from turning points of `O`, `X`, `D`
+//!    (and the hand-object vectors), Gibbs sweeps with eq. 11-12, including
+//!    the concurrency `prod_t p(s1_t | j) p(s2_t | j)`.
+//! 3. **Construction** (Sec. VI-C): transition edges below 0.05 and
+//!    concurrency edges below 0.1 removed; motion attributes (a limb of an
+//!    atomic action is *static* when its mean hand movement is below 0.2 m and
+//!    *moving* otherwise: the paper's sentence states the two the other way
+//!    round, which contradicts their meaning; we follow the meaning);
+//!    relation attributes (*holding* when the mean final hand distance is
+//!    below 0.15 m and the mean change below 0.1 m, *approaching* when only
+//!    the first holds; the nearest qualifying target per hand of agent 2).
+//!
+//! Each stage runs several independent restarts (in parallel with rayon) and
+//! keeps the one with the highest log posterior; the same seed and data give
+//! the same grammar bit for bit. Progress goes to an [`Observer`].
+//!
+//! Depends on: `sag-aog`, `sag-dist`, `sag-segment`, `sag-skeleton`, `rand`,
+//! `rand_xoshiro`, `rayon`. Must never depend on: kinematics, control or
+//! hardware.
+
+pub mod gibbs;
+pub mod metrics;
+
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use sag_aog::{
+    Edge, Edges, FitLimits, Grammar, Interval, Motion, ParseGraphs, Provenance, Relation,
+    RelationAttr, Target, action_features, labels_of, subtask_features,
+};
+use sag_segment::SegmentConfig;
+use sag_skeleton::clean::{CleanConfig, clean};
+use sag_skeleton::grounding::{Grounding, GroundingConfig, ground};
+use sag_skeleton::{Agent, Sequence};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use gibbs::{ActionStage, Chain, ChainError, Stage, SubtaskFeat, SubtaskStage};
+
+/// Why learning failed.
+#[derive(Debug, Error)]
+pub enum LearnError {
+    /// No training sequences.
+    #[error("no training sequences")]
+    NoData,
+    /// A configuration value is unusable.
+    #[error("invalid learning config: {0}")]
+    Config(String),
+    /// A sequence could not be cleaned or grounded.
+    #[error("{name}: {message}")]
+    Sequence {
+        /// The sequence.
+        name: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The sampler failed.
+    #[error("{stage}: {source}")]
+    Chain {
+        /// Which stage.
+        stage: String,
+        /// Why.
+        source: ChainError,
+    },
+}
+
+/// The simulated-annealing schedule: sweep `k` runs at
+/// `T_k = max(t_min, t0 * decay^k)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Anneal {
+    /// Starting temperature.
+    pub t0: f64,
+    /// Factor per sweep.
+    pub decay: f64,
+    /// Final temperature (near 0: the chain ends in a local maximum and stops).
+    pub t_min: f64,
+}
+
+impl Default for Anneal {
+    fn default() -> Self {
+        Anneal {
+            t0: 3.0,
+            decay: 0.9,
+            t_min: 0.05,
+        }
+    }
+}
+
+impl Anneal {
+    /// The temperature of sweep `k`.
+    pub fn temperature(&self, k: usize) -> f64 {
+        (self.t0 * self.decay.powi(k.min(100_000) as i32)).max(self.t_min)
+    }
+}
+
+/// Everything learning can be told; defaults are the paper's values where it
+/// gives them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LearnConfig {
+    /// Size of the joint sub-task dictionary `|J|`.
+    pub joint_subtasks: usize,
+    /// Sizes of the atomic-action dictionaries `|S_1|`, `|S_2|`.
+    pub actions: [usize; 2],
+    /// Most sweeps per chain (the paper: converges within 100).
+    pub sweeps: usize,
+    /// Independent restarts per stage; the best posterior wins.
+    pub restarts: usize,
+    /// Seed of everything random.
+    pub seed: u64,
+    /// Annealing schedule.
+    pub anneal: Anneal,
+    /// Turning points of the joint angles.
+    pub action_segments: SegmentConfig,
+    /// Shortest proposed atomic-action interval and its suppression radius,
+    /// in seconds: the frame counts of `action_segments` are raised to these
+    /// at each sequence's frame rate (0.3 s and 0.25 s: an atomic action
+    /// lasts at least a third of a second).
+    pub action_seconds: (f64, f64),
+    /// The same for joint sub-tasks (0.6 s and 0.5 s). The paper's joint
+    /// sub-tasks are long-term and its atomic actions short-term; a longer
+    /// minimum also keeps a relation that oscillates within a sub-task (the
+    /// left-to-right hand distances while right hands shake) from cutting it
+    /// at every swing.
+    pub subtask_seconds: (f64, f64),
+    /// Turning points of the relations.
+    pub subtask_segments: SegmentConfig,
+    /// Limits when fitting from few intervals.
+    pub limits: FitLimits,
+    /// Dirichlet smoothing of transitions and concurrency.
+    pub alpha: f64,
+    /// Transition edges below this are removed (paper: 0.05).
+    pub prune_transitions: f64,
+    /// Concurrency edges below this are removed (paper: 0.1).
+    pub prune_concurrency: f64,
+    /// Mean hand movement below this is a static limb, metres (paper: 0.2).
+    pub static_hand_movement: f64,
+    /// Mean final distance below this qualifies a relation, metres (paper: 0.15).
+    pub near_distance: f64,
+    /// Mean change below this makes it holding, metres (paper: 0.1).
+    pub holding_change: f64,
+    /// Cleaning before grounding.
+    pub clean: CleanConfig,
+    /// Grounding.
+    pub grounding: GroundingConfig,
+}
+
+impl Default for LearnConfig {
+    fn default() -> Self {
+        LearnConfig {
+            joint_subtasks: 5,
+            actions: [5, 5],
+            sweeps: 100,
+            restarts: 4,
+            seed: 2017,
+            anneal: Anneal::default(),
+            // Kinect jitter is correlated from frame to frame (the synthetic
+            // corpus uses an AR(1) coefficient of 0.6), and sag-segment's noise
+            // estimate from second differences then falls short by a factor
+            // of about 1.8 (variance 6 - 8 rho + 2 rho^2 instead of 6): bins of
+            // 6 x 1.8 ~ 10 estimated standard deviations restore the intended width.
+            action_segments: SegmentConfig {
+                noise_bins: 10.0,
+                ..SegmentConfig::default()
+            },
+            subtask_segments: SegmentConfig {
+                noise_bins: 10.0,
+                ..SegmentConfig::default()
+            },
+            action_seconds: (0.3, 0.25),
+            subtask_seconds: (0.6, 0.5),
+            limits: FitLimits::default(),
+            alpha: 1.0,
+            prune_transitions: 0.05,
+            prune_concurrency: 0.1,
+            static_hand_movement: 0.2,
+            near_distance: 0.15,
+            holding_change: 0.1,
+            // Kinect jitter of 1-3 cm is correlated over a few frames: smooth
+            // a little more than the cleaning default before grounding.
+            clean: CleanConfig {
+                sigma: 2.0,
+                ..CleanConfig::default()
+            },
+            grounding: GroundingConfig::default(),
+        }
+    }
+}
+
+/// Which part of learning a progress report is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StageName {
+    /// Atomic actions of agent 1 or 2.
+    Actions(u8),
+    /// Joint sub-tasks.
+    Subtasks,
+}
+
+/// One sweep's report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// The stage.
+    pub stage: StageName,
+    /// The restart.
+    pub restart: usize,
+    /// The sweep, from 0.
+    pub sweep: usize,
+    /// Labels changed in the sweep.
+    pub changed: usize,
+    /// Log posterior of the chain after the sweep (the stage's terms only).
+    pub log_posterior: f64,
+    /// Temperature of the sweep.
+    pub temperature: f64,
+}
+
+/// Receives progress; called from several threads when restarts run in parallel.
+pub trait Observer: Sync {
+    /// After every sweep of every chain.
+    fn sweep(&self, _p: &Progress) {}
+}
+
+/// An observer that ignores everything.
+pub struct Silent;
+impl Observer for Silent {}
+
+/// What learning produced.
+#[derive(Debug, Clone)]
+pub struct Learned {
+    /// The ST-AOG.
+    pub grammar: Grammar,
+    /// The parse graphs of every training sequence.
+    pub parses: Vec<ParseGraphs>,
+    /// The groundings they parse.
+    pub groundings: Vec<Grounding>,
+    /// Names of the sequences that could not be grounded, and why; the
+    /// others were learned from, and `parses` and `groundings` follow them.
+    pub skipped: Vec<(String, String)>,
+    /// Sweeps run by the winning chain of agent 1, agent 2 and the joint stage.
+    pub sweeps: [usize; 3],
+    /// The learner's own log posterior of the final parses (sum over
+    /// sequences), computed from its interval tables.
+    pub log_posterior: f64,
+}
+
+fn seq_err(name: &str, message: impl ToString) -> LearnError {
+    LearnError::Sequence {
+        name: name.to_owned(),
+        message: message.to_string(),
+    }
+}
+
+fn unwrap_angles(x: &mut [f64]) {
+    for t in 1..x.len() {
+        x[t] = x[t - 1] + sag_dist::angle_diff(x[t], x[t - 1]);
+    }
+}
+
+/// Interval proposals over the whole sequence from the given channels, with
+/// the minimum interval and suppression radius raised to `seconds`
+/// at the sequence's frame rate.
+fn proposals(
+    seq: &Sequence,
+    channels: &[Vec<f64>],
+    seg: &SegmentConfig,
+    seconds: (f64, f64),
+) -> Result<Vec<std::ops::Range<usize>>, LearnError> {
+    let frames = |s: f64| (s * seq.fps).round().max(0.0) as usize;
+    let seg = SegmentConfig {
+        min_interval: seg.min_interval.max(frames(seconds.0)),
+        nms_radius: seg.nms_radius.max(frames(seconds.1)),
+        ..seg.clone()
+    };
+    let refs: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
+    sag_segment::intervals(&refs, &seg).map_err(|e| seq_err(&seq.meta.name, e))
+}
+
+fn action_channels(g: &Grounding, a: Agent) -> Vec<Vec<f64>> {
+    let frames = if a == Agent::One {
+        &g.agent1
+    } else {
+        &g.agent2
+    };
+    let mut out = Vec::with_capacity(8);
+    for l in 0..2 {
+        for k in 0..4 {
+            let mut x: Vec<f64> = frames.iter().map(|f| f.angles[l][k]).collect();
+            unwrap_angles(&mut x);
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// The channels whose turning points propose joint sub-task intervals: the
+/// relative facing `o` (unwrapped), the base distance `|x|`, the four hand
+/// distances `|d_ll'|` and, with an object, agent 2's hand-object distances.
+/// The paper segments "the normalized sequences of O, X and D"; distances
+/// turn where the relation turns, whereas the vector components also turn
+/// whenever either body moves or turns.
+fn relation_channels(g: &Grounding) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    let mut o: Vec<f64> = g.relations.iter().map(|r| r.o).collect();
+    unwrap_angles(&mut o);
+    out.push(o);
+    out.push(g.relations.iter().map(|r| r.x.length()).collect());
+    for l in 0..2 {
+        for lp in 0..2 {
+            out.push(g.relations.iter().map(|r| r.d[l][lp].length()).collect());
+        }
+    }
+    if g.relations.iter().any(|r| r.object.is_some()) {
+        for lp in 0..2 {
+            let mut last = 0.0;
+            out.push(
+                g.relations
+                    .iter()
+                    .map(|r| {
+                        if let Some(v) = r.object {
+                            last = v[1][lp].length();
+                        }
+                        last
+                    })
+                    .collect(),
+            );
+        }
+    }
+    out
+}
+
+/// A finished chain, the sweeps it ran, and its log posterior.
+type Run<S> = (Chain<S>, usize, f64);
+
+/// Runs `restarts` chains and returns the best by log posterior (ties: the
+/// lowest restart), with the sweeps it took.
+fn best_chain<S>(
+    stage: S,
+    stage_name: StageName,
+    k: usize,
+    feats: &[Vec<S::Feat>],
+    cfg: &LearnConfig,
+    salt: u64,
+    observer: &dyn Observer,
+) -> Result<(Chain<S>, usize), LearnError>
+where
+    S: Stage + Clone + Send + Sync,
+    S::Feat: Send + Sync,
+    S::Stats: Send,
+    S::Model: Send,
+{
+    let name = format!("{stage_name:?}");
+    let wrap = |source: ChainError| LearnError::Chain {
+        stage: name.clone(),
+        source,
+    };
+    let runs: Vec<Result<Run<S>, LearnError>> = (0..cfg.restarts.max(1))
+        .into_par_iter()
+        .map(|r| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(
+                cfg.seed
+                    ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ (r as u64).wrapping_mul(0xD1B5_4A32_D192_ED03),
+            );
+            let mut chain = Chain::random(stage.clone(), k, feats.to_vec(), cfg.alpha, &mut rng)
+                .map_err(wrap)?;
+            let mut sweeps = 0;
+            for s in 0..cfg.sweeps {
+                let temperature = cfg.anneal.temperature(s);
+                let changed = chain.sweep(temperature, &mut rng).map_err(wrap)?;
+                sweeps = s + 1;
+                observer.sweep(&Progress {
+                    stage: stage_name,
+                    restart: r,
+                    sweep: s,
+                    changed,
+                    log_posterior: chain.log_posterior(),
+                    temperature,
+                });
+                if changed == 0 {
+                    break;
+                }
+            }
+            let lp = chain.log_posterior();
+            Ok((chain, sweeps, lp))
+        })
+        .collect();
+    let mut best: Option<Run<S>> = None;
+    for run in runs {
+        let run = run?;
+        if best.as_ref().is_none_or(|b| run.2 > b.2) {
+            best = Some(run);
+        }
+    }
+    best.map(|(c, s, _)| (c, s))
+        .ok_or_else(|| LearnError::Config("no restarts".into()))
+}
+
+/// Learns the ST-AOG of `category` from its training sequences.
+pub fn learn(
+    category: &str,
+    seqs: &[Sequence],
+    cfg: &LearnConfig,
+    observer: &dyn Observer,
+) -> Result<Learned, LearnError> {
+    if seqs.is_empty() {
+        return Err(LearnError::NoData);
+    }
+    if cfg.joint_subtasks < 2 || cfg.actions.iter().any(|&k| k < 2) {
+        return Err(LearnError::Config(
+            "every dictionary needs at least 2 labels (adjacent intervals must differ)".into(),
+        ));
+    }
+    if !(cfg.alpha > 0.0) {
+        return Err(LearnError::Config("alpha must be positive".into()));
+    }
+    // Ground every sequence; one that cannot be grounded (a tracking gap
+    // longer than cleaning fills) is skipped and reported, not fatal.
+    let grounded: Vec<Result<Grounding, String>> = seqs
+        .par_iter()
+        .map(|s| {
+            let mut s2 = s.clone();
+            clean(&mut s2, &cfg.clean).map_err(|e| e.to_string())?;
+            ground(&s2, &cfg.grounding).map_err(|e| e.to_string())
+        })
+        .collect();
+    let mut skipped = Vec::new();
+    let mut kept = Vec::new();
+    let mut groundings = Vec::new();
+    for (s, g) in seqs.iter().zip(grounded) {
+        match g {
+            Ok(g) => {
+                kept.push(s);
+                groundings.push(g);
+            }
+            Err(e) => skipped.push((s.meta.name.clone(), e)),
+        }
+    }
+    if kept.is_empty() {
+        let (name, message) = skipped.swap_remove(0);
+        return Err(LearnError::Sequence {
+            name,
+            message: format!("{message} (and no other sequence could be grounded)"),
+        });
+    }
+    let seqs: Vec<&Sequence> = kept;
+    // 1. Atomic actions, per agent.
+    let mut action_intervals: [Vec<Vec<std::ops::Range<usize>>>; 2] = [Vec::new(), Vec::new()];
+    let mut action_chains = Vec::new();
+    let mut sweeps = [0usize; 3];
+    for (i, agent) in [Agent::One, Agent::Two].into_iter().enumerate() {
+        let mut feats = Vec::with_capacity(seqs.len());
+        for (s, g) in seqs.iter().zip(&groundings) {
+            let ivs = proposals(
+                s,
+                &action_channels(g, agent),
+                &cfg.action_segments,
+                cfg.action_seconds,
+            )?;
+            feats.push(
+                ivs.iter()
+                    .map(|r| action_features(g, agent, r.clone()))
+                    .collect::<Vec<_>>(),
+            );
+            action_intervals[i].push(ivs);
+        }
+        let stage = ActionStage { limits: cfg.limits };
+        let (chain, n) = best_chain(
+            stage,
+            StageName::Actions(i as u8 + 1),
+            cfg.actions[i],
+            &feats,
+            cfg,
+            1 + i as u64,
+            observer,
+        )?;
+        sweeps[i] = n;
+        action_chains.push(chain);
+    }
+    // Per-frame action labels.
+    let per_frame = |i: usize, n: usize| -> Vec<usize> {
+        let ivs: Vec<Interval> = action_intervals[i][n]
+            .iter()
+            .zip(&action_chains[i].labels[n])
+            .map(|(r, &l)| Interval {
+                range: r.clone(),
+                label: l,
+            })
+            .collect();
+        labels_of(&ivs, groundings[n].len())
+    };
+    let s1: Vec<Vec<usize>> = (0..seqs.len()).map(|n| per_frame(0, n)).collect();
+    let s2: Vec<Vec<usize>> = (0..seqs.len()).map(|n| per_frame(1, n)).collect();
+    // 2. Joint sub-tasks.
+    let mut joint_intervals = Vec::with_capacity(seqs.len());
+    let mut feats = Vec::with_capacity(seqs.len());
+    for (n, (s, g)) in seqs.iter().zip(&groundings).enumerate() {
+        let ivs = proposals(
+            s,
+            &relation_channels(g),
+            &cfg.subtask_segments,
+            cfg.subtask_seconds,
+        )?;
+        feats.push(
+            ivs.iter()
+                .map(|r| {
+                    let mut histogram = [vec![0u32; cfg.actions[0]], vec![0u32; cfg.actions[1]]];
+                    for t in r.clone() {
+                        histogram[0][s1[n][t]] += 1;
+                        histogram[1][s2[n][t]] += 1;
+                    }
+                    SubtaskFeat {
+                        features: subtask_features(g, r.clone()),
+                        histogram,
+                    }
+                })
+                .collect::<Vec<_>>(),
+        );
+        joint_intervals.push(ivs);
+    }
+    let stage = SubtaskStage {
+        limits: cfg.limits,
+        actions: cfg.actions,
+        alpha: cfg.alpha,
+    };
+    let (joint_chain, n) = best_chain(
+        stage,
+        StageName::Subtasks,
+        cfg.joint_subtasks,
+        &feats,
+        cfg,
+        3,
+        observer,
+    )?;
+    sweeps[2] = n;
+    // 3. The grammar.
+    let parses: Vec<ParseGraphs> = (0..seqs.len())
+        .map(|n| {
+            let ivs: Vec<Interval> = joint_intervals[n]
+                .iter()
+                .zip(&joint_chain.labels[n])
+                .map(|(r, &l)| Interval {
+                    range: r.clone(),
+                    label: l,
+                })
+                .collect();
+            ParseGraphs {
+                j: labels_of(&ivs, groundings[n].len()),
+                s1: s1[n].clone(),
+                s2: s2[n].clone(),
+            }
+        })
+        .collect();
+    let mut grammar = build(category, &action_chains, &joint_chain, cfg);
+    // The learner's own posterior, from its interval tables.
+    let mut total = 0.0;
+    for chain in &action_chains {
+        total += chain.log_posterior();
+    }
+    total += joint_chain.log_posterior();
+    grammar.provenance = Provenance {
+        sequences: seqs.len(),
+        seed: cfg.seed,
+        log_posterior: total,
+        notes: format!(
+            "sag-learn {}: {} sequences skipped, |J| {}, |S| {:?}, {} restarts, sweeps run {:?}, anneal t0 {} decay {} t_min {}",
+            env!("CARGO_PKG_VERSION"),
+            skipped.len(),
+            cfg.joint_subtasks,
+            cfg.actions,
+            cfg.restarts,
+            sweeps,
+            cfg.anneal.t0,
+            cfg.anneal.decay,
+            cfg.anneal.t_min
+        ),
+    };
+    Ok(Learned {
+        grammar,
+        parses,
+        groundings,
+        skipped,
+        sweeps,
+        log_posterior: total,
+    })
+}
+
+fn table(t: &sag_dist::TransitionTable) -> Vec<Vec<f64>> {
+    (0..t.len())
+        .map(|a| (0..t.len()).map(|b| t.prob(a, b)).collect())
+        .collect()
+}
+
+fn edges_of(m: &[Vec<f64>], threshold: f64) -> Vec<Edge> {
+    let mut out = Vec::new();
+    for (from, row) in m.iter().enumerate() {
+        for (to, &p) in row.iter().enumerate() {
+            if p >= threshold {
+                out.push(Edge { from, to, p });
+            }
+        }
+    }
+    out
+}
+
+/// ST-AOG construction (Sec. VI-C) from the final chains.
+fn build(
+    category: &str,
+    actions: &[Chain<ActionStage>],
+    joint: &Chain<SubtaskStage>,
+    cfg: &LearnConfig,
+) -> Grammar {
+    let mut action_models: [Vec<sag_aog::ActionModel>; 2] =
+        [actions[0].models().to_vec(), actions[1].models().to_vec()];
+    for models in &mut action_models {
+        for m in models.iter_mut() {
+            for l in 0..2 {
+                m.motion[l] = if m.limbs[l].hand_move.mean_length() < cfg.static_hand_movement {
+                    Motion::Static
+                } else {
+                    Motion::Moving
+                };
+            }
+        }
+    }
+    let mut subtasks = Vec::with_capacity(joint.k);
+    let mut concurrency = Vec::with_capacity(joint.k);
+    for sm in joint.models() {
+        let mut m = sm.model.clone();
+        m.relations = relation_attributes(&m, cfg);
+        subtasks.push(m);
+        concurrency.push([
+            sm.ln_concurrency[0]
+                .iter()
+                .map(|l| l.exp())
+                .collect::<Vec<_>>(),
+            sm.ln_concurrency[1].iter().map(|l| l.exp()).collect(),
+        ]);
+    }
+    let subtask_transitions = table(joint.transitions());
+    let action_transitions = [
+        table(actions[0].transitions()),
+        table(actions[1].transitions()),
+    ];
+    let conc_edges = |i: usize| {
+        let mut v = Vec::new();
+        for (j, c) in concurrency.iter().enumerate() {
+            for (s, &p) in c[i].iter().enumerate() {
+                if p >= cfg.prune_concurrency {
+                    v.push(Edge { from: j, to: s, p });
+                }
+            }
+        }
+        v
+    };
+    let edges = Edges {
+        subtask_transitions: edges_of(&subtask_transitions, cfg.prune_transitions),
+        action_transitions: [
+            edges_of(&action_transitions[0], cfg.prune_transitions),
+            edges_of(&action_transitions[1], cfg.prune_transitions),
+        ],
+        concurrency: [conc_edges(0), conc_edges(1)],
+    };
+    Grammar {
+        format: sag_aog::FORMAT.to_owned(),
+        version: sag_aog::VERSION,
+        category: category.to_owned(),
+        subtasks,
+        actions: action_models,
+        subtask_transitions,
+        action_transitions,
+        concurrency,
+        edges,
+        provenance: Provenance::default(),
+    }
+}
+
+/// Relation attributes of a joint sub-task: for each hand of agent 2, the
+/// nearest qualifying target (agent 1's hands, or the object).
+fn relation_attributes(m: &sag_aog::SubtaskModel, cfg: &LearnConfig) -> Vec<RelationAttr> {
+    let mut out = Vec::new();
+    for lp in 0..2 {
+        let mut cands: Vec<(Target, f64, f64)> = (0..2)
+            .map(|l| {
+                (
+                    Target::Hand(l),
+                    m.final_distance[l][lp].mean_length(),
+                    m.distance_change[l][lp].mean_length(),
+                )
+            })
+            .collect();
+        if let Some((fin, chg)) = &m.object {
+            cands.push((Target::Object, fin[lp].mean_length(), chg[lp].mean_length()));
+        }
+        let best = cands
+            .into_iter()
+            .filter(|c| c.1 < cfg.near_distance)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((target, d, c)) = best {
+            let relation = if c < cfg.holding_change {
+                Relation::Holding
+            } else {
+                Relation::Approaching
+            };
+            out.push(RelationAttr {
+                hand: lp,
+                target,
+                relation,
+                mean_distance: d,
+                mean_change: c,
+            });
+        }
+    }
+    out
+}

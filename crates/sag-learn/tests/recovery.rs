@@ -1,0 +1,282 @@
+//! Recovery of the planted phases of the synthetic corpus, and the
+//! semantics of the learned grammars.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::collections::HashMap;
+
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use sag_aog::{Relation, Target};
+use sag_learn::metrics::adjusted_rand_index;
+use sag_learn::{LearnConfig, Learned, Silent, learn};
+use sag_skeleton::Sequence;
+use sag_synth::{Category, SynthConfig, generate};
+
+/// The training corpus of a category: the Table I instances of its first
+/// scenario with instances (both agents' phases are then comparable).
+fn corpus(c: Category, n: usize) -> Vec<Sequence> {
+    let (s, count) = c.table1().iter().copied().find(|(_, k)| *k > 0).unwrap();
+    (0..count.min(n))
+        .map(|i| generate(c, s, i, 2017, &SynthConfig::default()).unwrap())
+        .collect()
+}
+
+fn ids(labels: &[String]) -> Vec<usize> {
+    let mut map = HashMap::new();
+    labels
+        .iter()
+        .map(|l| {
+            let k = map.len();
+            *map.entry(l.clone()).or_insert(k)
+        })
+        .collect()
+}
+
+/// ARI of learned against planted labels, all frames of all sequences
+/// together: [agent 1 actions, agent 2 actions, joint sub-tasks].
+fn scores(seqs: &[Sequence], learned: &Learned) -> [f64; 3] {
+    assert!(
+        learned.skipped.is_empty(),
+        "parses must line up with the sequences: {:?}",
+        learned.skipped
+    );
+    let mut truth: [Vec<usize>; 3] = Default::default();
+    let mut got: [Vec<usize>; 3] = Default::default();
+    for (s, p) in seqs.iter().zip(&learned.parses) {
+        let l = s.labels.as_ref().unwrap();
+        truth[0].extend(ids(&l.agent1));
+        truth[1].extend(ids(&l.agent2));
+        truth[2].extend(ids(&l.joint));
+        got[0].extend(&p.s1);
+        got[1].extend(&p.s2);
+        got[2].extend(&p.j);
+    }
+    std::array::from_fn(|k| adjusted_rand_index(&truth[k], &got[k]))
+}
+
+/// The same intervals with random labels (adjacent ones distinct).
+fn random_labels(labels: &[usize], k: usize, r: &mut Xoshiro256PlusPlus) -> Vec<usize> {
+    let mut out = Vec::with_capacity(labels.len());
+    let mut last = usize::MAX;
+    let mut cur = 0;
+    for (t, &l) in labels.iter().enumerate() {
+        if t == 0 || l != labels[t - 1] {
+            loop {
+                cur = r.random_range(0..k);
+                if cur != last {
+                    break;
+                }
+            }
+            last = cur;
+        }
+        out.push(cur);
+    }
+    out
+}
+
+fn baselines(
+    seqs: &[Sequence],
+    learned: &Learned,
+    cfg: &LearnConfig,
+    seed: u64,
+) -> ([f64; 3], [f64; 3]) {
+    let mut r = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let random = Learned {
+        parses: learned
+            .parses
+            .iter()
+            .map(|p| sag_aog::ParseGraphs {
+                j: random_labels(&p.j, cfg.joint_subtasks, &mut r),
+                s1: random_labels(&p.s1, cfg.actions[0], &mut r),
+                s2: random_labels(&p.s2, cfg.actions[1], &mut r),
+            })
+            .collect(),
+        ..learned.clone()
+    };
+    let single = Learned {
+        parses: learned
+            .parses
+            .iter()
+            .map(|p| sag_aog::ParseGraphs {
+                j: vec![0; p.len()],
+                s1: vec![0; p.len()],
+                s2: vec![0; p.len()],
+            })
+            .collect(),
+        ..learned.clone()
+    };
+    (scores(seqs, &random), scores(seqs, &single))
+}
+
+fn has(g: &sag_aog::Grammar, hand: usize, target: Target, relations: &[Relation]) -> bool {
+    g.subtasks.iter().any(|m| {
+        m.relations
+            .iter()
+            .any(|r| r.hand == hand && r.target == target && relations.contains(&r.relation))
+    })
+}
+
+/// Recovery and semantics on the synthetic corpus, every category.
+#[test]
+fn learning_recovers_phases_and_meaning() {
+    let cfg = LearnConfig::default();
+    let mut table = String::new();
+    for c in Category::ALL {
+        let seqs = corpus(c, 100);
+        let learned = learn(c.name(), &seqs, &cfg, &Silent).unwrap();
+        let got = scores(&seqs, &learned);
+        let (random, single) = baselines(&seqs, &learned, &cfg, 7);
+        table.push_str(&format!(
+            "{:<12} {:>2} seqs | ARI learned a1 {:.3} a2 {:.3} joint {:.3} | random labels {:.3} {:.3} {:.3} | single label {:.3} {:.3} {:.3}\n",
+            c.name(), seqs.len(), got[0], got[1], got[2], random[0], random[1], random[2], single[0], single[1], single[2]
+        ));
+        for k in 0..3 {
+            assert!(
+                got[k] > random[k] + 0.1 && got[k] > single[k] + 0.1,
+                "{}: {got:?} vs random {random:?}, single {single:?}",
+                c.name()
+            );
+        }
+        let g = &learned.grammar;
+        match c {
+            Category::ShakeHands => assert!(
+                has(g, 1, Target::Hand(1), &[Relation::Holding]),
+                "shake hands: no right-right holding"
+            ),
+            Category::HighFive => assert!(
+                has(
+                    g,
+                    1,
+                    Target::Hand(1),
+                    &[Relation::Approaching, Relation::Holding]
+                ) || has(
+                    g,
+                    0,
+                    Target::Hand(0),
+                    &[Relation::Approaching, Relation::Holding]
+                ),
+                "high five: no hand relation"
+            ),
+            Category::HandOver => assert!(
+                has(
+                    g,
+                    1,
+                    Target::Object,
+                    &[Relation::Approaching, Relation::Holding]
+                ) || has(
+                    g,
+                    0,
+                    Target::Object,
+                    &[Relation::Approaching, Relation::Holding]
+                ),
+                "hand over: no hand-object relation"
+            ),
+            Category::WaveHands => assert!(
+                g.subtasks
+                    .iter()
+                    .all(|m| m.relations.iter().all(|r| r.relation != Relation::Holding)),
+                "wave hands: holding"
+            ),
+            Category::PullUp => {}
+        }
+        // Motion attributes are set for every action and limb, and some limb is static.
+        assert!(
+            g.actions
+                .iter()
+                .flatten()
+                .any(|a| a.motion.contains(&sag_aog::Motion::Static))
+        );
+    }
+    eprint!("{table}");
+}
+
+#[test]
+fn reported_posterior_equals_the_posterior_from_scratch() {
+    let seqs = corpus(Category::HandOver, 12);
+    let learned = learn(
+        "hand-over",
+        &seqs,
+        &LearnConfig {
+            restarts: 2,
+            ..LearnConfig::default()
+        },
+        &Silent,
+    )
+    .unwrap();
+    let mut total = 0.0;
+    for (g, p) in learned.groundings.iter().zip(&learned.parses) {
+        total += learned.grammar.log_posterior(g, p).unwrap().total();
+    }
+    eprintln!(
+        "learner {:.6}, from scratch {:.6}",
+        learned.log_posterior, total
+    );
+    assert!(
+        (learned.log_posterior - total).abs() <= 1e-9 * total.abs(),
+        "{} vs {total}",
+        learned.log_posterior
+    );
+    assert_eq!(
+        learned.grammar.provenance.log_posterior,
+        learned.log_posterior
+    );
+}
+
+#[test]
+fn same_seed_same_grammar_bit_for_bit() {
+    let seqs = corpus(Category::HighFive, 8);
+    let cfg = LearnConfig {
+        restarts: 3,
+        ..LearnConfig::default()
+    };
+    let a = learn("high-five", &seqs, &cfg, &Silent).unwrap();
+    let b = learn("high-five", &seqs, &cfg, &Silent).unwrap();
+    assert_eq!(a.grammar.to_json(), b.grammar.to_json());
+    assert_eq!(a.parses, b.parses);
+    let c = learn(
+        "high-five",
+        &seqs,
+        &LearnConfig { seed: 99, ..cfg },
+        &Silent,
+    )
+    .unwrap();
+    assert_ne!(a.grammar.to_json(), c.grammar.to_json());
+}
+
+/// The real SBU handshakes (9 recordings of 1 to 3 s at 15 fps). Their
+/// holds last a few tenths of a second, so the joint sub-tasks may be as
+/// short as the atomic actions here (0.3 s instead of 0.6 s); with the
+/// default 0.6 s the right hands are only *approaching*.
+#[test]
+fn sbu_handshakes_hold_right_hands() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
+    let seqs: Vec<Sequence> = sag_skeleton::datasets::sbu::read(&root)
+        .unwrap()
+        .into_iter()
+        .filter(|s| s.meta.category == "shaking-hands")
+        .collect();
+    assert_eq!(seqs.len(), 9);
+    let cfg = LearnConfig {
+        subtask_seconds: (0.3, 0.25),
+        ..LearnConfig::default()
+    };
+    let learned = learn("shaking-hands", &seqs, &cfg, &Silent).unwrap();
+    let g = &learned.grammar;
+    for m in &g.subtasks {
+        eprintln!(
+            "J: {} intervals, right-right final {:.3} m, change {:.3} m, {:?}",
+            m.count,
+            m.final_distance[1][1].mean_length(),
+            m.distance_change[1][1].mean_length(),
+            m.relations
+        );
+    }
+    assert!(has(g, 1, Target::Hand(1), &[Relation::Holding]));
+    let default = learn("shaking-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
+    assert!(has(
+        &default.grammar,
+        1,
+        Target::Hand(1),
+        &[Relation::Approaching, Relation::Holding]
+    ));
+}
