@@ -1,0 +1,475 @@
+//! # sag-kinematics: robot arm models from URDF
+//!
+//! Serial chains read from URDF with `urdf-rs` (Baxter's model ships in
+//! `robots/baxter/` with its BSD licence and is embedded, so
+//! [`Baxter::load`] works from any dependent crate; any other URDF loads with
+//! [`Robot::from_urdf_file`]). A [`Chain`] runs from a base link to a tip
+//! link through fixed and revolute joints, with joint position and velocity
+//! limits from the URDF; it computes the pose of every link frame, the tip
+//! position and the position Jacobian, in f64 with glam. A planar
+//! [`BasePose`] (the mobility base under Baxter's torso) places the robot in
+//! the world frame.
+//!
+//! Conventions: URDF origins are parent-to-child, `xyz` in metres and `rpy`
+//! fixed-axis roll-pitch-yaw (`R = Rz(yaw) Ry(pitch) Rx(roll)`); revolute
+//! joints rotate about their `axis` in the child frame.
+//!
+//! Depends on: `glam`, `urdf-rs`, `thiserror`. Must never depend on: the
+//! grammar crates or skeleton datasets; a human body enters the robot side
+//! only as geometry.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{DQuat, DVec3};
+use thiserror::Error;
+
+/// Errors of this crate.
+#[derive(Debug, Error)]
+pub enum KinematicsError {
+    /// The URDF file could not be read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's word.
+        source: std::io::Error,
+    },
+    /// The URDF is not valid.
+    #[error("{origin}: invalid URDF: {message}")]
+    Urdf {
+        /// File or `<string>`.
+        origin: String,
+        /// What urdf-rs said.
+        message: String,
+    },
+    /// A link named in a request is not in the model.
+    #[error("no link named {0:?} in the model")]
+    UnknownLink(String),
+    /// A joint named in a request is not in the model.
+    #[error("no joint named {0:?} in the model")]
+    UnknownJoint(String),
+    /// The tip link cannot be reached from the base link.
+    #[error("link {tip:?} is not below link {base:?}: the chain is broken")]
+    BrokenChain {
+        /// Base link.
+        base: String,
+        /// Tip link.
+        tip: String,
+    },
+    /// A joint of a kind the chain cannot move.
+    #[error(
+        "joint {name:?} is {kind}, but only revolute, continuous and fixed joints are supported in a chain"
+    )]
+    Unsupported {
+        /// Joint name.
+        name: String,
+        /// Its type.
+        kind: String,
+    },
+    /// A joint vector of the wrong length, or with non-finite values.
+    #[error("expected {expected} finite joint values, got {got}")]
+    BadJoints {
+        /// Degrees of freedom of the chain.
+        expected: usize,
+        /// Length given (or the index of a non-finite value, reported as the length).
+        got: usize,
+    },
+}
+
+/// A rigid transform: rotation then translation (`p -> rotation * p + translation`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Rotation.
+    pub rotation: DQuat,
+    /// Translation, metres.
+    pub translation: DVec3,
+}
+
+impl Pose {
+    /// The identity.
+    pub const IDENTITY: Pose = Pose {
+        rotation: DQuat::IDENTITY,
+        translation: DVec3::ZERO,
+    };
+
+    /// Composition: `self` then `other` in `self`'s frame.
+    pub fn mul(&self, other: &Pose) -> Pose {
+        Pose {
+            rotation: self.rotation * other.rotation,
+            translation: self.translation + self.rotation * other.translation,
+        }
+    }
+
+    /// A point of this frame in the parent frame.
+    pub fn apply(&self, p: DVec3) -> DVec3 {
+        self.rotation * p + self.translation
+    }
+
+    /// The pose of a URDF `origin` (xyz, fixed-axis rpy).
+    pub fn from_urdf(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+        let r = DQuat::from_rotation_z(rpy[2])
+            * DQuat::from_rotation_y(rpy[1])
+            * DQuat::from_rotation_x(rpy[0]);
+        Pose {
+            rotation: r,
+            translation: DVec3::from_array(xyz),
+        }
+    }
+}
+
+/// Position and velocity limits of a joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lowest position, radians (`-inf` for a continuous joint).
+    pub lower: f64,
+    /// Highest position, radians (`+inf` for a continuous joint).
+    pub upper: f64,
+    /// Largest speed, rad/s.
+    pub velocity: f64,
+}
+
+#[derive(Debug, Clone)]
+struct UrdfJoint {
+    name: String,
+    parent: String,
+    child: String,
+    origin: Pose,
+    axis: DVec3,
+    kind: urdf_rs::JointType,
+    limits: JointLimits,
+}
+
+/// A robot model: its joints and links, from URDF.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// The robot's name.
+    pub name: String,
+    joints: Vec<UrdfJoint>,
+    /// child link -> index of the joint that carries it.
+    parent_joint: HashMap<String, usize>,
+    links: Vec<String>,
+}
+
+impl Robot {
+    /// Loads a URDF file.
+    pub fn from_urdf_file(path: &Path) -> Result<Robot, KinematicsError> {
+        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        Robot::from_urdf_str(&text, &path.display().to_string())
+    }
+
+    /// Parses URDF text; `origin` names it in errors.
+    pub fn from_urdf_str(text: &str, origin: &str) -> Result<Robot, KinematicsError> {
+        let r = urdf_rs::read_from_string(text).map_err(|e| KinematicsError::Urdf {
+            origin: origin.to_owned(),
+            message: e.to_string(),
+        })?;
+        let joints: Vec<UrdfJoint> = r
+            .joints
+            .iter()
+            .map(|j| {
+                let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
+                UrdfJoint {
+                    name: j.name.clone(),
+                    parent: j.parent.link.clone(),
+                    child: j.child.link.clone(),
+                    origin: Pose::from_urdf(j.origin.xyz.0, j.origin.rpy.0),
+                    axis: DVec3::from_array(j.axis.xyz.0).normalize_or(DVec3::X),
+                    kind: j.joint_type.clone(),
+                    limits: JointLimits {
+                        lower: if continuous {
+                            f64::NEG_INFINITY
+                        } else {
+                            j.limit.lower
+                        },
+                        upper: if continuous {
+                            f64::INFINITY
+                        } else {
+                            j.limit.upper
+                        },
+                        velocity: j.limit.velocity,
+                    },
+                }
+            })
+            .collect();
+        let parent_joint = joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| (j.child.clone(), i))
+            .collect();
+        Ok(Robot {
+            name: r.name,
+            joints,
+            parent_joint,
+            links: r.links.iter().map(|l| l.name.clone()).collect(),
+        })
+    }
+
+    /// Names of all links.
+    pub fn links(&self) -> &[String] {
+        &self.links
+    }
+
+    /// The limits of a joint by name.
+    pub fn joint_limits(&self, name: &str) -> Result<JointLimits, KinematicsError> {
+        self.joints
+            .iter()
+            .find(|j| j.name == name)
+            .map(|j| j.limits)
+            .ok_or_else(|| KinematicsError::UnknownJoint(name.to_owned()))
+    }
+
+    /// The serial chain from `base` down to `tip`.
+    pub fn chain(&self, base: &str, tip: &str) -> Result<Chain, KinematicsError> {
+        for l in [base, tip] {
+            if !self.links.iter().any(|x| x == l) {
+                return Err(KinematicsError::UnknownLink(l.to_owned()));
+            }
+        }
+        let mut path = Vec::new();
+        let mut link = tip.to_owned();
+        while link != base {
+            let Some(&j) = self.parent_joint.get(&link) else {
+                return Err(KinematicsError::BrokenChain {
+                    base: base.to_owned(),
+                    tip: tip.to_owned(),
+                });
+            };
+            path.push(j);
+            link = self.joints[j].parent.clone();
+            if path.len() > self.joints.len() {
+                return Err(KinematicsError::BrokenChain {
+                    base: base.to_owned(),
+                    tip: tip.to_owned(),
+                });
+            }
+        }
+        path.reverse();
+        let mut steps = Vec::with_capacity(path.len());
+        let mut pending = Pose::IDENTITY;
+        let mut names = Vec::new();
+        let mut limits = Vec::new();
+        let mut links = Vec::new();
+        for &j in &path {
+            let uj = &self.joints[j];
+            let origin = pending.mul(&uj.origin);
+            match uj.kind {
+                urdf_rs::JointType::Fixed => {
+                    pending = origin;
+                    continue;
+                }
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {}
+                ref other => {
+                    return Err(KinematicsError::Unsupported {
+                        name: uj.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                    });
+                }
+            }
+            steps.push(Step {
+                origin,
+                axis: uj.axis,
+            });
+            names.push(uj.name.clone());
+            limits.push(uj.limits);
+            links.push(uj.child.clone());
+            pending = Pose::IDENTITY;
+        }
+        Ok(Chain {
+            base: base.to_owned(),
+            tip: tip.to_owned(),
+            steps,
+            tip_offset: pending,
+            joint_names: names,
+            limits,
+            links,
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    /// From the previous moving frame (or the base) to this joint's frame at zero.
+    origin: Pose,
+    axis: DVec3,
+}
+
+/// A serial chain of revolute joints from a base link to a tip link (fixed
+/// joints folded into the neighbouring transforms).
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Base link.
+    pub base: String,
+    /// Tip link.
+    pub tip: String,
+    steps: Vec<Step>,
+    tip_offset: Pose,
+    joint_names: Vec<String>,
+    limits: Vec<JointLimits>,
+    links: Vec<String>,
+}
+
+impl Chain {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// The moving joints, base to tip.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// Their limits.
+    pub fn limits(&self) -> &[JointLimits] {
+        &self.limits
+    }
+
+    /// The link each joint moves, base to tip.
+    pub fn links(&self) -> &[String] {
+        &self.links
+    }
+
+    fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        if q.len() != self.dof() {
+            return Err(KinematicsError::BadJoints {
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+            return Err(KinematicsError::BadJoints {
+                expected: self.dof(),
+                got: i,
+            });
+        }
+        Ok(())
+    }
+
+    /// The pose (in the base frame) of each joint's frame, then of the tip;
+    /// `frames.len() == dof + 1`. Writes into `frames` to avoid allocating.
+    pub fn forward_into(&self, q: &[f64], frames: &mut Vec<Pose>) -> Result<(), KinematicsError> {
+        self.check(q)?;
+        frames.clear();
+        let mut t = Pose::IDENTITY;
+        for (step, &qi) in self.steps.iter().zip(q) {
+            t = t.mul(&step.origin);
+            t.rotation *= DQuat::from_axis_angle(step.axis, qi);
+            frames.push(t);
+        }
+        frames.push(t.mul(&self.tip_offset));
+        Ok(())
+    }
+
+    /// Every joint frame and the tip, in the base frame.
+    pub fn forward(&self, q: &[f64]) -> Result<Vec<Pose>, KinematicsError> {
+        let mut v = Vec::with_capacity(self.dof() + 1);
+        self.forward_into(q, &mut v)?;
+        Ok(v)
+    }
+
+    /// The tip position in the base frame.
+    pub fn tip_position(&self, q: &[f64]) -> Result<DVec3, KinematicsError> {
+        self.check(q)?;
+        let mut t = Pose::IDENTITY;
+        for (step, &qi) in self.steps.iter().zip(q) {
+            t = t.mul(&step.origin);
+            t.rotation *= DQuat::from_axis_angle(step.axis, qi);
+        }
+        Ok(t.apply(self.tip_offset.translation))
+    }
+
+    /// The tip position and the position Jacobian (`jacobian[i]` is the
+    /// tip's velocity per unit speed of joint `i`: `axis_i x (p - o_i)`),
+    /// written into `jacobian` (resized to `dof`).
+    pub fn tip_and_jacobian(
+        &self,
+        q: &[f64],
+        jacobian: &mut Vec<DVec3>,
+    ) -> Result<DVec3, KinematicsError> {
+        self.check(q)?;
+        jacobian.clear();
+        let mut t = Pose::IDENTITY;
+        let mut axes = [(DVec3::ZERO, DVec3::ZERO); 16];
+        let many = self.dof() > axes.len();
+        let mut spill = Vec::new();
+        for (i, (step, &qi)) in self.steps.iter().zip(q).enumerate() {
+            t = t.mul(&step.origin);
+            let axis = t.rotation * step.axis;
+            if many {
+                spill.push((axis, t.translation));
+            } else {
+                axes[i] = (axis, t.translation);
+            }
+            t.rotation *= DQuat::from_axis_angle(step.axis, qi);
+        }
+        let tip = t.apply(self.tip_offset.translation);
+        let list: &[(DVec3, DVec3)] = if many { &spill } else { &axes[..self.dof()] };
+        jacobian.extend(list.iter().map(|(a, o)| a.cross(tip - *o)));
+        Ok(tip)
+    }
+
+    /// Clamps a joint vector into the position limits.
+    pub fn clamp(&self, q: &mut [f64]) {
+        for (x, l) in q.iter_mut().zip(&self.limits) {
+            *x = x.clamp(l.lower, l.upper);
+        }
+    }
+}
+
+/// The planar pose of a mobile base in the world: position on the floor and
+/// heading.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BasePose {
+    /// World x, metres.
+    pub x: f64,
+    /// World y, metres.
+    pub y: f64,
+    /// Heading, radians counter-clockwise from world +x.
+    pub yaw: f64,
+}
+
+impl BasePose {
+    /// The base frame in the world; `height` lifts it (Baxter's `base` link
+    /// sits on its pedestal, about 0.93 m above the floor on the mobility base).
+    pub fn to_pose(&self, height: f64) -> Pose {
+        Pose {
+            rotation: DQuat::from_rotation_z(self.yaw),
+            translation: DVec3::new(self.x, self.y, height),
+        }
+    }
+}
+
+/// The embedded Baxter URDF (Rethink Robotics, BSD; see `robots/baxter/LICENSE`).
+pub const BAXTER_URDF: &str = include_str!("../robots/baxter/baxter.urdf");
+
+/// Baxter's two 7-DOF arms, `base` to `left_hand` and `right_hand`.
+#[derive(Debug, Clone)]
+pub struct Baxter {
+    /// The whole model.
+    pub robot: Robot,
+    /// Left arm: s0, s1, e0, e1, w0, w1, w2.
+    pub left: Chain,
+    /// Right arm.
+    pub right: Chain,
+}
+
+impl Baxter {
+    /// Height of Baxter's `base` frame above the floor on its pedestal.
+    pub const BASE_HEIGHT: f64 = 0.93;
+
+    /// Loads the embedded model.
+    pub fn load() -> Result<Baxter, KinematicsError> {
+        Baxter::from_robot(Robot::from_urdf_str(BAXTER_URDF, "baxter.urdf (embedded)")?)
+    }
+
+    /// The arms of a Baxter model loaded elsewhere.
+    pub fn from_robot(robot: Robot) -> Result<Baxter, KinematicsError> {
+        let left = robot.chain("base", "left_hand")?;
+        let right = robot.chain("base", "right_hand")?;
+        Ok(Baxter { robot, left, right })
+    }
+}
