@@ -8,7 +8,9 @@
 //! limits from the URDF; it computes the pose of every link frame, the tip
 //! position and the position Jacobian, in f64 with glam. A planar
 //! [`BasePose`] (the mobility base under Baxter's torso) places the robot in
-//! the world frame.
+//! the world frame. [`geometry`] gives the collision capsules of the robot
+//! and of a human body, exact capsule distances, and the self-collision
+//! pairs the SRDF leaves to check.
 //!
 //! Conventions: URDF origins are parent-to-child, `xyz` in metres and `rpy`
 //! fixed-axis roll-pitch-yaw (`R = Rz(yaw) Ry(pitch) Rx(roll)`); revolute
@@ -17,6 +19,8 @@
 //! Depends on: `glam`, `urdf-rs`, `thiserror`. Must never depend on: the
 //! grammar crates or skeleton datasets; a human body enters the robot side
 //! only as geometry.
+
+pub mod geometry;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

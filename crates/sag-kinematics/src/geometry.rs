@@ -1,0 +1,291 @@
+//! Collision geometry: capsules for the robot and for a human body, exact
+//! capsule distances in f64, and the robot's self-collision pairs.
+//!
+//! Capsule distances use the exact closest points of two segments (the
+//! clamped solution of Ericson, Real-Time Collision Detection, sec. 5.1.9),
+//! in f64: GJK in f32 is off by about 1e-5 m, too much for a safety margin
+//! checked at the millimetre.
+
+use glam::DVec3;
+
+use crate::{Baxter, KinematicsError};
+
+/// A capsule: the points within `radius` of the segment `a`-`b`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Capsule {
+    /// What it covers, e.g. `left_upper_elbow` or `human_torso`.
+    pub name: String,
+    /// The URDF link it stands for (for self-collision filtering), if a robot part.
+    pub link: Option<String>,
+    /// One end of the axis.
+    pub a: DVec3,
+    /// The other end.
+    pub b: DVec3,
+    /// Radius, metres.
+    pub radius: f64,
+}
+
+/// Closest points of segments `p1-q1` and `p2-q2`: `(s, t)` with the points
+/// `p1 + s (q1 - p1)` and `p2 + t (q2 - p2)`, `s, t` in `[0, 1]`.
+pub fn closest_on_segments(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f64, f64) {
+    const EPS: f64 = 1e-18;
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
+    if a <= EPS && e <= EPS {
+        return (0.0, 0.0);
+    }
+    if a <= EPS {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = d1.dot(r);
+    if e <= EPS {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > EPS * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+impl Capsule {
+    /// Signed distance between the surfaces (negative when they overlap),
+    /// and the closest points of the two axes.
+    pub fn distance(&self, other: &Capsule) -> (f64, DVec3, DVec3) {
+        let (s, t) = closest_on_segments(self.a, self.b, other.a, other.b);
+        let p = self.a + (self.b - self.a) * s;
+        let q = other.a + (other.b - other.a) * t;
+        ((p - q).length() - self.radius - other.radius, p, q)
+    }
+}
+
+/// Radii of Baxter's capsules, metres: conservative estimates of the link
+/// cross-sections (the collision meshes are not shipped with the URDF, so
+/// they could not be measured here), chosen to err on the large side; the
+/// controller's safety distance comes on top.
+pub mod baxter_radii {
+    /// s0 to s1 (upper shoulder).
+    pub const UPPER_SHOULDER: f64 = 0.09;
+    /// s1 to e1 (lower shoulder and upper elbow).
+    pub const UPPER_ARM: f64 = 0.08;
+    /// e1 to w1 (lower elbow and upper forearm).
+    pub const FOREARM: f64 = 0.07;
+    /// w1 to 0.12 m past the hand frame (wrist, hand, a parallel gripper).
+    pub const HAND: f64 = 0.065;
+    /// Torso column.
+    pub const TORSO: f64 = 0.2;
+    /// Head and screen.
+    pub const HEAD: f64 = 0.16;
+    /// Pedestal.
+    pub const PEDESTAL: f64 = 0.3;
+}
+
+impl Baxter {
+    /// Every capsule of the robot for the given arm configurations, in the
+    /// base frame: torso, head and pedestal, then per arm (left, right) the
+    /// upper shoulder, upper arm, forearm and hand.
+    pub fn capsules(&self, left: &[f64], right: &[f64]) -> Result<Vec<Capsule>, KinematicsError> {
+        use baxter_radii as r;
+        let mut out = vec![
+            Capsule {
+                name: "torso".into(),
+                link: Some("torso".into()),
+                a: DVec3::new(-0.05, 0.0, -0.05),
+                b: DVec3::new(-0.05, 0.0, 0.45),
+                radius: r::TORSO,
+            },
+            Capsule {
+                name: "head".into(),
+                link: Some("head".into()),
+                a: DVec3::new(0.05, 0.0, 0.72),
+                b: DVec3::new(0.12, 0.0, 0.78),
+                radius: r::HEAD,
+            },
+            Capsule {
+                name: "pedestal".into(),
+                link: Some("pedestal".into()),
+                a: DVec3::new(0.0, 0.0, -0.9),
+                b: DVec3::new(0.0, 0.0, -0.2),
+                radius: r::PEDESTAL,
+            },
+        ];
+        for (side, chain, q) in [("left", &self.left, left), ("right", &self.right, right)] {
+            let f = chain.forward(q)?;
+            // Frames: 0 s0, 1 s1, 2 e0, 3 e1, 4 w0, 5 w1, 6 w2, 7 hand.
+            let o = |i: usize| f[i].translation;
+            let tip = f[7].apply(DVec3::new(0.0, 0.0, 0.12));
+            for (name, link, a, b, radius) in [
+                (
+                    "upper_shoulder",
+                    "upper_shoulder",
+                    o(0),
+                    o(1),
+                    r::UPPER_SHOULDER,
+                ),
+                ("upper_arm", "upper_elbow", o(1), o(3), r::UPPER_ARM),
+                ("forearm", "upper_forearm", o(3), o(5), r::FOREARM),
+                ("hand", "wrist", o(5), tip, r::HAND),
+            ] {
+                out.push(Capsule {
+                    name: format!("{side}_{name}"),
+                    link: Some(format!("{side}_{link}")),
+                    a,
+                    b,
+                    radius,
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The link pairs an SRDF disables for self-collision checking.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DisabledPairs {
+    pairs: Vec<(String, String)>,
+}
+
+/// The embedded Baxter SRDF.
+pub const BAXTER_SRDF: &str = include_str!("../robots/baxter/baxter_manipulation.srdf");
+
+impl DisabledPairs {
+    /// Reads every `<disable_collisions link1=".." link2=".."/>` of an SRDF
+    /// (a `robot_name/` prefix on link names is dropped).
+    pub fn from_srdf(text: &str) -> DisabledPairs {
+        let attr = |tag: &str, key: &str| -> Option<String> {
+            let start = tag.find(&format!("{key}=\""))? + key.len() + 2;
+            let end = tag[start..].find('"')? + start;
+            let v = &tag[start..end];
+            Some(v.rsplit('/').next().unwrap_or(v).to_owned())
+        };
+        let pairs = text
+            .split("<disable_collisions")
+            .skip(1)
+            .filter_map(|rest| {
+                let tag = &rest[..rest.find('>').unwrap_or(rest.len())];
+                Some((attr(tag, "link1")?, attr(tag, "link2")?))
+            })
+            .collect();
+        DisabledPairs { pairs }
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// Whether the pair is disabled, in either order.
+    pub fn contains(&self, a: &str, b: &str) -> bool {
+        self.pairs
+            .iter()
+            .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+    }
+}
+
+/// The capsule pairs to check for self-collision: all pairs of distinct
+/// capsules whose links the SRDF does not disable.
+pub fn self_collision_pairs(capsules: &[Capsule], disabled: &DisabledPairs) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for i in 0..capsules.len() {
+        for j in i + 1..capsules.len() {
+            let allowed = match (&capsules[i].link, &capsules[j].link) {
+                (Some(a), Some(b)) => !disabled.contains(a, b),
+                _ => true,
+            };
+            if allowed {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+/// Joint positions of a human body, in the robot's base frame (or any frame
+/// the robot's capsules share): what the human capsules are built from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HumanPoints {
+    /// Pelvis (spine base).
+    pub pelvis: DVec3,
+    /// Between the shoulders (spine shoulder or neck).
+    pub chest: DVec3,
+    /// Head.
+    pub head: DVec3,
+    /// `[left, right]` shoulders.
+    pub shoulders: [DVec3; 2],
+    /// `[left, right]` elbows.
+    pub elbows: [DVec3; 2],
+    /// `[left, right]` wrists (the hands when no wrist is tracked).
+    pub wrists: [DVec3; 2],
+    /// `[left, right]` hands.
+    pub hands: [DVec3; 2],
+}
+
+/// Radii of the human capsules, metres (adult means plus clothing).
+pub mod human_radii {
+    /// Trunk, pelvis to chest.
+    pub const TORSO: f64 = 0.15;
+    /// Head.
+    pub const HEAD: f64 = 0.12;
+    /// Upper arm.
+    pub const UPPER_ARM: f64 = 0.06;
+    /// Forearm.
+    pub const FOREARM: f64 = 0.05;
+    /// Hand.
+    pub const HAND: f64 = 0.06;
+}
+
+impl HumanPoints {
+    /// The human body as capsules: torso, head, and per arm the upper arm,
+    /// forearm and hand.
+    pub fn capsules(&self) -> Vec<Capsule> {
+        use human_radii as r;
+        let cap = |name: &str, a: DVec3, b: DVec3, radius: f64| Capsule {
+            name: name.to_owned(),
+            link: None,
+            a,
+            b,
+            radius,
+        };
+        let mut v = vec![
+            cap("human_torso", self.pelvis, self.chest, r::TORSO),
+            cap("human_head", self.head, self.head, r::HEAD),
+        ];
+        for (i, side) in ["left", "right"].iter().enumerate() {
+            v.push(cap(
+                &format!("human_{side}_upper_arm"),
+                self.shoulders[i],
+                self.elbows[i],
+                r::UPPER_ARM,
+            ));
+            v.push(cap(
+                &format!("human_{side}_forearm"),
+                self.elbows[i],
+                self.wrists[i],
+                r::FOREARM,
+            ));
+            v.push(cap(
+                &format!("human_{side}_hand"),
+                self.wrists[i],
+                self.hands[i],
+                r::HAND,
+            ));
+        }
+        v
+    }
+}
