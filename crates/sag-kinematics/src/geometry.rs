@@ -120,34 +120,54 @@ impl Baxter {
                 radius: r::PEDESTAL,
             },
         ];
-        for (side, chain, q) in [("left", &self.left, left), ("right", &self.right, right)] {
-            let f = chain.forward(q)?;
-            // Frames: 0 s0, 1 s1, 2 e0, 3 e1, 4 w0, 5 w1, 6 w2, 7 hand.
-            let o = |i: usize| f[i].translation;
-            let tip = f[7].apply(DVec3::new(0.0, 0.0, 0.12));
-            for (name, link, a, b, radius) in [
-                (
-                    "upper_shoulder",
-                    "upper_shoulder",
-                    o(0),
-                    o(1),
-                    r::UPPER_SHOULDER,
-                ),
-                ("upper_arm", "upper_elbow", o(1), o(3), r::UPPER_ARM),
-                ("forearm", "upper_forearm", o(3), o(5), r::FOREARM),
-                ("hand", "wrist", o(5), tip, r::HAND),
-            ] {
-                out.push(Capsule {
-                    name: format!("{side}_{name}"),
-                    link: Some(format!("{side}_{link}")),
-                    a,
-                    b,
-                    radius,
-                });
-            }
-        }
+        out.extend(arm_capsules(&self.left, left, "left")?);
+        out.extend(arm_capsules(&self.right, right, "right")?);
         Ok(out)
     }
+}
+
+/// The four capsules of one Baxter arm (`side` is `left` or `right`):
+/// upper shoulder (s0 to s1), upper arm (s1 to e1), forearm (e1 to w1) and
+/// hand (w1 to 0.12 m past the hand frame), named `{side}_upper_shoulder`
+/// and so on, each standing for its URDF link. The chain must have Baxter's
+/// seven joints and end at the hand.
+pub fn arm_capsules(
+    chain: &crate::Chain,
+    q: &[f64],
+    side: &str,
+) -> Result<Vec<Capsule>, KinematicsError> {
+    use baxter_radii as r;
+    let f = chain.forward(q)?;
+    if f.len() != 8 {
+        return Err(KinematicsError::BadJoints {
+            expected: 7,
+            got: f.len().saturating_sub(1),
+        });
+    }
+    // Frames: 0 s0, 1 s1, 2 e0, 3 e1, 4 w0, 5 w1, 6 w2, 7 hand.
+    let o = |i: usize| f[i].translation;
+    let tip = f[7].apply(DVec3::new(0.0, 0.0, 0.12));
+    Ok([
+        (
+            "upper_shoulder",
+            "upper_shoulder",
+            o(0),
+            o(1),
+            r::UPPER_SHOULDER,
+        ),
+        ("upper_arm", "upper_elbow", o(1), o(3), r::UPPER_ARM),
+        ("forearm", "upper_forearm", o(3), o(5), r::FOREARM),
+        ("hand", "wrist", o(5), tip, r::HAND),
+    ]
+    .into_iter()
+    .map(|(name, link, a, b, radius)| Capsule {
+        name: format!("{side}_{name}"),
+        link: Some(format!("{side}_{link}")),
+        a,
+        b,
+        radius,
+    })
+    .collect())
 }
 
 /// The link pairs an SRDF disables for self-collision checking.

@@ -416,6 +416,24 @@ impl Chain {
         Ok(tip)
     }
 
+    /// Each moving joint's axis and origin in the base frame (base to tip),
+    /// written into `out`: the columns of any point Jacobian on the chain.
+    pub fn axes_into(
+        &self,
+        q: &[f64],
+        out: &mut Vec<(DVec3, DVec3)>,
+    ) -> Result<(), KinematicsError> {
+        self.check(q)?;
+        out.clear();
+        let mut t = Pose::IDENTITY;
+        for (step, &qi) in self.steps.iter().zip(q) {
+            t = t.mul(&step.origin);
+            out.push((t.rotation * step.axis, t.translation));
+            t.rotation *= DQuat::from_axis_angle(step.axis, qi);
+        }
+        Ok(())
+    }
+
     /// Clamps a joint vector into the position limits.
     pub fn clamp(&self, q: &mut [f64]) {
         for (x, l) in q.iter_mut().zip(&self.limits) {

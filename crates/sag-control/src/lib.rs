@@ -1,0 +1,515 @@
+//! # sag-control: the collision-aware arm controller of eq. 13
+//!
+//! For one arm at one control step:
+//!
+//! ```text
+//! min over theta in Omega of  w_h |f(theta) - h|^2 + w_a |theta - theta_hat|^2 + w_s |theta - theta_prev|^2
+//! ```
+//!
+//! where `Omega` is the joint limits intersected with `theta_prev +- v_max dt`,
+//! and every monitored capsule pair (this arm against the robot's body, its
+//! other arm and the human) keeps at least `d_safe`.
+//!
+//! [`ClarabelSqp`] solves it by sequential quadratic programming: from
+//! `theta_prev`, each iteration solves a QP in the step `delta` (the
+//! Gauss-Newton model of the hand term, exact for the others) with clarabel,
+//! subject to the box of limits and one linearised row `d + grad d . delta >=
+//! d_safe` per monitored pair (`d` and its gradient from the exact f64
+//! closest points of two capsules); a backtracking line search accepts a
+//! step only if the true cost decreases and the exact distances stay at least
+//! `d_safe` (or do not get worse, if the start was already closer). So the
+//! cost never rises above its value at `theta_prev`, and the command never
+//! leaves the limits.
+//!
+//! Solvers implement [`ArmSolver`], so another backend can be dropped in and
+//! compared. [`Mode`] gives the three control modes of Sec. VII-A.
+//!
+//! Depends on: `sag-kinematics` (chains, capsules), `clarabel`, `glam`.
+//! Must never depend on: the grammar crates; it takes joint angles, hand
+//! targets and weights.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use glam::DVec3;
+use sag_kinematics::Chain;
+use sag_kinematics::geometry::Capsule;
+
+/// The weights of eq. 13.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    /// Hand position `w_h` (per square metre).
+    pub hand: f64,
+    /// Joint angles `w_a` (per square radian).
+    pub angles: f64,
+    /// Smoothness `w_s` (per square radian).
+    pub smooth: f64,
+}
+
+/// The three control modes of Sec. VII-A: the large weight is 1, the others
+/// 0 to 0.1, as in the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// The sub-task has an approaching or holding attribute: reach the hand target.
+    HandMoving,
+    /// The limb is static: stay put.
+    Static,
+    /// Otherwise: copy the human's arm angles.
+    MotionMimicking,
+}
+
+impl Mode {
+    /// The weights of the mode.
+    pub fn weights(self) -> Weights {
+        match self {
+            Mode::HandMoving => Weights {
+                hand: 1.0,
+                angles: 0.01,
+                smooth: 0.05,
+            },
+            Mode::Static => Weights {
+                hand: 0.01,
+                angles: 0.01,
+                smooth: 1.0,
+            },
+            Mode::MotionMimicking => Weights {
+                hand: 0.05,
+                angles: 1.0,
+                smooth: 0.05,
+            },
+        }
+    }
+}
+
+/// One control step's request for one arm. All positions in the chain's base frame.
+#[derive(Debug, Clone)]
+pub struct Request<'a> {
+    /// The arm.
+    pub chain: &'a Chain,
+    /// Which arm this is, as the capsule names say: `left_` or `right_`.
+    pub arm_prefix: &'a str,
+    /// The previous command `theta_prev` (the current joint positions).
+    pub previous: &'a [f64],
+    /// Desired joint angles `theta_hat` (the wrists' desired angles are 0 in the paper).
+    pub desired: &'a [f64],
+    /// Desired hand position `h`, if any.
+    pub hand_target: Option<DVec3>,
+    /// Weights.
+    pub weights: Weights,
+    /// Control period, seconds.
+    pub dt: f64,
+}
+
+/// What the controller may not touch, and how close it may get.
+#[derive(Debug, Clone, Default)]
+pub struct Scene {
+    /// Capsules of the robot's other parts (torso, head, pedestal, the other
+    /// arm), at their current positions. Capsules of this arm are recomputed.
+    pub robot: Vec<Capsule>,
+    /// The human's capsules.
+    pub human: Vec<Capsule>,
+    /// Pairs (this arm's capsule name, robot capsule name) not to check
+    /// (from the SRDF, and neighbours on the arm).
+    pub skip: Vec<(String, String)>,
+}
+
+/// Controller settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Required clearance between monitored capsules, metres.
+    pub d_safe: f64,
+    /// SQP iterations at most.
+    pub max_iterations: usize,
+    /// Stop when a step changes the cost by less than this (relative).
+    pub tolerance: f64,
+    /// Only pairs closer than this are linearised into the QP, metres.
+    pub activation: f64,
+    /// Levenberg-Marquardt damping added to the QP's Hessian.
+    pub damping: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            d_safe: 0.05,
+            max_iterations: 5,
+            tolerance: 1e-9,
+            activation: 0.3,
+            damping: 1e-3,
+        }
+    }
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Converged (the last step changed the cost by less than the tolerance).
+    Converged,
+    /// Stopped at the iteration limit; the command is the best safe one found.
+    IterationLimit,
+    /// The hand target is farther than the arm reaches; the command goes towards it.
+    TargetUnreachable,
+    /// Some monitored pair was closer than `d_safe` at the start; the command
+    /// does not bring it closer.
+    StartTooClose,
+    /// The input was not usable (NaN, wrong lengths); the command is the
+    /// previous one clamped into the limits (NaN entries replaced by the middle of their range).
+    InvalidInput(String),
+}
+
+/// The controller's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Command {
+    /// Joint positions to send.
+    pub q: Vec<f64>,
+    /// How the solve ended.
+    pub status: Status,
+    /// Cost of eq. 13 at `q`.
+    pub cost: f64,
+    /// SQP iterations run.
+    pub iterations: usize,
+    /// Smallest monitored clearance at `q`, metres (infinite if nothing is monitored).
+    pub clearance: f64,
+}
+
+/// A solver of eq. 13.
+pub trait ArmSolver {
+    /// Solves one control step. Never panics, and never returns a command
+    /// outside the joint limits or the speed limits of `previous`.
+    fn solve(&mut self, req: &Request<'_>, scene: &Scene) -> Command;
+}
+
+/// Sequential QP with clarabel.
+#[derive(Debug, Clone, Default)]
+pub struct ClarabelSqp {
+    /// Settings.
+    pub settings: Settings,
+}
+
+fn cost(req: &Request<'_>, q: &[f64]) -> f64 {
+    let mut c = 0.0;
+    if let (Some(h), Ok(p)) = (req.hand_target, req.chain.tip_position(q)) {
+        c += req.weights.hand * (p - h).length_squared();
+    }
+    for i in 0..q.len() {
+        c += req.weights.angles * (q[i] - req.desired[i]).powi(2)
+            + req.weights.smooth * (q[i] - req.previous[i]).powi(2);
+    }
+    c
+}
+
+/// Indices of the arm joints that move each of the arm's capsules: the
+/// capsule of a link moves with every joint up to the one that carries its
+/// far end. Arm capsules are, in order, upper shoulder, upper arm, forearm,
+/// hand (sag-kinematics' order), moved by joints up to 0, 2, 4, 6.
+fn last_joint(name: &str) -> usize {
+    if name.ends_with("upper_shoulder") {
+        0
+    } else if name.ends_with("upper_arm") {
+        2
+    } else if name.ends_with("forearm") {
+        4
+    } else {
+        6
+    }
+}
+
+/// Distances of the monitored pairs at `q` and, for those within
+/// `activation`, the gradient of the distance with respect to `q`.
+struct Clearances {
+    min: f64,
+    rows: Vec<(f64, Vec<f64>)>,
+}
+
+fn clearances(
+    req: &Request<'_>,
+    scene: &Scene,
+    q: &[f64],
+    settings: &Settings,
+    arm: &dyn Fn(&[f64]) -> Vec<Capsule>,
+    with_gradients: bool,
+) -> Clearances {
+    let caps = arm(q);
+    let mut axes = Vec::new();
+    if with_gradients {
+        let _ = req.chain.axes_into(q, &mut axes);
+    }
+    let mut min = f64::INFINITY;
+    let mut rows = Vec::new();
+    for c in &caps {
+        for o in scene.robot.iter().chain(&scene.human) {
+            if scene
+                .skip
+                .iter()
+                .any(|(a, b)| (a == &c.name && b == &o.name) || (a == &o.name && b == &c.name))
+            {
+                continue;
+            }
+            let (d, p, other) = c.distance(o);
+            min = min.min(d);
+            if with_gradients && d < settings.activation && !axes.is_empty() {
+                let n = (p - other).normalize_or(DVec3::Z);
+                let k = last_joint(&c.name);
+                let grad: Vec<f64> = (0..q.len())
+                    .map(|i| {
+                        if i <= k {
+                            n.dot(axes[i].0.cross(p - axes[i].1))
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                rows.push((d, grad));
+            }
+        }
+    }
+    Clearances { min, rows }
+}
+
+impl ClarabelSqp {
+    /// A solver with the given settings.
+    pub fn new(settings: Settings) -> Self {
+        ClarabelSqp { settings }
+    }
+}
+
+fn box_of(req: &Request<'_>) -> (Vec<f64>, Vec<f64>) {
+    req.chain
+        .limits()
+        .iter()
+        .zip(req.previous)
+        .map(|(l, &p)| {
+            let v = l.velocity * req.dt;
+            let lo = l.lower.max(p - v);
+            let hi = l.upper.min(p + v);
+            if lo <= hi {
+                (lo, hi)
+            } else {
+                (l.lower.max(l.upper.min(p)), l.lower.max(l.upper.min(p)))
+            }
+        })
+        .unzip()
+}
+
+impl ArmSolver for ClarabelSqp {
+    fn solve(&mut self, req: &Request<'_>, scene: &Scene) -> Command {
+        let n = req.chain.dof();
+        let fallback = |why: String| {
+            let q: Vec<f64> = req
+                .chain
+                .limits()
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    let p = req.previous.get(i).copied().unwrap_or(f64::NAN);
+                    if p.is_finite() {
+                        p.clamp(l.lower, l.upper)
+                    } else if l.lower.is_finite() && l.upper.is_finite() {
+                        0.5 * (l.lower + l.upper)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            Command {
+                q,
+                status: Status::InvalidInput(why),
+                cost: f64::NAN,
+                iterations: 0,
+                clearance: f64::NAN,
+            }
+        };
+        if req.previous.len() != n || req.desired.len() != n {
+            return fallback(format!(
+                "expected {n} joint values, got {} and {}",
+                req.previous.len(),
+                req.desired.len()
+            ));
+        }
+        if req
+            .previous
+            .iter()
+            .chain(req.desired)
+            .any(|x| !x.is_finite())
+            || req.hand_target.is_some_and(|h| !h.is_finite())
+        {
+            return fallback("non-finite input".into());
+        }
+        let w = req.weights;
+        if !(w.hand >= 0.0
+            && w.angles >= 0.0
+            && w.smooth >= 0.0
+            && req.dt > 0.0
+            && w.hand + w.angles + w.smooth > 0.0)
+        {
+            return fallback("weights must be non-negative and not all zero, dt positive".into());
+        }
+        let settings = self.settings;
+        let side = req.arm_prefix.trim_end_matches('_').to_owned();
+        let robot_arm = |q: &[f64]| -> Vec<Capsule> {
+            sag_kinematics::geometry::arm_capsules(req.chain, q, &side).unwrap_or_default()
+        };
+        let (lo, hi) = box_of(req);
+        // Start from the previous command, clamped into the box.
+        let mut q: Vec<f64> = req
+            .previous
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .map(|(p, (l, h))| p.clamp(*l, *h))
+            .collect();
+        let start = clearances(req, scene, &q, &settings, &robot_arm, false).min;
+        let start_ok = start >= settings.d_safe;
+        let mut current = cost(req, &q);
+        let mut status = Status::IterationLimit;
+        let mut iterations = 0;
+        let mut jac = Vec::with_capacity(n);
+        for _ in 0..settings.max_iterations {
+            iterations += 1;
+            // The QP in delta: 1/2 d' P d + g' d.
+            let mut p_mat = vec![vec![0.0; n]; n];
+            let mut g = vec![0.0; n];
+            if let Some(h) = req.hand_target {
+                let Ok(tip) = req.chain.tip_and_jacobian(&q, &mut jac) else {
+                    break;
+                };
+                let r = tip - h;
+                for i in 0..n {
+                    g[i] += 2.0 * w.hand * jac[i].dot(r);
+                    for j in 0..n {
+                        p_mat[i][j] += 2.0 * w.hand * jac[i].dot(jac[j]);
+                    }
+                }
+            }
+            for i in 0..n {
+                // Levenberg-Marquardt damping of the model only (the line
+                // search judges steps on the true cost): keeps the
+                // redundant arm's null-space steps short.
+                p_mat[i][i] += 2.0 * (w.angles + w.smooth) + settings.damping;
+                g[i] += 2.0 * w.angles * (q[i] - req.desired[i])
+                    + 2.0 * w.smooth * (q[i] - req.previous[i]);
+            }
+            let cl = clearances(req, scene, &q, &settings, &robot_arm, true);
+            // Constraints A d <= b: box, then clearance rows -grad.d <= d - target.
+            let mut a_rows: Vec<Vec<f64>> = Vec::new();
+            let mut b = Vec::new();
+            for i in 0..n {
+                let mut e = vec![0.0; n];
+                e[i] = 1.0;
+                a_rows.push(e.clone());
+                b.push(hi[i] - q[i]);
+                e[i] = -1.0;
+                a_rows.push(e);
+                b.push(q[i] - lo[i]);
+            }
+            for (d, grad) in &cl.rows {
+                let target = if start_ok {
+                    settings.d_safe
+                } else {
+                    settings.d_safe.min(*d)
+                };
+                a_rows.push(grad.iter().map(|x| -x).collect());
+                b.push(d - target);
+            }
+            let upper: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| if j >= i { p_mat[i][j] } else { 0.0 })
+                        .collect()
+                })
+                .collect();
+            let p_csc = CscMatrix::from(&upper);
+            let a_csc = CscMatrix::from(&a_rows);
+            let cones = [NonnegativeConeT(b.len())];
+            let Ok(qp_settings) = DefaultSettingsBuilder::default()
+                .verbose(false)
+                .max_iter(50)
+                .build()
+            else {
+                break;
+            };
+            let Ok(mut solver) = DefaultSolver::new(&p_csc, &g, &a_csc, &b, &cones, qp_settings)
+            else {
+                break;
+            };
+            solver.solve();
+            if !matches!(
+                solver.solution.status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            ) {
+                break;
+            }
+            let delta = solver.solution.x.clone();
+            // Backtracking line search on the true cost and exact clearances.
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            while alpha > 1e-3 {
+                let cand: Vec<f64> = q
+                    .iter()
+                    .zip(&delta)
+                    .zip(lo.iter().zip(&hi))
+                    .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
+                    .collect();
+                let c = cost(req, &cand);
+                let m = clearances(req, scene, &cand, &settings, &robot_arm, false).min;
+                let safe = if start_ok {
+                    m >= settings.d_safe
+                } else {
+                    m >= start.min(settings.d_safe)
+                };
+                if c < current && safe {
+                    let change = current - c;
+                    q = cand;
+                    current = c;
+                    accepted = true;
+                    if change <= settings.tolerance * current.max(1e-12) {
+                        status = Status::Converged;
+                    }
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                status = Status::Converged;
+                break;
+            }
+            if status == Status::Converged {
+                break;
+            }
+        }
+        let clearance = clearances(req, scene, &q, &settings, &robot_arm, false).min;
+        if !start_ok {
+            status = Status::StartTooClose;
+        } else if let Some(h) = req.hand_target {
+            let reach = arm_reach(req.chain);
+            let base = req
+                .chain
+                .forward(&vec![0.0; n])
+                .ok()
+                .and_then(|f| f.first().map(|p| p.translation))
+                .unwrap_or_default();
+            if (h - base).length() > reach {
+                status = Status::TargetUnreachable;
+            }
+        }
+        Command {
+            q,
+            status,
+            cost: current,
+            iterations,
+            clearance,
+        }
+    }
+}
+
+/// The distance from the first joint to the tip with the arm straight: an
+/// upper bound of the reach.
+fn arm_reach(chain: &Chain) -> f64 {
+    let Ok(frames) = chain.forward(&vec![0.0; chain.dof()]) else {
+        return f64::INFINITY;
+    };
+    frames
+        .windows(2)
+        .map(|w| (w[1].translation - w[0].translation).length())
+        .sum()
+}

@@ -1,0 +1,269 @@
+//! The controller of eq. 13 on Baxter's right arm, with its body, left arm
+//! and a human nearby.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use glam::DVec3;
+use proptest::prelude::*;
+use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, Status, Weights};
+use sag_kinematics::Baxter;
+use sag_kinematics::geometry::{BAXTER_SRDF, Capsule, DisabledPairs, HumanPoints};
+
+const DT: f64 = 0.05;
+
+fn baxter() -> Baxter {
+    Baxter::load().unwrap()
+}
+
+/// The scene for the right arm: torso, head, pedestal, the left arm at
+/// rest, and a standing human `distance` in front; pairs the SRDF disables skipped.
+fn scene(b: &Baxter, distance: f64) -> Scene {
+    let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+    let all = b.capsules(&rest, &rest).unwrap();
+    let disabled = DisabledPairs::from_srdf(BAXTER_SRDF);
+    let right: Vec<&Capsule> = all
+        .iter()
+        .filter(|c| c.name.starts_with("right_"))
+        .collect();
+    let robot: Vec<Capsule> = all
+        .iter()
+        .filter(|c| !c.name.starts_with("right_"))
+        .cloned()
+        .collect();
+    let mut skip = Vec::new();
+    for r in &right {
+        for o in &robot {
+            if disabled.contains(r.link.as_deref().unwrap(), o.link.as_deref().unwrap()) {
+                skip.push((r.name.clone(), o.name.clone()));
+            }
+        }
+    }
+    let p = |x: f64, y: f64, z: f64| DVec3::new(distance + x, y, z);
+    let human = HumanPoints {
+        pelvis: p(0.0, 0.0, 0.0),
+        chest: p(0.0, 0.0, 0.5),
+        head: p(0.0, 0.0, 0.75),
+        shoulders: [p(0.0, -0.18, 0.47), p(0.0, 0.18, 0.47)],
+        elbows: [p(-0.1, -0.2, 0.2), p(-0.1, 0.2, 0.2)],
+        wrists: [p(-0.3, -0.2, 0.15), p(-0.3, 0.2, 0.15)],
+        hands: [p(-0.38, -0.2, 0.15), p(-0.38, 0.2, 0.15)],
+    }
+    .capsules();
+    Scene { robot, human, skip }
+}
+
+/// Exact clearance of the right arm at `q`, computed independently of the controller.
+fn clearance(b: &Baxter, s: &Scene, q: &[f64]) -> f64 {
+    let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+    let caps = b.capsules(&rest, q).unwrap();
+    let mut m = f64::INFINITY;
+    for c in caps.iter().filter(|c| c.name.starts_with("right_")) {
+        for o in s.robot.iter().chain(&s.human) {
+            if s.skip.iter().any(|(a, x)| a == &c.name && x == &o.name) {
+                continue;
+            }
+            m = m.min(c.distance(o).0);
+        }
+    }
+    m
+}
+
+fn within(b: &Baxter, u: &[f64]) -> Vec<f64> {
+    b.right
+        .limits()
+        .iter()
+        .zip(u)
+        .map(|(l, t)| l.lower + t * (l.upper - l.lower))
+        .collect()
+}
+
+fn eq13(b: &Baxter, req: &Request<'_>, q: &[f64]) -> f64 {
+    let mut c = 0.0;
+    if let Some(h) = req.hand_target {
+        c += req.weights.hand * (b.right.tip_position(q).unwrap() - h).length_squared();
+    }
+    for i in 0..7 {
+        c += req.weights.angles * (q[i] - req.desired[i]).powi(2)
+            + req.weights.smooth * (q[i] - req.previous[i]).powi(2);
+    }
+    c
+}
+
+fn mode() -> impl Strategy<Value = Mode> {
+    prop_oneof![
+        Just(Mode::HandMoving),
+        Just(Mode::Static),
+        Just(Mode::MotionMimicking)
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20170529), ..ProptestConfig::default() })]
+
+    /// Limits, speed limits, clearance and cost, for any request.
+    #[test]
+    fn commands_are_safe_and_never_worse(u in proptest::collection::vec(0.05f64..0.95, 7), v in proptest::collection::vec(0.0f64..1.0, 7), target in proptest::array::uniform3(-0.3f64..0.3), m in mode(), distance in 0.5f64..1.2) {
+        let b = baxter();
+        let s = scene(&b, distance);
+        let prev = within(&b, &u);
+        let desired = within(&b, &v);
+        let start = clearance(&b, &s, &prev);
+        let h = b.right.tip_position(&prev).unwrap() + DVec3::from_array(target);
+        let req = Request { chain: &b.right, arm_prefix: "right_", previous: &prev, desired: &desired, hand_target: Some(h), weights: m.weights(), dt: DT };
+        let settings = Settings::default();
+        let cmd = ClarabelSqp::new(settings).solve(&req, &s);
+        for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
+            prop_assert!(*q >= l.lower - 1e-12 && *q <= l.upper + 1e-12, "limit: {q} not in [{}, {}]", l.lower, l.upper);
+            prop_assert!((q - p).abs() <= l.velocity * DT + 1e-9, "speed: {} > {}", (q - p).abs(), l.velocity * DT);
+        }
+        let end = clearance(&b, &s, &cmd.q);
+        if start >= settings.d_safe {
+            prop_assert!(end >= settings.d_safe - 1e-9, "clearance {end} < d_safe (start {start})");
+        } else {
+            prop_assert_eq!(&cmd.status, &Status::StartTooClose);
+            prop_assert!(end >= start.min(settings.d_safe) - 1e-9);
+        }
+        prop_assert!(eq13(&b, &req, &cmd.q) <= eq13(&b, &req, &prev) + 1e-12);
+        prop_assert!((cmd.cost - eq13(&b, &req, &cmd.q)).abs() <= 1e-9 * cmd.cost.max(1.0));
+        // Same inputs, same output.
+        let again = ClarabelSqp::new(settings).solve(&req, &s);
+        prop_assert_eq!(again.q, cmd.q);
+    }
+
+    /// With the hand term alone and no obstacles, a reachable target is
+    /// reached to 1 mm within a few control steps (speed limits bind).
+    /// Reachable here means reachable by a joint motion of at most 0.4 rad
+    /// per joint inside the limits: a local method cannot promise more (from
+    /// arbitrary configurations to arbitrary in-limit targets, about 5 % end
+    /// at a stationary point where joint limits bind; see
+    /// `reach_failure_rate`).
+    #[test]
+    fn reachable_targets_are_reached(u in proptest::collection::vec(0.1f64..0.9, 7), offset in proptest::collection::vec(-0.4f64..0.4, 7)) {
+        let b = baxter();
+        let mut q = within(&b, &u);
+        let goal: Vec<f64> = q.iter().zip(&offset).zip(b.right.limits()).map(|((x, o), l)| (x + o).clamp(l.lower, l.upper)).collect();
+        let target = b.right.tip_position(&goal).unwrap();
+        let desired = q.clone();
+        let empty = Scene::default();
+        let mut solver = ClarabelSqp::new(Settings { max_iterations: 10, ..Settings::default() });
+        let mut err = f64::INFINITY;
+        for _ in 0..60 {
+            let req = Request { chain: &b.right, arm_prefix: "right_", previous: &q, desired: &desired, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
+            q = solver.solve(&req, &empty).q;
+            err = (b.right.tip_position(&q).unwrap() - target).length();
+            if err < 1e-3 {
+                break;
+            }
+        }
+        prop_assert!(err < 1e-3, "hand still {err} m from a reachable target");
+    }
+}
+
+#[test]
+fn bad_requests_get_a_status_and_a_safe_command() {
+    let b = baxter();
+    let s = scene(&b, 0.8);
+    let prev = [0.0, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let mut solver = ClarabelSqp::default();
+    let nan = [f64::NAN, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let req = Request {
+        chain: &b.right,
+        arm_prefix: "right_",
+        previous: &nan,
+        desired: &prev,
+        hand_target: None,
+        weights: Mode::MotionMimicking.weights(),
+        dt: DT,
+    };
+    let cmd = solver.solve(&req, &s);
+    assert!(matches!(cmd.status, Status::InvalidInput(_)));
+    for (q, l) in cmd.q.iter().zip(b.right.limits()) {
+        assert!(q.is_finite() && *q >= l.lower && *q <= l.upper);
+    }
+    let short = [0.0; 3];
+    let req = Request {
+        previous: &short,
+        ..req
+    };
+    assert!(matches!(
+        solver.solve(&req, &s).status,
+        Status::InvalidInput(_)
+    ));
+    // A target far out of reach: a safe command towards it, and the status says so.
+    let req = Request {
+        chain: &b.right,
+        arm_prefix: "right_",
+        previous: &prev,
+        desired: &prev,
+        hand_target: Some(DVec3::new(3.0, -2.0, 0.3)),
+        weights: Mode::HandMoving.weights(),
+        dt: DT,
+    };
+    let cmd = solver.solve(&req, &s);
+    assert_eq!(cmd.status, Status::TargetUnreachable);
+    let before = (b.right.tip_position(&prev).unwrap() - DVec3::new(3.0, -2.0, 0.3)).length();
+    let after = (b.right.tip_position(&cmd.q).unwrap() - DVec3::new(3.0, -2.0, 0.3)).length();
+    assert!(after < before);
+    // Starting inside the human: never deeper.
+    let close = scene(&b, 0.35);
+    let start = clearance(&b, &close, &prev);
+    assert!(start < 0.05, "{start}");
+    let req = Request {
+        hand_target: Some(DVec3::new(0.5, -0.2, 0.2)),
+        ..req
+    };
+    let cmd = solver.solve(&req, &close);
+    assert_eq!(cmd.status, Status::StartTooClose);
+    assert!(clearance(&b, &close, &cmd.q) >= start.min(0.05) - 1e-9);
+}
+
+#[test]
+#[ignore = "diagnostic: how often arbitrary in-limit targets are not reached"]
+fn reach_failure_rate() {
+    use rand::{RngExt, SeedableRng};
+    let b = baxter();
+    let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+    let empty = Scene::default();
+    for (lo, hi) in [(0.1, 0.9), (0.2, 0.8)] {
+        let mut fails = Vec::new();
+        for _ in 0..200 {
+            let u: Vec<f64> = (0..7).map(|_| r.random_range(lo..hi)).collect();
+            let g: Vec<f64> = (0..7).map(|_| r.random_range(lo..hi)).collect();
+            let mut q = within(&b, &u);
+            let target = b.right.tip_position(&within(&b, &g)).unwrap();
+            let desired = q.clone();
+            let mut solver = ClarabelSqp::new(Settings {
+                max_iterations: 10,
+                ..Settings::default()
+            });
+            let mut err = 0.0;
+            for _ in 0..60 {
+                let req = Request {
+                    chain: &b.right,
+                    arm_prefix: "right_",
+                    previous: &q,
+                    desired: &desired,
+                    hand_target: Some(target),
+                    weights: Weights {
+                        hand: 1.0,
+                        angles: 0.0,
+                        smooth: 0.0,
+                    },
+                    dt: DT,
+                };
+                q = solver.solve(&req, &empty).q;
+                err = (b.right.tip_position(&q).unwrap() - target).length();
+                if err < 1e-3 {
+                    break;
+                }
+            }
+            if err >= 1e-3 {
+                fails.push(err);
+            }
+        }
+        eprintln!(
+            "range {lo}-{hi}: {} of 200 not reached: {:?}",
+            fails.len(),
+            fails
+        );
+    }
+}
