@@ -267,3 +267,28 @@ fn reach_failure_rate() {
         );
     }
 }
+
+#[test]
+#[ignore = "diagnostic"]
+fn iterations_used() {
+    let b = baxter();
+    let s = scene(&b, 0.75);
+    let prev = [0.2, -0.4, 0.1, 1.0, 0.0, 0.8, 0.0];
+    let target = b.right.tip_position(&prev).unwrap() + DVec3::new(0.05, 0.03, 0.04);
+    let req = Request {
+        chain: &b.right,
+        arm_prefix: "right_",
+        previous: &prev,
+        desired: &prev,
+        hand_target: Some(target),
+        weights: Mode::HandMoving.weights(),
+        dt: DT,
+    };
+    for sc in [Scene::default(), s] {
+        let cmd = ClarabelSqp::default().solve(&req, &sc);
+        eprintln!(
+            "iterations {} status {:?} cost {:.6}",
+            cmd.iterations, cmd.status, cmd.cost
+        );
+    }
+}
