@@ -1,10 +1,10 @@
 //! Collision geometry: capsules for the robot and for a human body, exact
 //! capsule distances in f64, and the robot's self-collision pairs.
 //!
-//! Capsule distances use the exact closest points of two segments (the
-//! clamped solution of Ericson, Real-Time Collision Detection, sec. 5.1.9),
-//! in f64: GJK in f32 is off by about 1e-5 m, too much for a safety margin
-//! checked at the millimetre.
+//! Capsule distances use the exact closest points of two segments
+//! (parry3d-f64's implementation of Ericson's clamped solution, Real-Time
+//! Collision Detection, sec. 5.1.9), in f64: GJK in f32 is off by about
+//! 1e-5 m, too much for a safety margin checked at the millimetre.
 
 use glam::DVec3;
 
@@ -26,37 +26,18 @@ pub struct Capsule {
 }
 
 /// Closest points of segments `p1-q1` and `p2-q2`: `(s, t)` with the points
-/// `p1 + s (q1 - p1)` and `p2 + t (q2 - p2)`, `s, t` in `[0, 1]`.
+/// `p1 + s (q1 - p1)` and `p2 + t (q2 - p2)`, `s, t` in `[0, 1]`. Computed by
+/// parry3d-f64's segment-segment closest points (Ericson's clamped solution)
+/// in f64.
 pub fn closest_on_segments(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f64, f64) {
-    const EPS: f64 = 1e-18;
-    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
-    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
-    if a <= EPS && e <= EPS {
-        return (0.0, 0.0);
-    }
-    if a <= EPS {
-        return (0.0, (f / e).clamp(0.0, 1.0));
-    }
-    let c = d1.dot(r);
-    if e <= EPS {
-        return ((-c / a).clamp(0.0, 1.0), 0.0);
-    }
-    let b = d1.dot(d2);
-    let denom = a * e - b * b;
-    let mut s = if denom > EPS * a * e {
-        ((b * f - c * e) / denom).clamp(0.0, 1.0)
-    } else {
-        0.0
+    use parry3d_f64::shape::SegmentPointLocation as L;
+    let (l1, l2) = parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD((&p1, &q1), (&p2, &q2));
+    let param = |l: L| match l {
+        L::OnVertex(0) => 0.0,
+        L::OnVertex(_) => 1.0,
+        L::OnEdge(w) => w[1],
     };
-    let mut t = (b * s + f) / e;
-    if t < 0.0 {
-        t = 0.0;
-        s = (-c / a).clamp(0.0, 1.0);
-    } else if t > 1.0 {
-        t = 1.0;
-        s = ((b - c) / a).clamp(0.0, 1.0);
-    }
-    (s, t)
+    (param(l1), param(l2))
 }
 
 impl Capsule {
