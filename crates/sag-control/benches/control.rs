@@ -1,5 +1,8 @@
 //! Benches: one solve of eq. 13 for Baxter's right arm, without collision
-//! constraints and with its body, left arm and a human nearby.
+//! constraints and with its body, left arm and a human nearby; and, for
+//! comparison on the same start and target, inverse kinematics to
+//! convergence by this controller (hand term alone, no speed limits) and by
+//! the `k` crate's JacobianIkSolver (position only).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -51,6 +54,69 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("body_left_arm_and_human", |bn| {
         bn.iter(|| solver.solve(black_box(&req), &with_human))
+    });
+    g.finish();
+
+    // Peer comparison: IK to a target 0.15 m away, from the same start.
+    let far = b.right.tip_position(&prev).unwrap() + DVec3::new(0.1, -0.08, 0.08);
+    let ik_req = Request {
+        hand_target: Some(far),
+        weights: sag_control::Weights {
+            hand: 1.0,
+            angles: 0.0,
+            smooth: 0.0,
+        },
+        dt: 100.0,
+        ..req.clone()
+    };
+    let mut ik = ClarabelSqp::new(sag_control::Settings {
+        max_iterations: 30,
+        ..sag_control::Settings::default()
+    });
+    let ours = ik.solve(&ik_req, &empty);
+    let ours_err = (b.right.tip_position(&ours.q).unwrap() - far).length();
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../sag-kinematics/robots/baxter/baxter.urdf"
+    );
+    let kchain = k::Chain::<f64>::from_urdf_file(urdf).unwrap();
+    let arm = k::SerialChain::from_end(kchain.find("right_hand").unwrap());
+    let ksolver = k::JacobianIkSolver::new(1e-4, 1e-2, 0.5, 100);
+    let position_only = k::Constraints {
+        rotation_x: false,
+        rotation_y: false,
+        rotation_z: false,
+        ..k::Constraints::default()
+    };
+    let target = k::Isometry3::from_parts(
+        k::Translation3::new(far.x, far.y, far.z),
+        arm.end_transform().rotation,
+    );
+    arm.set_joint_positions(&prev).unwrap();
+    let k_ok =
+        k::InverseKinematicsSolver::solve_with_constraints(&ksolver, &arm, &target, &position_only)
+            .is_ok();
+    let kp = arm.end_transform().translation.vector;
+    let k_err = (DVec3::new(kp.x, kp.y, kp.z) - far).length();
+    eprintln!(
+        "IK to a target 0.15 m away: sag-control error {ours_err:.2e} m in {} SQP iterations; k JacobianIkSolver error {k_err:.2e} m (converged: {k_ok})",
+        ours.iterations
+    );
+    let mut g = c.benchmark_group("ik_peer_comparison");
+    g.bench_function("sag_control_sqp_hand_only", |bn| {
+        bn.iter(|| ik.solve(black_box(&ik_req), &empty))
+    });
+    g.bench_function("k_jacobian_ik_solver", |bn| {
+        bn.iter(|| {
+            arm.set_joint_positions(&prev).unwrap();
+            k::InverseKinematicsSolver::solve_with_constraints(
+                &ksolver,
+                &arm,
+                black_box(&target),
+                &position_only,
+            )
+            .is_ok()
+        })
     });
     g.finish();
 }

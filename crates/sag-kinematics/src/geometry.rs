@@ -31,7 +31,11 @@ pub struct Capsule {
 /// in f64.
 pub fn closest_on_segments(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f64, f64) {
     use parry3d_f64::shape::SegmentPointLocation as L;
-    let (l1, l2) = parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD((&p1, &q1), (&p2, &q2));
+    let (l1, l2) =
+        parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD(
+            (&p1, &q1),
+            (&p2, &q2),
+        );
     let param = |l: L| match l {
         L::OnVertex(0) => 0.0,
         L::OnVertex(_) => 1.0,
