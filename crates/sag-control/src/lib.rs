@@ -84,6 +84,13 @@ impl Mode {
     }
 }
 
+/// The desired joint angles of a 7-joint Baxter arm from the four grounded
+/// arm angles `(s0, s1, e0, e1)`: the wrist angles `w0, w1, w2` are 0, as in
+/// the paper (Kinect's hand estimates are too unreliable to ground them).
+pub fn desired_from_arm_angles(angles: [f64; 4]) -> [f64; 7] {
+    [angles[0], angles[1], angles[2], angles[3], 0.0, 0.0, 0.0]
+}
+
 /// One control step's request for one arm. All positions in the chain's base frame.
 #[derive(Debug, Clone)]
 pub struct Request<'a> {
@@ -93,7 +100,8 @@ pub struct Request<'a> {
     pub arm_prefix: &'a str,
     /// The previous command `theta_prev` (the current joint positions).
     pub previous: &'a [f64],
-    /// Desired joint angles `theta_hat` (the wrists' desired angles are 0 in the paper).
+    /// Desired joint angles `theta_hat`; [`desired_from_arm_angles`] builds
+    /// them from grounded arm angles with the wrists at 0.
     pub desired: &'a [f64],
     /// Desired hand position `h`, if any.
     pub hand_target: Option<DVec3>,

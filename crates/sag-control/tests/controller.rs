@@ -292,3 +292,11 @@ fn iterations_used() {
         );
     }
 }
+
+#[test]
+fn wrists_default_to_zero() {
+    assert_eq!(
+        sag_control::desired_from_arm_angles([0.1, 0.2, 0.3, 0.4]),
+        [0.1, 0.2, 0.3, 0.4, 0.0, 0.0, 0.0]
+    );
+}

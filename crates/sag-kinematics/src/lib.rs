@@ -455,13 +455,36 @@ pub struct BasePose {
 }
 
 impl BasePose {
-    /// The base frame in the world; `height` lifts it (Baxter's `base` link
-    /// sits on its pedestal, about 0.93 m above the floor on the mobility base).
+    /// The base frame in the world; `height` lifts it above the floor.
     pub fn to_pose(&self, height: f64) -> Pose {
         Pose {
             rotation: DQuat::from_rotation_z(self.yaw),
             translation: DVec3::new(self.x, self.y, height),
         }
+    }
+}
+
+impl Chain {
+    /// Every joint frame and the tip in the world, for a chain whose base
+    /// link sits `height` above the floor on a mobile base at `base`.
+    pub fn forward_world(
+        &self,
+        q: &[f64],
+        base: &BasePose,
+        height: f64,
+    ) -> Result<Vec<Pose>, KinematicsError> {
+        let world = base.to_pose(height);
+        Ok(self.forward(q)?.iter().map(|f| world.mul(f)).collect())
+    }
+
+    /// The tip position in the world (see [`Chain::forward_world`]).
+    pub fn tip_position_world(
+        &self,
+        q: &[f64],
+        base: &BasePose,
+        height: f64,
+    ) -> Result<DVec3, KinematicsError> {
+        Ok(base.to_pose(height).apply(self.tip_position(q)?))
     }
 }
 
@@ -480,7 +503,9 @@ pub struct Baxter {
 }
 
 impl Baxter {
-    /// Height of Baxter's `base` frame above the floor on its pedestal.
+    /// Height of Baxter's `base` frame above the floor: an estimate for the
+    /// standard pedestal (the URDF does not say); measure yours and pass it
+    /// to [`Chain::forward_world`].
     pub const BASE_HEIGHT: f64 = 0.93;
 
     /// Loads the embedded model.

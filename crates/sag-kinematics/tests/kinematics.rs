@@ -189,3 +189,28 @@ fn bad_models_and_requests_give_clear_errors() {
     c.clamp(&mut q);
     assert_eq!(q, [1.0, -1.0]);
 }
+
+#[test]
+fn the_mobile_base_moves_the_arm_in_the_world() {
+    use sag_kinematics::BasePose;
+    let b = baxter();
+    let q = [0.0; 7];
+    let local = b.left.tip_position(&q).unwrap();
+    // Base 2 m ahead, 1 m to the left, turned a quarter left.
+    let base = BasePose {
+        x: 2.0,
+        y: 1.0,
+        yaw: FRAC_PI_2,
+    };
+    let world = b
+        .left
+        .tip_position_world(&q, &base, Baxter::BASE_HEIGHT)
+        .unwrap();
+    let want = DVec3::new(2.0 - local.y, 1.0 + local.x, Baxter::BASE_HEIGHT + local.z);
+    assert!((world - want).length() < 1e-12, "{world} vs {want}");
+    let frames = b
+        .left
+        .forward_world(&q, &base, Baxter::BASE_HEIGHT)
+        .unwrap();
+    assert!((frames[7].translation - world).length() < 1e-12);
+}
