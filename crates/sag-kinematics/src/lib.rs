@@ -257,11 +257,17 @@ impl Robot {
         let mut names = Vec::new();
         let mut limits = Vec::new();
         let mut links = Vec::new();
+        let mut fixed_links = Vec::new();
         for &j in &path {
             let uj = &self.joints[j];
             let origin = pending.mul(&uj.origin);
             match uj.kind {
                 urdf_rs::JointType::Fixed => {
+                    fixed_links.push(FixedLink {
+                        after: steps.len(),
+                        link: uj.child.clone(),
+                        offset: origin,
+                    });
                     pending = origin;
                     continue;
                 }
@@ -290,8 +296,18 @@ impl Robot {
             joint_names: names,
             limits,
             links,
+            fixed_links,
         })
     }
+}
+
+/// A link carried by a fixed joint: its pose relative to the frame of the
+/// last moving joint before it (`after` moving joints from the base; 0: the base).
+#[derive(Debug, Clone)]
+struct FixedLink {
+    after: usize,
+    link: String,
+    offset: Pose,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -314,6 +330,7 @@ pub struct Chain {
     joint_names: Vec<String>,
     limits: Vec<JointLimits>,
     links: Vec<String>,
+    fixed_links: Vec<FixedLink>,
 }
 
 impl Chain {
@@ -373,6 +390,29 @@ impl Chain {
         let mut v = Vec::with_capacity(self.dof() + 1);
         self.forward_into(q, &mut v)?;
         Ok(v)
+    }
+
+    /// The pose of every link of the chain in the base frame, base to tip:
+    /// the base link, the links of moving joints and the links carried by
+    /// fixed joints (arm mounts, hand, gripper), by name.
+    pub fn link_poses(&self, q: &[f64]) -> Result<Vec<(String, Pose)>, KinematicsError> {
+        let frames = self.forward(q)?;
+        let mut out = vec![(self.base.clone(), Pose::IDENTITY)];
+        let mut fixed = self.fixed_links.iter().peekable();
+        for k in 0..=self.dof() {
+            let before = if k == 0 {
+                Pose::IDENTITY
+            } else {
+                frames[k - 1]
+            };
+            while let Some(f) = fixed.next_if(|f| f.after == k) {
+                out.push((f.link.clone(), before.mul(&f.offset)));
+            }
+            if k < self.dof() {
+                out.push((self.links[k].clone(), frames[k]));
+            }
+        }
+        Ok(out)
     }
 
     /// The tip position in the base frame.

@@ -214,3 +214,35 @@ fn the_mobile_base_moves_the_arm_in_the_world() {
         .unwrap();
     assert!((frames[7].translation - world).length() < 1e-12);
 }
+
+#[test]
+fn every_link_of_the_chain_has_a_pose() {
+    let b = baxter();
+    let q = [0.3, -0.4, 0.2, 1.0, -0.3, 0.5, 0.1];
+    let poses = b.left.link_poses(&q).unwrap();
+    let names: Vec<&str> = poses.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "base",
+            "torso",
+            "left_arm_mount",
+            "left_upper_shoulder",
+            "left_lower_shoulder",
+            "left_upper_elbow",
+            "left_lower_elbow",
+            "left_upper_forearm",
+            "left_lower_forearm",
+            "left_wrist",
+            "left_hand"
+        ]
+    );
+    let mount = &poses[2].1;
+    assert!((mount.translation - DVec3::new(0.024645, 0.219645, 0.118588)).length() < 1e-12);
+    let hand = &poses[10].1;
+    let frames = b.left.forward(&q).unwrap();
+    assert!((hand.translation - frames[7].translation).length() < 1e-12);
+    assert!(hand.rotation.dot(frames[7].rotation).abs() > 1.0 - 1e-12);
+    // The moving links are the joint frames.
+    assert!((poses[3].1.translation - frames[0].translation).length() < 1e-12);
+}
