@@ -16,7 +16,8 @@
 //! fixed-axis roll-pitch-yaw (`R = Rz(yaw) Ry(pitch) Rx(roll)`); revolute
 //! joints rotate about their `axis` in the child frame.
 //!
-//! Depends on: `glam`, `urdf-rs`, `thiserror`. Must never depend on: the
+//! Depends on: `glam`, `urdf-rs`, `parry3d-f64` (segment closest points),
+//! `thiserror`. Must never depend on: the
 //! grammar crates or skeleton datasets; a human body enters the robot side
 //! only as geometry.
 
