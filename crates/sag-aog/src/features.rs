@@ -57,13 +57,26 @@ fn ends(range: Range<usize>, len: usize) -> (usize, usize) {
     (a, range.end.saturating_sub(1).clamp(a, last))
 }
 
-/// Features of agent `agent` over the frames `range` (non-empty, in bounds:
-/// the caller guarantees it; out-of-range intervals are clamped).
+/// Features of agent `agent` over the frames `range` (an interval past the
+/// end is clamped to the last frame; an empty grounding gives all-zero
+/// features with `frames = 0`).
 pub fn action_features(g: &Grounding, agent: Agent, range: Range<usize>) -> ActionFeatures {
     let frames = match agent {
         Agent::One => &g.agent1,
         Agent::Two => &g.agent2,
     };
+    if frames.is_empty() {
+        let zero = LimbFeatures {
+            angle_change: [0.0; 4],
+            final_angles: [0.0; 4],
+            hand_move: DVec3::ZERO,
+            final_hand: DVec3::ZERO,
+        };
+        return ActionFeatures {
+            limbs: [zero, zero],
+            frames: 0,
+        };
+    }
     let (a, e) = ends(range, frames.len());
     let (fa, fe) = (&frames[a], &frames[e]);
     let limb = |l: usize| LimbFeatures {
@@ -80,8 +93,20 @@ pub fn action_features(g: &Grounding, agent: Agent, range: Range<usize>) -> Acti
     }
 }
 
-/// Features of the pair over the frames `range`.
+/// Features of the pair over the frames `range` (clamped like
+/// [`action_features`]; an empty grounding gives all-zero features).
 pub fn subtask_features(g: &Grounding, range: Range<usize>) -> SubtaskFeatures {
+    if g.relations.is_empty() {
+        let zero = [[DVec3::ZERO; 2]; 2];
+        return SubtaskFeatures {
+            facing: 0.0,
+            base: [0.0; 2],
+            final_distance: zero,
+            distance_change: zero,
+            object: None,
+            frames: 0,
+        };
+    }
     let (a, e) = ends(range, g.relations.len());
     let (ra, re) = (&g.relations[a], &g.relations[e]);
     let change: [[DVec3; 2]; 2] =

@@ -177,3 +177,20 @@ fn intervals_and_labels_convert_both_ways() {
     assert_eq!(labels_of(&ivs, labels.len()), labels);
     assert!(intervals_of(&[]).is_empty());
 }
+
+#[test]
+fn features_of_an_empty_grounding_do_not_panic() {
+    let g = sag_skeleton::grounding::Grounding::default();
+    assert_eq!(
+        sag_aog::action_features(&g, sag_skeleton::Agent::Two, 0..5).frames,
+        0
+    );
+    assert_eq!(sag_aog::subtask_features(&g, 3..9).frames, 0);
+    let l = learned();
+    // An interval past the end is clamped to the last frame.
+    let n = l.groundings[0].len();
+    assert_eq!(
+        sag_aog::action_features(&l.groundings[0], sag_skeleton::Agent::One, n - 2..n + 10).frames,
+        2
+    );
+}
