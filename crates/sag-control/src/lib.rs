@@ -163,7 +163,8 @@ pub enum Status {
     /// Some monitored pair was closer than `d_safe` at the start; the command
     /// does not bring it closer.
     StartTooClose,
-    /// The input was not usable (NaN, wrong lengths); the command is the
+    /// The input was not usable (NaN, wrong lengths, a chain whose arm capsules
+    /// cannot be built, so that no clearance could be checked); the command is the
     /// previous one clamped into the limits (NaN entries replaced by the middle of their range).
     InvalidInput(String),
 }
@@ -357,6 +358,13 @@ impl ArmSolver for ClarabelSqp {
         }
         let settings = self.settings;
         let side = req.arm_prefix.trim_end_matches('_').to_owned();
+        // Without the arm's capsules no clearance can be checked: refuse the
+        // request rather than run without collision constraints.
+        if let Err(e) = sag_kinematics::geometry::arm_capsules(req.chain, req.previous, &side) {
+            return fallback(format!("cannot build the arm's collision capsules: {e}"));
+        }
+        // The chain's structure and the joint count were checked above, so
+        // this cannot fail for the iterates below.
         let robot_arm = |q: &[f64]| -> Vec<Capsule> {
             sag_kinematics::geometry::arm_capsules(req.chain, q, &side).unwrap_or_default()
         };

@@ -300,3 +300,30 @@ fn wrists_default_to_zero() {
         [0.1, 0.2, 0.3, 0.4, 0.0, 0.0, 0.0]
     );
 }
+
+#[test]
+fn a_chain_without_baxter_arm_capsules_is_refused() {
+    // The shoulder-to-elbow part of the arm: four joints, so the arm's
+    // capsules (which need all seven) cannot be built and no clearance could
+    // be checked. The controller must say so, not run unconstrained.
+    let b = baxter();
+    let s = scene(&b, 0.8);
+    let short = b.robot.chain("base", "right_lower_elbow").unwrap();
+    let prev = vec![0.0; short.dof()];
+    let req = Request {
+        chain: &short,
+        arm_prefix: "right_",
+        previous: &prev,
+        desired: &prev,
+        hand_target: Some(DVec3::new(0.6, -0.4, 0.2)),
+        weights: Mode::HandMoving.weights(),
+        dt: DT,
+    };
+    let cmd = ClarabelSqp::default().solve(&req, &s);
+    assert!(
+        matches!(cmd.status, Status::InvalidInput(ref why) if why.contains("capsules")),
+        "{:?}",
+        cmd.status
+    );
+    assert_eq!(cmd.q, prev);
+}
