@@ -238,17 +238,16 @@ fn clearances(
     scene: &Scene,
     q: &[f64],
     settings: &Settings,
-    arm: &dyn Fn(&[f64]) -> Vec<Capsule>,
+    caps: &[Capsule],
     with_gradients: bool,
 ) -> Clearances {
-    let caps = arm(q);
     let mut axes = Vec::new();
     if with_gradients {
         let _ = req.chain.axes_into(q, &mut axes);
     }
     let mut min = f64::INFINITY;
     let mut rows = Vec::new();
-    for c in &caps {
+    for c in caps {
         for o in scene.robot.iter().chain(&scene.human) {
             if scene
                 .skip
@@ -358,13 +357,8 @@ impl ArmSolver for ClarabelSqp {
         }
         let settings = self.settings;
         let side = req.arm_prefix.trim_end_matches('_').to_owned();
-        // Without the arm's capsules no clearance can be checked: refuse the
-        // request rather than run without collision constraints.
-        if let Err(e) = sag_kinematics::geometry::arm_capsules(req.chain, req.previous, &side) {
-            return fallback(format!("cannot build the arm's collision capsules: {e}"));
-        }
-        // The chain's structure and the joint count were checked above, so
-        // this cannot fail for the iterates below.
+        // The chain's structure and the joint count are checked on the start
+        // below, so this cannot fail for the later iterates.
         let robot_arm = |q: &[f64]| -> Vec<Capsule> {
             sag_kinematics::geometry::arm_capsules(req.chain, q, &side).unwrap_or_default()
         };
@@ -376,7 +370,13 @@ impl ArmSolver for ClarabelSqp {
             .zip(lo.iter().zip(&hi))
             .map(|(p, (l, h))| p.clamp(*l, *h))
             .collect();
-        let start = clearances(req, scene, &q, &settings, &robot_arm, false).min;
+        // Without the arm's capsules no clearance can be checked: refuse the
+        // request rather than run without collision constraints.
+        let start_caps = match sag_kinematics::geometry::arm_capsules(req.chain, &q, &side) {
+            Ok(c) => c,
+            Err(e) => return fallback(format!("cannot build the arm's collision capsules: {e}")),
+        };
+        let start = clearances(req, scene, &q, &settings, &start_caps, false).min;
         let start_ok = start >= settings.d_safe;
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
@@ -407,7 +407,7 @@ impl ArmSolver for ClarabelSqp {
                 g[i] += 2.0 * w.angles * (q[i] - req.desired[i])
                     + 2.0 * w.smooth * (q[i] - req.previous[i]);
             }
-            let cl = clearances(req, scene, &q, &settings, &robot_arm, true);
+            let cl = clearances(req, scene, &q, &settings, &robot_arm(&q), true);
             // Constraints A d <= b: box, then clearance rows -grad.d <= d - target.
             let mut a_rows: Vec<Vec<f64>> = Vec::new();
             let mut b = Vec::new();
@@ -490,7 +490,7 @@ impl ArmSolver for ClarabelSqp {
                     .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
                     .collect();
                 let c = cost(req, &cand);
-                let m = clearances(req, scene, &cand, &settings, &robot_arm, false).min;
+                let m = clearances(req, scene, &cand, &settings, &robot_arm(&cand), false).min;
                 let safe = if start_ok {
                     m >= settings.d_safe
                 } else {
@@ -516,7 +516,7 @@ impl ArmSolver for ClarabelSqp {
                 break;
             }
         }
-        let clearance = clearances(req, scene, &q, &settings, &robot_arm, false).min;
+        let clearance = clearances(req, scene, &q, &settings, &robot_arm(&q), false).min;
         if !start_ok {
             status = Status::StartTooClose;
         } else if let Some(h) = req.hand_target {
