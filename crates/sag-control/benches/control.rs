@@ -11,7 +11,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene};
 use sag_kinematics::Baxter;
-use sag_kinematics::geometry::HumanPoints;
+use sag_kinematics::geometry::{BAXTER_SRDF, DisabledPairs, HumanPoints};
 
 fn bench(c: &mut Criterion) {
     let b = Baxter::load().unwrap();
@@ -38,14 +38,13 @@ fn bench(c: &mut Criterion) {
         hands: [p(-0.38, -0.2, 0.15), p(-0.38, 0.2, 0.15)],
     }
     .capsules();
-    let robot: Vec<_> = b
-        .capsules(&rest, &rest)
-        .unwrap()
-        .into_iter()
-        .filter(|c| !c.name.starts_with("right_"))
-        .collect();
-    let skip = vec![("right_upper_shoulder".to_owned(), "torso".to_owned())];
-    let with_human = Scene { robot, human, skip };
+    let all = b.capsules(&rest, &rest).unwrap();
+    let with_human = Scene::for_arm(
+        &all,
+        "right_",
+        &DisabledPairs::from_srdf(BAXTER_SRDF),
+        human,
+    );
     let empty = Scene::default();
     let mut solver = ClarabelSqp::default();
     let mut g = c.benchmark_group("eq13_right_arm");

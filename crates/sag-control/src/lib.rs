@@ -36,7 +36,7 @@ use clarabel::solver::{
 };
 use glam::DVec3;
 use sag_kinematics::Chain;
-use sag_kinematics::geometry::Capsule;
+use sag_kinematics::geometry::{Capsule, DisabledPairs};
 
 /// The weights of eq. 13.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,6 +122,38 @@ pub struct Scene {
     /// Pairs (this arm's capsule name, robot capsule name) not to check
     /// (from the SRDF, and neighbours on the arm).
     pub skip: Vec<(String, String)>,
+}
+
+impl Scene {
+    /// The scene for the arm whose capsules are named `arm_prefix...`
+    /// (`left_` or `right_`): every other capsule of `robot` (all of the
+    /// robot's capsules, at their current positions) is an obstacle, the
+    /// pairs of this arm's capsules and obstacles whose links `disabled`
+    /// lists are skipped, and `human` is the person's capsules.
+    pub fn for_arm(
+        robot: &[Capsule],
+        arm_prefix: &str,
+        disabled: &DisabledPairs,
+        human: Vec<Capsule>,
+    ) -> Scene {
+        let (arm, others): (Vec<&Capsule>, Vec<&Capsule>) =
+            robot.iter().partition(|c| c.name.starts_with(arm_prefix));
+        let mut skip = Vec::new();
+        for c in &arm {
+            for o in &others {
+                if let (Some(a), Some(l)) = (&c.link, &o.link)
+                    && disabled.contains(a, l)
+                {
+                    skip.push((c.name.clone(), o.name.clone()));
+                }
+            }
+        }
+        Scene {
+            robot: others.into_iter().cloned().collect(),
+            human,
+            skip,
+        }
+    }
 }
 
 /// Controller settings.

@@ -6,7 +6,7 @@ use glam::DVec3;
 use proptest::prelude::*;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, Status, Weights};
 use sag_kinematics::Baxter;
-use sag_kinematics::geometry::{BAXTER_SRDF, Capsule, DisabledPairs, HumanPoints};
+use sag_kinematics::geometry::{BAXTER_SRDF, DisabledPairs, HumanPoints};
 
 const DT: f64 = 0.05;
 
@@ -18,25 +18,6 @@ fn baxter() -> Baxter {
 /// rest, and a standing human `distance` in front; pairs the SRDF disables skipped.
 fn scene(b: &Baxter, distance: f64) -> Scene {
     let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
-    let all = b.capsules(&rest, &rest).unwrap();
-    let disabled = DisabledPairs::from_srdf(BAXTER_SRDF);
-    let right: Vec<&Capsule> = all
-        .iter()
-        .filter(|c| c.name.starts_with("right_"))
-        .collect();
-    let robot: Vec<Capsule> = all
-        .iter()
-        .filter(|c| !c.name.starts_with("right_"))
-        .cloned()
-        .collect();
-    let mut skip = Vec::new();
-    for r in &right {
-        for o in &robot {
-            if disabled.contains(r.link.as_deref().unwrap(), o.link.as_deref().unwrap()) {
-                skip.push((r.name.clone(), o.name.clone()));
-            }
-        }
-    }
     let p = |x: f64, y: f64, z: f64| DVec3::new(distance + x, y, z);
     let human = HumanPoints {
         pelvis: p(0.0, 0.0, 0.0),
@@ -48,7 +29,13 @@ fn scene(b: &Baxter, distance: f64) -> Scene {
         hands: [p(-0.38, -0.2, 0.15), p(-0.38, 0.2, 0.15)],
     }
     .capsules();
-    Scene { robot, human, skip }
+    let all = b.capsules(&rest, &rest).unwrap();
+    Scene::for_arm(
+        &all,
+        "right_",
+        &DisabledPairs::from_srdf(BAXTER_SRDF),
+        human,
+    )
 }
 
 /// Exact clearance of the right arm at `q`, computed independently of the controller.
@@ -326,4 +313,36 @@ fn a_chain_without_baxter_arm_capsules_is_refused() {
         cmd.status
     );
     assert_eq!(cmd.q, prev);
+}
+
+#[test]
+fn the_arm_scene_holds_the_rest_of_the_robot_and_skips_the_srdf_pairs() {
+    let b = baxter();
+    let s = scene(&b, 0.8);
+    let names: Vec<&str> = s.robot.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "torso",
+            "head",
+            "pedestal",
+            "left_upper_shoulder",
+            "left_upper_arm",
+            "left_forearm",
+            "left_hand"
+        ]
+    );
+    assert_eq!(s.human.len(), 8);
+    let skipped = |a: &str, o: &str| s.skip.iter().any(|(x, y)| x == a && y == o);
+    // The SRDF disables the shoulder against the torso (they touch by
+    // construction); the hand must still be checked against the torso.
+    assert!(skipped("right_upper_shoulder", "torso"));
+    assert!(skipped("right_forearm", "left_upper_shoulder"));
+    assert!(!skipped("right_hand", "torso"));
+    assert!(
+        !s.skip
+            .iter()
+            .any(|(a, o)| a == "right_hand" || !a.starts_with("right_") || o.starts_with("right_"))
+    );
+    assert_eq!(s.skip.len(), 13);
 }

@@ -42,28 +42,13 @@ struct Frame {
 fn run(out: &PathBuf) -> Result<(), String> {
     let b = Baxter::load().map_err(|e| e.to_string())?;
     let human = human();
-    let robot: Vec<Capsule> = b
-        .capsules(&REST, &REST)
-        .map_err(|e| e.to_string())?
-        .into_iter()
-        .filter(|c| !c.name.starts_with("right_"))
-        .collect();
-    let disabled = DisabledPairs::from_srdf(BAXTER_SRDF);
-    let mut skip = Vec::new();
-    for c in arm_capsules(&b.right, &REST, "right").map_err(|e| e.to_string())? {
-        for o in &robot {
-            if let (Some(a), Some(l)) = (&c.link, &o.link)
-                && disabled.contains(a, l)
-            {
-                skip.push((c.name.clone(), o.name.clone()));
-            }
-        }
-    }
-    let scene = Scene {
-        robot: robot.clone(),
-        human: human.capsules(),
-        skip,
-    };
+    let all = b.capsules(&REST, &REST).map_err(|e| e.to_string())?;
+    let scene = Scene::for_arm(
+        &all,
+        "right_",
+        &DisabledPairs::from_srdf(BAXTER_SRDF),
+        human.capsules(),
+    );
     // Targets around the person: in front of the chest, at the person's
     // side, over the shoulder, at the other side (the arm must pass in front
     // of the body to get there), and back in front, lower.
@@ -117,7 +102,7 @@ fn run(out: &PathBuf) -> Result<(), String> {
         "smallest clearance to body, other arm and person: {min_clearance:.3} m (required {:.3} m)",
         Settings::default().d_safe
     );
-    std::fs::write(out, svg(&frames, &robot, &human.capsules(), &targets))
+    std::fs::write(out, svg(&frames, &scene.robot, &scene.human, &targets))
         .map_err(|e| format!("{}: {e}", out.display()))?;
     println!("drawing written to {}", out.display());
     Ok(())
