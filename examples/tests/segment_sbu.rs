@@ -1,4 +1,4 @@
-//! The README's main job, run as a user runs it.
+//! The segment-sbu example, run as a user runs it.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;

@@ -184,7 +184,7 @@ fn bad_input_exits_non_zero_with_the_error() {
     let out = sag(&["inspect", "/nonexistent/file.sagseq"]);
     assert!(!out.status.success());
     let help = ok(&sag(&["--help"]));
-    for cmd in ["synth", "convert", "inspect"] {
+    for cmd in ["synth", "convert", "inspect", "learn", "show"] {
         assert!(help.contains(cmd));
     }
     std::fs::remove_dir_all(d).unwrap();
@@ -192,6 +192,7 @@ fn bad_input_exits_non_zero_with_the_error() {
 
 #[test]
 fn learn_then_show_a_grammar_from_real_recordings() {
+    // The README's main job, as written there.
     let d = tmp("learn");
     std::fs::create_dir_all(&d).unwrap();
     let g = d.join("shaking-hands.json");
