@@ -205,7 +205,10 @@ impl Default for FitLimits {
 }
 
 fn cap_vm(v: VonMises, lim: &FitLimits) -> Result<VonMises, DistError> {
-    VonMises::new(v.mu(), v.kappa().min(lim.max_kappa))
+    if v.kappa() <= lim.max_kappa {
+        return Ok(v);
+    }
+    VonMises::new(v.mu(), lim.max_kappa)
 }
 
 fn cap_product(p: VonMisesProduct<4>, lim: &FitLimits) -> Result<VonMisesProduct<4>, DistError> {
@@ -220,7 +223,11 @@ fn cap_product(p: VonMisesProduct<4>, lim: &FitLimits) -> Result<VonMisesProduct
 
 fn cap_sph(s: Spherical3, lim: &FitLimits) -> Result<Spherical3, DistError> {
     Ok(Spherical3 {
-        radial: sag_dist::Weibull::new(s.radial.shape().min(lim.max_shape), s.radial.scale())?,
+        radial: if s.radial.shape() <= lim.max_shape {
+            s.radial
+        } else {
+            sag_dist::Weibull::new(lim.max_shape, s.radial.scale())?
+        },
         polar: cap_vm(s.polar, lim)?,
         azimuth: cap_vm(s.azimuth, lim)?,
     })
@@ -228,6 +235,17 @@ fn cap_sph(s: Spherical3, lim: &FitLimits) -> Result<Spherical3, DistError> {
 
 fn cap_duration(d: LogNormal, lim: &FitLimits) -> Result<LogNormal, DistError> {
     LogNormal::new(d.mu(), d.sigma().max(lim.min_sigma))
+}
+
+/// `s.fit()`, or `s.fit_from(start)` when there is a start.
+fn fit_near<T: ?Sized, S: SufficientStats<T>>(
+    s: &mut S,
+    start: Option<&S::Model>,
+) -> Result<S::Model, DistError> {
+    match start {
+        Some(m) => s.fit_from(m),
+        None => s.fit(),
+    }
 }
 
 /// Statistics of one limb.
@@ -260,6 +278,15 @@ impl LimbStats {
             final_angles: cap_product(self.final_angles.fit()?, lim)?,
             hand_move: cap_sph(self.hand_move.fit()?, lim)?,
             final_hand: cap_sph(self.final_hand.fit()?, lim)?,
+        })
+    }
+
+    fn fit_from(&mut self, lim: &FitLimits, start: &LimbModel) -> Result<LimbModel, DistError> {
+        Ok(LimbModel {
+            angle_change: cap_product(self.angle_change.fit_from(&start.angle_change)?, lim)?,
+            final_angles: cap_product(self.final_angles.fit_from(&start.final_angles)?, lim)?,
+            hand_move: cap_sph(self.hand_move.fit_from(&start.hand_move)?, lim)?,
+            final_hand: cap_sph(self.final_hand.fit_from(&start.final_hand)?, lim)?,
         })
     }
 }
@@ -300,8 +327,29 @@ impl ActionStats {
                 ..pooled.clone()
             });
         }
+        self.fit_pooled(lim)
+    }
+
+    /// The same model, with every iterative fit started at `start`'s
+    /// parameters (see [`SufficientStats::fit_from`]): what the Gibbs sampler
+    /// calls after one interval joined or left the action.
+    pub fn fit_from(
+        &mut self,
+        pooled: &ActionModel,
+        lim: &FitLimits,
+        start: &ActionModel,
+    ) -> Result<ActionModel, DistError> {
+        if self.count() < lim.min_count.max(1) {
+            return Ok(ActionModel {
+                count: self.count(),
+                ..pooled.clone()
+            });
+        }
         Ok(ActionModel {
-            limbs: [self.limbs[0].fit(lim)?, self.limbs[1].fit(lim)?],
+            limbs: [
+                self.limbs[0].fit_from(lim, &start.limbs[0])?,
+                self.limbs[1].fit_from(lim, &start.limbs[1])?,
+            ],
             duration: cap_duration(self.duration.fit()?, lim)?,
             count: self.count(),
             motion: [Motion::Moving; 2],
@@ -382,13 +430,35 @@ impl SubtaskStats {
 
     /// The model; `pooled` when too few intervals are held.
     pub fn fit(&self, pooled: &SubtaskModel, lim: &FitLimits) -> Result<SubtaskModel, DistError> {
+        // Cold fits are rare (a chain's start and end); the copy keeps one
+        // code path for both kinds.
+        self.clone().fit_near(pooled, lim, None)
+    }
+
+    /// The same model, with every iterative fit started at `start`'s
+    /// parameters (see [`SufficientStats::fit_from`]).
+    pub fn fit_from(
+        &mut self,
+        pooled: &SubtaskModel,
+        lim: &FitLimits,
+        start: &SubtaskModel,
+    ) -> Result<SubtaskModel, DistError> {
+        self.fit_near(pooled, lim, Some(start))
+    }
+
+    fn fit_near(
+        &mut self,
+        pooled: &SubtaskModel,
+        lim: &FitLimits,
+        start: Option<&SubtaskModel>,
+    ) -> Result<SubtaskModel, DistError> {
         if self.count() < lim.min_count.max(1) {
             return Ok(SubtaskModel {
                 count: self.count(),
                 ..pooled.clone()
             });
         }
-        let mut m = self.fit_pooled(lim)?;
+        let mut m = self.fit_all(lim, start)?;
         if m.object.is_none() {
             m.object = pooled.object;
         }
@@ -397,31 +467,45 @@ impl SubtaskStats {
 
     /// The model of these statistics alone.
     pub fn fit_pooled(&self, lim: &FitLimits) -> Result<SubtaskModel, DistError> {
-        let grid = |s: &[[Spherical3Stats; 2]; 2]| -> Result<[[Spherical3; 2]; 2], DistError> {
+        self.clone().fit_all(lim, None)
+    }
+
+    fn fit_all(
+        &mut self,
+        lim: &FitLimits,
+        start: Option<&SubtaskModel>,
+    ) -> Result<SubtaskModel, DistError> {
+        let sph = |s: &mut Spherical3Stats, m: Option<&Spherical3>| cap_sph(fit_near(s, m)?, lim);
+        let grid = |s: &mut [[Spherical3Stats; 2]; 2],
+                    m: Option<&[[Spherical3; 2]; 2]>|
+         -> Result<[[Spherical3; 2]; 2], DistError> {
+            let at = |l: usize, lp: usize| m.map(|g| &g[l][lp]);
+            let [[a, b], [c, d]] = s;
             Ok([
-                [cap_sph(s[0][0].fit()?, lim)?, cap_sph(s[0][1].fit()?, lim)?],
-                [cap_sph(s[1][0].fit()?, lim)?, cap_sph(s[1][1].fit()?, lim)?],
+                [sph(a, at(0, 0))?, sph(b, at(0, 1))?],
+                [sph(c, at(1, 0))?, sph(d, at(1, 1))?],
             ])
         };
         let object = if self.object_final[0].count() >= lim.min_count.max(1) {
+            let o = start.and_then(|m| m.object.as_ref());
             Some((
                 [
-                    cap_sph(self.object_final[0].fit()?, lim)?,
-                    cap_sph(self.object_final[1].fit()?, lim)?,
+                    sph(&mut self.object_final[0], o.map(|o| &o.0[0]))?,
+                    sph(&mut self.object_final[1], o.map(|o| &o.0[1]))?,
                 ],
                 [
-                    cap_sph(self.object_change[0].fit()?, lim)?,
-                    cap_sph(self.object_change[1].fit()?, lim)?,
+                    sph(&mut self.object_change[0], o.map(|o| &o.1[0]))?,
+                    sph(&mut self.object_change[1], o.map(|o| &o.1[1]))?,
                 ],
             ))
         } else {
             None
         };
         Ok(SubtaskModel {
-            facing: cap_vm(self.facing.fit()?, lim)?,
+            facing: cap_vm(fit_near(&mut self.facing, start.map(|m| &m.facing))?, lim)?,
             base: self.base.fit()?,
-            final_distance: grid(&self.final_distance)?,
-            distance_change: grid(&self.distance_change)?,
+            final_distance: grid(&mut self.final_distance, start.map(|m| &m.final_distance))?,
+            distance_change: grid(&mut self.distance_change, start.map(|m| &m.distance_change))?,
             object,
             duration: cap_duration(self.duration.fit()?, lim)?,
             count: self.count(),

@@ -76,4 +76,15 @@ pub trait SufficientStats<T: ?Sized> {
     fn count(&self) -> usize;
     /// The maximum-likelihood model of the observations held.
     fn fit(&self) -> Result<Self::Model, DistError>;
+    /// The same fit, with its iteration (where it has one) started at the
+    /// parameters of `start`: typically the fit of these observations before
+    /// one was added or removed, since the Gibbs sampler of `sag-learn` refits
+    /// after every change. It may also renew a cache that makes the next
+    /// `fit_from` cheaper (the Weibull's). It agrees with
+    /// [`SufficientStats::fit`] to about 1e-13 relative (1e-10 in the tests).
+    /// The default is `fit`.
+    fn fit_from(&mut self, start: &Self::Model) -> Result<Self::Model, DistError> {
+        let _ = start;
+        self.fit()
+    }
 }

@@ -159,4 +159,12 @@ impl SufficientStats<DVec3> for Spherical3Stats {
             azimuth: self.azimuth.fit()?,
         })
     }
+
+    fn fit_from(&mut self, start: &Spherical3) -> Result<Spherical3, DistError> {
+        Ok(Spherical3 {
+            radial: self.radial.fit_from(&start.radial)?,
+            polar: self.polar.fit_from(&start.polar)?,
+            azimuth: self.azimuth.fit_from(&start.azimuth)?,
+        })
+    }
 }

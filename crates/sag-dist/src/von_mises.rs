@@ -8,20 +8,29 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::angle::wrap_angle;
-use crate::bessel::{bessel_ratio, bessel_ratio_derivative, ln_i0};
+use crate::bessel::{bessel_ratio, i0e_i1e, ln_i0};
 use crate::error::{DistError, check_finite, check_param};
 use crate::{LogDensity, SufficientStats};
 
 /// The von Mises distribution on the circle, `p(x) = exp(kappa cos(x - mu)) / (2 pi I0(kappa))`.
 ///
 /// `mu` is kept wrapped into `(-pi, pi]`. The normaliser is computed once at
-/// construction, so [`VonMises::ln_pdf`] costs one cosine.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// construction, so [`VonMises::ln_pdf`] costs one cosine. A fit carries
+/// it over from its solve, where it can differ from a fresh computation in
+/// its last bits (about `kappa` ulp of 1); equality therefore compares the
+/// parameters, which is what a grammar file stores.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(try_from = "VonMisesParams", into = "VonMisesParams")]
 pub struct VonMises {
     mu: f64,
     kappa: f64,
     ln_norm: f64,
+}
+
+impl PartialEq for VonMises {
+    fn eq(&self, other: &Self) -> bool {
+        self.mu == other.mu && self.kappa == other.kappa
+    }
 }
 
 /// The serialised form of a [`VonMises`]: its two parameters.
@@ -76,6 +85,17 @@ impl VonMises {
             mu: wrap_angle(mu),
             kappa,
             ln_norm: TAU.ln() + ln_i0(kappa),
+        })
+    }
+
+    /// A fit's result, with `ln I0(kappa)` already known from the solve.
+    fn solved(mu: f64, kappa: f64, ln_i0_kappa: f64) -> Result<Self, DistError> {
+        check_param("mu", mu, false)?;
+        check_param("kappa", kappa, false)?;
+        Ok(VonMises {
+            mu: wrap_angle(mu),
+            kappa,
+            ln_norm: TAU.ln() + ln_i0_kappa,
         })
     }
 
@@ -184,55 +204,82 @@ impl rand::distr::Distribution<f64> for VonMises {
     }
 }
 
-/// Solves `A(kappa) = rbar` for `kappa` in `[0, MAX_KAPPA]`.
-pub(crate) fn solve_kappa(rbar: f64) -> f64 {
+/// Solves `A(kappa) = rbar` for `kappa` in `[0, MAX_KAPPA]`, by Halley's
+/// method in a bisection bracket, from `start` when it is given (a previous
+/// fit's concentration) and otherwise from Fisher's approximation. Returns
+/// `kappa` and `ln I0(kappa)`, which the density needs: it comes from the
+/// last Bessel evaluation, extended to the returned `kappa` by its Taylor
+/// series (`d ln I0 / dk = A`), so a fit costs no evaluation beyond the
+/// iteration's. The iteration stops once a Halley step is below `1e-6`
+/// relative, which leaves an error of order `1e-18`.
+pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
     let rbar = rbar.clamp(0.0, 1.0);
     if rbar <= 0.0 {
-        return 0.0;
+        return (0.0, 0.0);
     }
     let max = VonMises::MAX_KAPPA;
-    static RATIO_AT_MAX: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
-    if rbar >= *RATIO_AT_MAX.get_or_init(|| bessel_ratio(VonMises::MAX_KAPPA)) {
-        return max;
+    static AT_MAX: std::sync::OnceLock<(f64, f64)> = std::sync::OnceLock::new();
+    let &(ratio_at_max, ln_i0_at_max) = AT_MAX.get_or_init(|| {
+        (
+            bessel_ratio(VonMises::MAX_KAPPA),
+            ln_i0(VonMises::MAX_KAPPA),
+        )
+    });
+    if rbar >= ratio_at_max {
+        return (max, ln_i0_at_max);
     }
-    // Fisher (1993), Statistical Analysis of Circular Data, eq. 4.40.
-    let mut k = if rbar < 0.53 {
-        2.0 * rbar + rbar.powi(3) + 5.0 * rbar.powi(5) / 6.0
-    } else if rbar < 0.85 {
-        -0.4 + 1.39 * rbar + 0.43 / (1.0 - rbar)
-    } else {
-        1.0 / (rbar.powi(3) - 4.0 * rbar * rbar + 3.0 * rbar)
-    };
     let (mut lo, mut hi) = (0.0_f64, max);
-    k = k.clamp(lo, hi);
+    let mut k = match start {
+        Some(s) if s > 0.0 && s < max => s,
+        // Fisher (1993), Statistical Analysis of Circular Data, eq. 4.40.
+        _ if rbar < 0.53 => 2.0 * rbar + rbar.powi(3) + 5.0 * rbar.powi(5) / 6.0,
+        _ if rbar < 0.85 => -0.4 + 1.39 * rbar + 0.43 / (1.0 - rbar),
+        _ => 1.0 / (rbar.powi(3) - 4.0 * rbar * rbar + 3.0 * rbar),
+    }
+    .clamp(lo, hi);
+    let mut last = (k, f64::NAN, 0.0, 0.0);
     for _ in 0..200 {
-        let a = bessel_ratio(k);
+        let (i0e, i1e) = i0e_i1e(k);
+        let a = i1e / i0e;
+        let ln_i0_k = i0e.ln() + k;
         let f = a - rbar;
+        // A' = 1 - A/k - A^2 and A'' = A/k^2 - A'/k - 2 A A', from the same
+        // evaluation of A (series forms near 0).
+        let (d1, d2) = if k < 1e-6 {
+            (0.5 - 3.0 * k * k / 16.0, -3.0 * k / 8.0)
+        } else {
+            let d1 = 1.0 - a / k - a * a;
+            (d1, a / (k * k) - d1 / k - 2.0 * a * d1)
+        };
+        last = (k, ln_i0_k, a, d1);
         if f == 0.0 {
-            return k;
+            return (k, ln_i0_k);
         }
         if f > 0.0 {
             hi = k;
         } else {
             lo = k;
         }
-        // A'(k) = 1 - A/k - A^2, from the same evaluation of A.
-        let slope = if k < 1e-6 {
-            bessel_ratio_derivative(k)
+        let denom = 2.0 * d1 * d1 - f * d2;
+        let halley = denom > 0.0;
+        let mut next = if halley {
+            k - 2.0 * f * d1 / denom
         } else {
-            1.0 - a / k - a * a
+            k - f / d1
         };
-        let step = f / slope;
-        let mut next = k - step;
-        if !(next > lo && next < hi && next.is_finite()) {
+        let inside = next > lo && next < hi && next.is_finite();
+        if !inside {
             next = 0.5 * (lo + hi);
         }
-        if (next - k).abs() <= 1e-15 * k.max(1e-300) || hi - lo <= 1e-15 * hi {
-            return next;
+        let tol = if halley && inside { 1e-6 } else { 1e-15 };
+        if (next - k).abs() <= tol * k.max(1e-300) || hi - lo <= 1e-15 * hi {
+            let d = next - k;
+            return (next, ln_i0_k + d * (a + 0.5 * d * d1));
         }
         k = next;
     }
-    k
+    let (k, ln_i0_k, ..) = last;
+    (k, ln_i0_k)
 }
 
 /// Sufficient statistics of the von Mises: the count and the sums of cosines
@@ -312,8 +359,16 @@ impl SufficientStats<f64> for VonMisesStats {
         if self.n == 0 {
             return Err(DistError::Empty);
         }
-        let kappa = solve_kappa(self.mean_resultant_length());
-        VonMises::new(self.circular_mean(), kappa)
+        let (kappa, ln_i0_kappa) = solve_kappa(self.mean_resultant_length(), None);
+        VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa)
+    }
+
+    fn fit_from(&mut self, start: &VonMises) -> Result<VonMises, DistError> {
+        if self.n == 0 {
+            return Err(DistError::Empty);
+        }
+        let (kappa, ln_i0_kappa) = solve_kappa(self.mean_resultant_length(), Some(start.kappa));
+        VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa)
     }
 }
 
@@ -468,6 +523,14 @@ impl<const N: usize> SufficientStats<[f64; N]> for VonMisesProductStats<N> {
         let mut factors = [VonMises::uniform(); N];
         for (f, p) in factors.iter_mut().zip(&self.parts) {
             *f = p.fit()?;
+        }
+        Ok(VonMisesProduct { factors })
+    }
+
+    fn fit_from(&mut self, start: &VonMisesProduct<N>) -> Result<VonMisesProduct<N>, DistError> {
+        let mut factors = [VonMises::uniform(); N];
+        for ((f, p), s) in factors.iter_mut().zip(&mut self.parts).zip(&start.factors) {
+            *f = p.fit_from(s)?;
         }
         Ok(VonMisesProduct { factors })
     }

@@ -113,10 +113,10 @@ impl Weibull {
 
     /// Maximum-likelihood fit. The shape is the root of the profile-likelihood
     /// equation `sum x^k ln x / sum x^k - 1/k - mean(ln x) = 0`, which is
-    /// increasing in `k`; it is found by Newton's method from the log-moment
+    /// increasing in `k`; it is found by Halley's method from the log-moment
     /// estimate `pi / (sqrt 6 sd(ln x))`, safeguarded by bisection, with the
     /// data divided by its maximum so that `x^k` cannot overflow. Then
-    /// `lambda = (mean x^k)^(1/k)`. The shape is clamped to
+    /// `lambda = (mean x^k)^(1/k)`, from the last pass of the iteration. The shape is clamped to
     /// `[MIN_SHAPE, MAX_SHAPE]`.
     ///
     /// Errors: empty data, non-finite or negative values.
@@ -132,100 +132,203 @@ impl Weibull {
                 support: "x >= 0",
             });
         }
-        let n = data.len() as f64;
-        let xmax = data.iter().fold(Self::FLOOR, |m, &x| m.max(x));
-        // ln of the data divided by its maximum: all <= 0.
-        let ly: Vec<f64> = data
-            .iter()
-            .map(|&x| (x.max(Self::FLOOR) / xmax).ln())
-            .collect();
-        let mean_ly = ly.iter().sum::<f64>() / n;
-        let var_ly = ly.iter().map(|l| (l - mean_ly).powi(2)).sum::<f64>() / n;
-        let shape = if var_ly <= 1e-24 {
-            Self::MAX_SHAPE
-        } else {
-            solve_shape(&ly, mean_ly, var_ly.sqrt())
-        };
-        let mean_yk = ly
-            .iter()
-            .map(|l| shape * l)
-            .filter(|e| *e >= -700.0)
-            .map(f64::exp)
-            .sum::<f64>()
-            / n;
-        let scale = xmax * mean_yk.powf(1.0 / shape);
-        Weibull::new(shape, scale.max(Self::FLOOR))
+        let logs: Vec<f64> = data.iter().map(|&x| x.max(Self::FLOOR).ln()).collect();
+        fit_logs(&logs, None)
     }
 }
 
-/// Halley's method with a bisection bracket on the profile equation
-/// `g(k) = S1(k)/S0(k) - 1/k - mean(ly) = 0`, where `Sm = sum y^k (ln y)^m`.
-/// One pass over the data per iteration gives `g`, `g'` and `g''` from the
-/// same exponentials; convergence is cubic, so three or four passes suffice.
-fn solve_shape(ly: &[f64], mean_ly: f64, sd_ly: f64) -> f64 {
-    let eval = |k: f64| {
-        let (mut s0, mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0, 0.0);
-        for &l in ly {
-            let e = k * l;
-            // exp underflows to 0 below -745; skipping is exact and avoids
-            // libm's slow underflow path.
-            if e < -700.0 {
-                continue;
-            }
-            let w = e.exp();
-            s0 += w;
-            s1 += w * l;
-            s2 += w * l * l;
-            s3 += w * l * l * l;
+/// The maximum-likelihood fit from `ln max(x, FLOOR)` of each observation
+/// (non-empty, finite), the iteration started at `start` when given.
+///
+/// The shape solves the profile-likelihood equation
+/// `g(k) = sum(y^k l) / sum(y^k) - 1/k - mean(l) = 0` on the logs `l`
+/// shifted to `max(l) = 0` (so no power overflows), with Halley's method
+/// in a bisection bracket. Each evaluation of `g` is one pass over the data
+/// that also yields the cumulants of `l` under the weights `y^k`, and so
+/// the expansion of `ln mean(y^k)` around the last evaluated shape: the scale
+/// needs no extra pass, and the iteration stops as soon as a Halley step is
+/// below `1e-6` relative (its error is then of order `1e-18`).
+fn fit_logs(logs: &[f64], start: Option<f64>) -> Result<Weibull, DistError> {
+    let n = logs.len() as f64;
+    let lmax = logs.iter().fold(f64::NEG_INFINITY, |m, &l| m.max(l));
+    let mean_ly = logs.iter().map(|l| l - lmax).sum::<f64>() / n;
+    let var_ly = logs
+        .iter()
+        .map(|l| (l - lmax - mean_ly).powi(2))
+        .sum::<f64>()
+        / n;
+    let (shape, ln_mean_yk) = if var_ly <= 1e-24 {
+        let k = Weibull::MAX_SHAPE;
+        (k, tilted(logs, lmax, k).ln_mean)
+    } else {
+        solve_shape(logs, lmax, mean_ly, var_ly.sqrt(), start)
+    };
+    let scale = (lmax + ln_mean_yk / shape).exp();
+    Weibull::new(shape, scale.max(Weibull::FLOOR))
+}
+
+/// `exp(x)` for `x <= 0` without a library call, so that four of them
+/// overlap in the pipeline: Cody-Waite reduction to `|r| <= ln 2 / 2`, the
+/// Taylor polynomial of degree 13 (truncation below `5e-18` relative), and
+/// the power of two built from its bits. Within 2 ulp of `f64::exp`; 0 below
+/// -708, where the true value is subnormal (the Weibull sums are relative to
+/// their largest term, 1, so nothing of weight is lost).
+#[inline(always)]
+pub(crate) fn exp_nonpositive(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: rounds to an integer
+    // ln 2 split so that n * LN2_HI is exact for |n| < 2^11 (fdlibm's split).
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    let xc = x.max(-708.0);
+    let t = xc * std::f64::consts::LOG2_E + MAGIC;
+    let nf = t - MAGIC;
+    let r = (xc - nf * LN2_HI) - nf * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    let n = (t.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    let two_n = f64::from_bits(((n + 1023) as u64) << 52);
+    if x < -708.0 { 0.0 } else { p * two_n }
+}
+
+/// One pass at shape `k`: the profile equation, its first two derivatives,
+/// and `ln mean(y^k)` with the cumulants that extend it to nearby shapes.
+#[derive(Debug, Clone, Copy)]
+struct Tilted {
+    g: f64,
+    dg: f64,
+    d2g: f64,
+    /// `ln mean(y^k)`.
+    ln_mean: f64,
+    /// Mean, variance and third cumulant of `l` under the weights `y^k`.
+    cumulants: [f64; 3],
+}
+
+impl Tilted {
+    /// `ln mean(y^(k + d))` to third order in `d`.
+    fn ln_mean_at(&self, d: f64) -> f64 {
+        let [c1, c2, c3] = self.cumulants;
+        self.ln_mean + d * (c1 + d * (0.5 * c2 + d * c3 / 6.0))
+    }
+}
+
+fn tilted(logs: &[f64], lmax: f64, k: f64) -> Tilted {
+    // Four independent accumulators: the exponentials overlap.
+    let mut acc = [[0.0f64; 4]; 4];
+    let mut chunks = logs.chunks_exact(4);
+    for c in &mut chunks {
+        for j in 0..4 {
+            let l = c[j] - lmax;
+            let w = exp_nonpositive(k * l);
+            let wl = w * l;
+            acc[0][j] += w;
+            acc[1][j] += wl;
+            acc[2][j] += wl * l;
+            acc[3][j] += wl * l * l;
         }
-        let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
-        let g = m1 - 1.0 / k - mean_ly;
-        let dg = (m2 - m1 * m1).max(0.0) + 1.0 / (k * k);
-        let d2g = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1 - 2.0 / (k * k * k);
-        (g, dg, d2g)
+    }
+    for (j, &x) in chunks.remainder().iter().enumerate() {
+        let l = x - lmax;
+        let w = exp_nonpositive(k * l);
+        let wl = w * l;
+        acc[0][j] += w;
+        acc[1][j] += wl;
+        acc[2][j] += wl * l;
+        acc[3][j] += wl * l * l;
+    }
+    let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+    let (s0, s1, s2, s3) = (sum(acc[0]), sum(acc[1]), sum(acc[2]), sum(acc[3]));
+    let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
+    let c2 = (m2 - m1 * m1).max(0.0);
+    let c3 = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1;
+    Tilted {
+        g: m1 - 1.0 / k,
+        dg: c2 + 1.0 / (k * k),
+        d2g: c3 - 2.0 / (k * k * k),
+        ln_mean: (s0 / logs.len() as f64).ln(),
+        cumulants: [m1, c2, c3],
+    }
+}
+
+/// Solves the profile equation; returns the shape and `ln mean(y^shape)`.
+fn solve_shape(
+    logs: &[f64],
+    lmax: f64,
+    mean_ly: f64,
+    sd_ly: f64,
+    start: Option<f64>,
+) -> (f64, f64) {
+    let eval = |k: f64| {
+        let mut t = tilted(logs, lmax, k);
+        t.g -= mean_ly;
+        t
     };
     let (mut lo, mut hi) = (Weibull::MIN_SHAPE, Weibull::MAX_SHAPE);
     // The clamp bounds are only evaluated when an iterate tries to cross
-    // them (a root outside them is rare): two passes saved per fit.
+    // them (a root outside them is rare).
     let (mut lo_checked, mut hi_checked) = (false, false);
-    let mut k = (std::f64::consts::PI / (6.0_f64.sqrt() * sd_ly)).clamp(lo, hi);
+    let mut k = match start {
+        Some(s) if s > lo && s < hi => s,
+        _ => (std::f64::consts::PI / (6.0_f64.sqrt() * sd_ly)).clamp(lo, hi),
+    };
     for _ in 0..200 {
-        let (g, dg, d2g) = eval(k);
-        if g == 0.0 {
-            return k;
+        let t = eval(k);
+        if t.g == 0.0 {
+            return (k, t.ln_mean);
         }
-        if g > 0.0 {
+        if t.g > 0.0 {
             hi = k;
         } else {
             lo = k;
         }
-        let denom = 2.0 * dg * dg - g * d2g;
-        let mut next = if denom > 0.0 {
-            k - 2.0 * g * dg / denom
+        let denom = 2.0 * t.dg * t.dg - t.g * t.d2g;
+        let halley = denom > 0.0;
+        let mut next = if halley {
+            k - 2.0 * t.g * t.dg / denom
         } else {
-            k - g / dg
+            k - t.g / t.dg
         };
         if next <= Weibull::MIN_SHAPE && !lo_checked {
             lo_checked = true;
-            if eval(Weibull::MIN_SHAPE).0 >= 0.0 {
-                return Weibull::MIN_SHAPE;
+            let b = eval(Weibull::MIN_SHAPE);
+            if b.g >= 0.0 {
+                return (Weibull::MIN_SHAPE, b.ln_mean);
             }
         }
         if next >= Weibull::MAX_SHAPE && !hi_checked {
             hi_checked = true;
-            if eval(Weibull::MAX_SHAPE).0 <= 0.0 {
-                return Weibull::MAX_SHAPE;
+            let b = eval(Weibull::MAX_SHAPE);
+            if b.g <= 0.0 {
+                return (Weibull::MAX_SHAPE, b.ln_mean);
             }
         }
-        if !(next > lo && next < hi && next.is_finite()) {
+        let inside = next > lo && next < hi && next.is_finite();
+        if !inside {
             next = 0.5 * (lo + hi);
         }
-        if (next - k).abs() <= 1e-13 * k || hi - lo <= 1e-13 * hi {
-            return next;
+        // A Halley step of relative size e leaves an error of order e^3.
+        let tol = if halley && inside { 1e-6 } else { 1e-13 };
+        if (next - k).abs() <= tol * k || hi - lo <= 1e-13 * hi {
+            return (next, t.ln_mean_at(next - k));
         }
         k = next;
     }
-    k
+    (k, eval(k).ln_mean)
 }
 
 /// The gamma function for positive arguments (Lanczos, g = 7, 9 terms;
@@ -267,13 +370,199 @@ impl rand::distr::Distribution<f64> for Weibull {
     }
 }
 
-/// Statistics for refitting a Weibull: the Weibull has no fixed-size
-/// sufficient statistic, so the observations themselves are kept. Adding is
-/// O(1); removing finds the value (O(n)); refitting rescans (O(n) per Newton
-/// step).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+/// Statistics for refitting a Weibull. The Weibull has no fixed-size
+/// sufficient statistic, so the observations themselves are kept (with
+/// their logarithms, so that a refit takes none), and [`SufficientStats::fit`]
+/// rescans them: O(n) per Halley step, usually three steps.
+///
+/// [`SufficientStats::fit_from`] is O(1) most of the time. After an exact
+/// fit it anchors at the fitted shape `k_a`: it keeps the moments
+/// `T_p = sum exp(k_a (l - c)) (l - c)^p`, `p = 0..=12`, of the logs `l`
+/// about their maximum `c`, and updates them on every add and remove. The
+/// profile equation at a nearby shape `k_a + d` then follows from the
+/// Taylor series of `exp(d (l - c))`; with every `|l - c| <= L` its
+/// relative truncation error is at most `(|d| L)^11 / 11! exp(2 |d| L)`,
+/// below `1e-14` while `|d| L <= 1/4`. The fit falls back on the exact
+/// rescan, and anchors again, when the root lies outside that range, when a
+/// new observation exceeds `c`, when a removal has taken away most of a
+/// moment (which would leave its rounding error exposed), or after 128
+/// changes (bounding the accumulated rounding). Both fits agree to about
+/// `1e-13` relative (tested to `1e-10`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(from = "WeibullSamples", into = "WeibullSamples")]
 pub struct WeibullStats {
     samples: Vec<f64>,
+    /// `ln max(x, FLOOR)` of each sample, in the same order.
+    logs: Vec<f64>,
+    anchor: Option<Anchor>,
+}
+
+impl PartialEq for WeibullStats {
+    /// The same observations in the same order (the anchor is a cache).
+    fn eq(&self, other: &Self) -> bool {
+        self.samples == other.samples
+    }
+}
+
+/// Number of moments an [`Anchor`] keeps: the series of order 10 for
+/// `S_0`, `S_1`, `S_2` needs `T_0 ..= T_12`.
+const MOMENTS: usize = 13;
+/// Order of the Taylor series in `d`.
+const ORDER: usize = 10;
+/// Largest `|d| L` the series is trusted with.
+const REACH: f64 = 0.25;
+/// Changes after which an anchor is renewed.
+const MAX_CHANGES: u32 = 128;
+
+/// The moments of the logs about `c` at the anchor shape `k`.
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    k: f64,
+    c: f64,
+    /// `L`: no held log lies below `c - span`.
+    span: f64,
+    t: [f64; MOMENTS],
+    /// The largest `|T_p|` since anchoring.
+    peak: [f64; MOMENTS],
+    /// `sum (l - c)`.
+    sum: f64,
+    changes: u32,
+}
+
+impl Anchor {
+    fn new(logs: &[f64], k: f64) -> Option<Anchor> {
+        let c = logs.iter().fold(f64::NEG_INFINITY, |m, &l| m.max(l));
+        let mut a = Anchor {
+            k,
+            c,
+            span: 0.0,
+            t: [0.0; MOMENTS],
+            peak: [0.0; MOMENTS],
+            sum: 0.0,
+            changes: 0,
+        };
+        for &l in logs {
+            a.apply(l, 1.0);
+        }
+        a.peak = a.t.map(f64::abs);
+        a.changes = 0;
+        (a.t[0] > 1e-200).then_some(a)
+    }
+
+    /// Adds (`sign = 1`) or removes (`-1`) the log `l`; `false` when the
+    /// anchor can no longer be trusted.
+    fn apply(&mut self, l: f64, sign: f64) -> bool {
+        let y = l - self.c;
+        if y > 0.0 {
+            return false;
+        }
+        let mut term = sign * exp_nonpositive(self.k * y);
+        for tp in &mut self.t {
+            *tp += term;
+            term *= y;
+        }
+        self.sum += sign * y;
+        self.span = self.span.max(-y);
+        self.changes += 1;
+        if sign > 0.0 {
+            for (pk, tp) in self.peak.iter_mut().zip(&self.t) {
+                *pk = pk.max(tp.abs());
+            }
+            true
+        } else {
+            self.changes <= MAX_CHANGES
+                && self
+                    .t
+                    .iter()
+                    .zip(&self.peak)
+                    .all(|(tp, pk)| tp.abs() >= 0.25 * pk)
+        }
+    }
+
+    /// `S_j(d) = sum exp(k (l - c)) (l - c)^j exp(d (l - c))` for `j = 0, 1, 2`,
+    /// to order [`ORDER`] in `d`.
+    fn sums(&self, d: f64) -> [f64; 3] {
+        /// `1 / m!`.
+        const INV_FACT: [f64; ORDER + 1] = {
+            let mut f = [1.0; ORDER + 1];
+            let mut m = 1;
+            while m <= ORDER {
+                f[m] = f[m - 1] / m as f64;
+                m += 1;
+            }
+            f
+        };
+        std::array::from_fn(|j| {
+            let mut acc = 0.0;
+            for m in (0..=ORDER).rev() {
+                acc = acc * d + self.t[j + m] * INV_FACT[m];
+            }
+            acc
+        })
+    }
+
+    /// The fit of the `n` logs held, or `None` when the series cannot be
+    /// trusted with it.
+    fn solve(&self, n: usize) -> Option<(f64, f64)> {
+        if self.changes > MAX_CHANGES || n == 0 {
+            return None;
+        }
+        let mean = self.sum / n as f64;
+        let limit = REACH / self.span.max(1e-300);
+        let mut d = 0.0_f64;
+        for _ in 0..30 {
+            let [s0, s1, s2] = self.sums(d);
+            if !(s0 > 1e-250) {
+                return None;
+            }
+            let k = self.k + d;
+            let m1 = s1 / s0;
+            let g = m1 - 1.0 / k - mean;
+            let dg = (s2 / s0 - m1 * m1).max(0.0) + 1.0 / (k * k);
+            let step = g / dg;
+            d -= step;
+            let k = self.k + d;
+            if !(d.abs() <= limit && k > Weibull::MIN_SHAPE && k < Weibull::MAX_SHAPE) {
+                return None;
+            }
+            if step.abs() <= 1e-14 * k {
+                let s0 = self.sums(d)[0];
+                if !(s0 > 1e-250) {
+                    return None;
+                }
+                let ln_mean = (s0 / n as f64).ln();
+                return Some((k, (self.c + ln_mean / k).exp()));
+            }
+        }
+        None
+    }
+}
+
+/// The serialised form of [`WeibullStats`]: the observations.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct WeibullSamples {
+    samples: Vec<f64>,
+}
+
+impl From<WeibullSamples> for WeibullStats {
+    fn from(s: WeibullSamples) -> Self {
+        let logs = s
+            .samples
+            .iter()
+            .map(|x| x.max(Weibull::FLOOR).ln())
+            .collect();
+        WeibullStats {
+            samples: s.samples,
+            logs,
+            anchor: None,
+        }
+    }
+}
+
+impl From<WeibullStats> for WeibullSamples {
+    fn from(s: WeibullStats) -> Self {
+        WeibullSamples { samples: s.samples }
+    }
 }
 
 impl WeibullStats {
@@ -303,7 +592,14 @@ impl SufficientStats<f64> for WeibullStats {
                 support: "x >= 0",
             });
         }
+        let l = x.max(Weibull::FLOOR).ln();
         self.samples.push(*x);
+        self.logs.push(l);
+        if let Some(a) = &mut self.anchor
+            && !a.apply(l, 1.0)
+        {
+            self.anchor = None;
+        }
         Ok(())
     }
 
@@ -314,6 +610,12 @@ impl SufficientStats<f64> for WeibullStats {
             .rposition(|s| s.to_bits() == x.to_bits())
             .ok_or(DistError::NotPresent)?;
         self.samples.swap_remove(pos);
+        let l = self.logs.swap_remove(pos);
+        if let Some(a) = &mut self.anchor
+            && (self.logs.is_empty() || !a.apply(l, -1.0))
+        {
+            self.anchor = None;
+        }
         Ok(())
     }
 
@@ -322,7 +624,26 @@ impl SufficientStats<f64> for WeibullStats {
     }
 
     fn fit(&self) -> Result<Weibull, DistError> {
-        Weibull::fit(&self.samples)
+        if self.logs.is_empty() {
+            return Err(DistError::Empty);
+        }
+        fit_logs(&self.logs, None)
+    }
+
+    fn fit_from(&mut self, start: &Weibull) -> Result<Weibull, DistError> {
+        if self.logs.is_empty() {
+            return Err(DistError::Empty);
+        }
+        if let Some((shape, scale)) = self.anchor.as_ref().and_then(|a| a.solve(self.logs.len())) {
+            return Weibull::new(shape, scale.max(Weibull::FLOOR));
+        }
+        let fit = fit_logs(&self.logs, Some(start.shape))?;
+        self.anchor = if fit.shape > Weibull::MIN_SHAPE && fit.shape < Weibull::MAX_SHAPE {
+            Anchor::new(&self.logs, fit.shape)
+        } else {
+            None
+        };
+        Ok(fit)
     }
 }
 
@@ -336,6 +657,50 @@ mod tests {
         assert!((gamma(0.5) - std::f64::consts::PI.sqrt()).abs() < 1e-14);
         assert!((gamma(5.0) - 24.0).abs() < 1e-12);
         assert!((gamma(1.5) - 0.886_226_925_452_758).abs() < 1e-14);
+    }
+
+    #[test]
+    fn exp_nonpositive_matches_libm() {
+        let mut worst = 0.0f64;
+        let mut x = 0.0f64;
+        while x > -708.0 {
+            let (a, b) = (exp_nonpositive(x), x.exp());
+            worst = worst.max((a - b).abs() / b);
+            x -= 0.000_731_3;
+        }
+        assert!(worst <= 4.5e-16, "worst relative error {worst:e}");
+        for x in [0.0, -0.0, -1e-300, -0.5 * std::f64::consts::LN_2] {
+            assert!((exp_nonpositive(x) - x.exp()).abs() <= 2.3e-16 * x.exp());
+        }
+        assert_eq!(exp_nonpositive(-708.5), 0.0);
+        assert_eq!(exp_nonpositive(-1e6), 0.0);
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+    }
+
+    #[test]
+    fn anchored_refits_skip_the_rescan_and_agree() {
+        let xs: Vec<f64> = (1..=80).map(|i| 0.2 + 0.01 * f64::from(i % 37)).collect();
+        let mut s = WeibullStats::new();
+        for x in &xs {
+            s.add(x).unwrap();
+        }
+        let mut m = s.fit().unwrap();
+        m = s.fit_from(&m).unwrap();
+        let k_anchor = s.anchor.map(|a| a.k).unwrap();
+        for x in [0.31, 0.22, 0.47] {
+            s.add(&x).unwrap();
+            m = s.fit_from(&m).unwrap();
+            let cold = s.fit().unwrap();
+            assert!((m.shape() - cold.shape()).abs() <= 1e-12 * cold.shape());
+            assert!((m.scale() - cold.scale()).abs() <= 1e-12 * cold.scale());
+        }
+        // Still the same anchor: the three refits came from the series.
+        assert_eq!(s.anchor.map(|a| (a.k, a.changes)), Some((k_anchor, 3)));
+        // A new maximum drops the anchor; the next refit renews it.
+        s.add(&2.0).unwrap();
+        assert!(s.anchor.is_none());
+        s.fit_from(&m).unwrap();
+        assert!(s.anchor.is_some_and(|a| a.changes == 0));
     }
 
     #[test]

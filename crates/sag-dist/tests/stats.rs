@@ -415,3 +415,107 @@ fn serde_round_trips_exactly() {
     assert!(serde_json::from_str::<VonMisesProduct<4>>(r#"[{"mu":0.0,"kappa":1.0}]"#).is_err());
     assert!(serde_json::from_str::<Gaussian2>(r#"{"mean":[0,0],"cov":[[1,2],[2,1]]}"#).is_err());
 }
+
+/// One step of a random walk over a multiset: add a value, or remove the
+/// held value at a position (modulo the count).
+#[derive(Debug, Clone)]
+enum Op {
+    Add(f64),
+    Remove(usize),
+}
+
+/// `fit_from` (the warm start, and for the Weibull the anchored moments)
+/// against a cold `fit` after every change of a long random walk: the
+/// sampler's refits must be the maximum-likelihood fits.
+#[test]
+fn warm_fits_equal_cold_fits() {
+    let ops = proptest::collection::vec(
+        prop_oneof![
+            3 => (0.0f64..1.0).prop_map(Op::Add),
+            2 => (0usize..1000).prop_map(Op::Remove),
+        ],
+        1..300,
+    );
+    runner(64)
+        .run(
+            &(
+                0.4f64..25.0,
+                0.05f64..3.0,
+                positives(3..60),
+                ops,
+                0.0f64..0.1,
+            ),
+            |(shape, scale, seed_xs, ops, zero_rate)| {
+                // Values from a Weibull of the given shape (by inversion of
+                // the uniforms), some of them exact zeros.
+                let draw = |u: f64| {
+                    if u < zero_rate {
+                        0.0
+                    } else {
+                        scale * (-(1.0 - u).ln()).powf(1.0 / shape)
+                    }
+                };
+                let mut held: Vec<f64> = seed_xs.iter().map(|x| draw(x / 5.0)).collect();
+                let mut w = WeibullStats::new();
+                let mut sph = Spherical3Stats::new();
+                let mut vm = VonMisesStats::new();
+                let vec_of = |x: f64| DVec3::new(x, 0.3 * x + 0.1, 1.0 - x);
+                for &x in &held {
+                    w.add(&x).unwrap();
+                    sph.add(&vec_of(x)).unwrap();
+                    vm.add(&x).unwrap();
+                }
+                let mut wm = w.fit().unwrap();
+                let mut sm = sph.fit().unwrap();
+                let mut vmm = vm.fit().unwrap();
+                for op in ops {
+                    match op {
+                        Op::Add(u) => {
+                            let x = draw(u);
+                            held.push(x);
+                            w.add(&x).unwrap();
+                            sph.add(&vec_of(x)).unwrap();
+                            vm.add(&x).unwrap();
+                        }
+                        Op::Remove(i) => {
+                            if held.len() <= 2 {
+                                continue;
+                            }
+                            let x = held.swap_remove(i % held.len());
+                            w.remove(&x).unwrap();
+                            sph.remove(&vec_of(x)).unwrap();
+                            vm.remove(&x).unwrap();
+                        }
+                    }
+                    wm = w.fit_from(&wm).unwrap();
+                    let cold = w.fit().unwrap();
+                    prop_assert!(
+                        rel(wm.shape(), cold.shape()) <= 1e-10
+                            && rel(wm.scale(), cold.scale()) <= 1e-10,
+                        "weibull warm {wm:?} cold {cold:?}"
+                    );
+                    sm = sph.fit_from(&sm).unwrap();
+                    let cold = sph.fit().unwrap();
+                    prop_assert!(rel(sm.radial.shape(), cold.radial.shape()) <= 1e-10);
+                    prop_assert!(rel(sm.polar.kappa(), cold.polar.kappa()) <= 1e-10);
+                    vmm = vm.fit_from(&vmm).unwrap();
+                    let cold = vm.fit().unwrap();
+                    prop_assert!(rel(vmm.kappa(), cold.kappa()) <= 1e-10);
+                    // The density's normaliser, carried over from the solve,
+                    // equals the one computed afresh (to the rounding of
+                    // ln I0(kappa), which is about kappa itself).
+                    let fresh = VonMises::new(vmm.mu(), vmm.kappa()).unwrap();
+                    let x = vmm.mu() + 0.01;
+                    prop_assert!(
+                        (vmm.ln_pdf(x) - fresh.ln_pdf(x)).abs() <= 1e-13 * vmm.kappa().max(10.0),
+                        "kappa {}: {} vs {}",
+                        vmm.kappa(),
+                        vmm.ln_pdf(x),
+                        fresh.ln_pdf(x)
+                    );
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+}

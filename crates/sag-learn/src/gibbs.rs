@@ -25,6 +25,18 @@ pub trait Stage {
     fn remove(&self, s: &mut Self::Stats, f: &Self::Feat) -> Result<(), DistError>;
     /// Fits a label's model (falling back on `pooled` for scarce labels).
     fn fit(&self, s: &Self::Stats, pooled: &Self::Model) -> Result<Self::Model, DistError>;
+    /// The same fit, started at `previous` (the label's model before one
+    /// interval joined or left it): equal to [`Stage::fit`] to the solvers'
+    /// tolerance and cheaper. The default is `fit`.
+    fn refit(
+        &self,
+        s: &mut Self::Stats,
+        pooled: &Self::Model,
+        previous: &Self::Model,
+    ) -> Result<Self::Model, DistError> {
+        let _ = previous;
+        self.fit(s, pooled)
+    }
     /// Fits the pooled model of all intervals.
     fn fit_pooled(&self, s: &Self::Stats) -> Result<Self::Model, DistError>;
     /// ln of the likelihood and the label-dependent prior terms of one
@@ -56,6 +68,14 @@ impl Stage for ActionStage {
     }
     fn fit(&self, s: &ActionStats, pooled: &ActionModel) -> Result<ActionModel, DistError> {
         s.fit(pooled, &self.limits)
+    }
+    fn refit(
+        &self,
+        s: &mut ActionStats,
+        pooled: &ActionModel,
+        previous: &ActionModel,
+    ) -> Result<ActionModel, DistError> {
+        s.fit_from(pooled, &self.limits, previous)
     }
     fn fit_pooled(&self, s: &ActionStats) -> Result<ActionModel, DistError> {
         s.fit_pooled(&self.limits)
@@ -177,6 +197,19 @@ impl Stage for SubtaskStage {
     ) -> Result<SubtaskStageModel, DistError> {
         Ok(SubtaskStageModel {
             model: s.relation.fit(&pooled.model, &self.limits)?,
+            ln_concurrency: self.concurrency(&s.counts),
+        })
+    }
+    fn refit(
+        &self,
+        s: &mut SubtaskStageStats,
+        pooled: &SubtaskStageModel,
+        previous: &SubtaskStageModel,
+    ) -> Result<SubtaskStageModel, DistError> {
+        Ok(SubtaskStageModel {
+            model: s
+                .relation
+                .fit_from(&pooled.model, &self.limits, &previous.model)?,
             ln_concurrency: self.concurrency(&s.counts),
         })
     }
@@ -360,10 +393,10 @@ impl<S: Stage> Chain<S> {
         if let Some(x) = next {
             self.transitions.remove(cur, x)?;
         }
-        let kept = std::mem::replace(
-            &mut self.models[cur],
-            self.stage.fit(&self.stats[cur], &self.pooled)?,
-        );
+        let without = self
+            .stage
+            .refit(&mut self.stats[cur], &self.pooled, &self.models[cur])?;
+        let kept = std::mem::replace(&mut self.models[cur], without);
         let mut cands: Vec<(usize, f64)> = Vec::with_capacity(self.k);
         for s in 0..self.k {
             if Some(s) == prev || Some(s) == next {
@@ -391,7 +424,8 @@ impl<S: Stage> Chain<S> {
         self.models[chosen] = if chosen == cur {
             kept
         } else {
-            self.stage.fit(&self.stats[chosen], &self.pooled)?
+            self.stage
+                .refit(&mut self.stats[chosen], &self.pooled, &self.models[chosen])?
         };
         self.labels[n][i] = chosen;
         Ok(chosen != cur)
