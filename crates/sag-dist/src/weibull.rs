@@ -230,19 +230,7 @@ impl Tilted {
 fn tilted(logs: &[f64], lmax: f64, k: f64) -> Tilted {
     // Four independent accumulators: the exponentials overlap.
     let mut acc = [[0.0f64; 4]; 4];
-    let mut chunks = logs.chunks_exact(4);
-    for c in &mut chunks {
-        for j in 0..4 {
-            let l = c[j] - lmax;
-            let w = exp_nonpositive(k * l);
-            let wl = w * l;
-            acc[0][j] += w;
-            acc[1][j] += wl;
-            acc[2][j] += wl * l;
-            acc[3][j] += wl * l * l;
-        }
-    }
-    for (j, &x) in chunks.remainder().iter().enumerate() {
+    let mut put = |j: usize, x: f64| {
         let l = x - lmax;
         let w = exp_nonpositive(k * l);
         let wl = w * l;
@@ -250,6 +238,15 @@ fn tilted(logs: &[f64], lmax: f64, k: f64) -> Tilted {
         acc[1][j] += wl;
         acc[2][j] += wl * l;
         acc[3][j] += wl * l * l;
+    };
+    let mut chunks = logs.chunks_exact(4);
+    for c in &mut chunks {
+        for (j, &x) in c.iter().enumerate() {
+            put(j, x);
+        }
+    }
+    for (j, &x) in chunks.remainder().iter().enumerate() {
+        put(j, x);
     }
     let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
     let (s0, s1, s2, s3) = (sum(acc[0]), sum(acc[1]), sum(acc[2]), sum(acc[3]));
