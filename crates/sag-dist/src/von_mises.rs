@@ -204,7 +204,86 @@ impl rand::distr::Distribution<f64> for VonMises {
     }
 }
 
-/// Solves `A(kappa) = rbar` for `kappa` in `[0, MAX_KAPPA]`, by Halley's
+/// Concentrations from which [`solve_kappa`] uses the asymptotic series.
+const ASYMPTOTIC_FROM: f64 = 20.0;
+/// Terms of the asymptotic series kept: at `x >= 20` the last is below
+/// `3e-18` of the sum.
+const ASYMPTOTIC_TERMS: usize = 31;
+
+/// The coefficients of the asymptotic expansion
+/// `sqrt(2 pi x) exp(-x) I_nu(x) ~ sum_m c_m(nu) x^-m`, with
+/// `c_m(nu) = c_(m-1)(nu) (2m - 1 - 2 nu)(2m - 1 + 2 nu) / (8 m)`:
+/// `c_m(0)` and `c_m(0) - c_m(1)` (which has no cancellation: the ratio
+/// `c_m(1) / c_m(0)` goes from -3 to -1).
+fn asymptotic_coefficients() -> &'static ([f64; ASYMPTOTIC_TERMS], [f64; ASYMPTOTIC_TERMS]) {
+    static C: std::sync::OnceLock<([f64; ASYMPTOTIC_TERMS], [f64; ASYMPTOTIC_TERMS])> =
+        std::sync::OnceLock::new();
+    C.get_or_init(|| {
+        let (mut c0, mut c1) = ([1.0; ASYMPTOTIC_TERMS], [1.0; ASYMPTOTIC_TERMS]);
+        for m in 1..ASYMPTOTIC_TERMS {
+            let odd = 2.0 * m as f64 - 1.0;
+            let den = 8.0 * m as f64;
+            c0[m] = c0[m - 1] * odd * odd / den;
+            c1[m] = c1[m - 1] * (odd - 2.0) * (odd + 2.0) / den;
+        }
+        let mut d = [0.0; ASYMPTOTIC_TERMS];
+        for m in 0..ASYMPTOTIC_TERMS {
+            d[m] = c0[m] - c1[m];
+        }
+        (c0, d)
+    })
+}
+
+/// Solves `A(kappa) = 1 - beta` for `kappa >= 20` in the variable
+/// `t = 1 / kappa`, where `1 - A = D(t) / S(t)` with `S(t) = sum c_m(0) t^m`
+/// and `D(t) = sum (c_m(0) - c_m(1)) t^m`: Newton's method on the
+/// polynomial `D - beta S`, which is about `t / 2 - beta`, so it needs no
+/// Bessel evaluation and has no cancellation even where `A` is within
+/// `1e-5` of 1. Returns `kappa` and `ln I0(kappa)`.
+fn solve_kappa_asymptotic(beta: f64, start: Option<f64>) -> (f64, f64) {
+    let (c, d) = asymptotic_coefficients();
+    let mut t = match start {
+        Some(k) if (ASYMPTOTIC_FROM..=VonMises::MAX_KAPPA).contains(&k) => 1.0 / k,
+        _ => 2.0 * beta,
+    }
+    .clamp(1.0 / VonMises::MAX_KAPPA, 1.0 / ASYMPTOTIC_FROM);
+    for _ in 0..50 {
+        // S, S', D, D' at t, summed forwards until the terms fall below
+        // 1e-18 (8 terms at kappa = 200, 28 at kappa = 20).
+        let (mut sv, mut ds, mut dv, mut dd) = (c[0], 0.0, d[0], 0.0);
+        let mut below = 1.0; // t^(m-1)
+        for m in 1..ASYMPTOTIC_TERMS {
+            let p = below * t;
+            let mf = m as f64;
+            sv += c[m] * p;
+            ds += mf * c[m] * below;
+            dv += d[m] * p;
+            dd += mf * d[m] * below;
+            if c[m] * p < 1e-18 {
+                break;
+            }
+            below = p;
+        }
+        let step = (dv - beta * sv) / (dd - beta * ds);
+        let next = (t - step).clamp(0.5 / VonMises::MAX_KAPPA, 1.0 / ASYMPTOTIC_FROM);
+        // Newton's error after a step of relative size e is about e^2 t / 4.
+        if (next - t).abs() <= 1e-8 * t {
+            let kappa = 1.0 / next;
+            // ln I0 = kappa + ln S - ln(2 pi kappa) / 2, S carried to `next`.
+            let ln_s = sv.ln() + ds / sv * (next - t);
+            return (
+                kappa,
+                kappa + ln_s - 0.5 * (std::f64::consts::TAU * kappa).ln(),
+            );
+        }
+        t = next;
+    }
+    let kappa = 1.0 / t;
+    (kappa, ln_i0(kappa))
+}
+
+/// Solves `A(kappa) = rbar` for `kappa` in `[0, MAX_KAPPA]`. From
+/// [`ASYMPTOTIC_FROM`] on with [`solve_kappa_asymptotic`]; below by Halley's
 /// method in a bisection bracket, from `start` when it is given (a previous
 /// fit's concentration) and otherwise from Fisher's approximation. Returns
 /// `kappa` and `ln I0(kappa)`, which the density needs: it comes from the
@@ -227,6 +306,10 @@ pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
     });
     if rbar >= ratio_at_max {
         return (max, ln_i0_at_max);
+    }
+    static RATIO_AT_ASYMPTOTIC: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    if rbar >= *RATIO_AT_ASYMPTOTIC.get_or_init(|| bessel_ratio(ASYMPTOTIC_FROM)) {
+        return solve_kappa_asymptotic(1.0 - rbar, start);
     }
     let (mut lo, mut hi) = (0.0_f64, max);
     let mut k = match start {
@@ -282,13 +365,113 @@ pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
     (k, ln_i0_k)
 }
 
+/// Terms of the Taylor series of `A` kept by a [`KappaAnchor`].
+const SERIES: usize = 12;
+/// Largest relative distance from the anchor the series is used at.
+const SERIES_REACH: f64 = 0.05;
+/// No anchor above this concentration.
+const ANCHOR_MAX: f64 = 20.0;
+
+/// The Taylor series of `A(k) = I1(k) / I0(k)` around a concentration `k`,
+/// with `ln I0(k)`: from one Bessel evaluation, the coefficients follow
+/// from the Riccati equation `A' = 1 - A / k - A^2`. `A` is analytic away
+/// from the zeros of `I0`, on the imaginary axis, so around `k` the series
+/// converges within `sqrt(k^2 + 2.4^2) > k`; used within `0.05 k` (and with
+/// `k >= 1e-3`, where the recurrence loses at most `(d / k)^n` of its
+/// accuracy), its 13 terms leave a relative error below `0.05^13 = 1e-17`.
+/// For large `k` the recurrence cancels: `A' = 1 - A/k - A^2` is about
+/// `1 / (2 k^2)`, and each further coefficient loses another factor `k`, so
+/// that term `n` carries an error of about `d^n` ulp. Anchors are therefore
+/// only made up to [`ANCHOR_MAX`], where the reach `0.05 k` keeps `d <= 1`;
+/// larger concentrations are solved afresh from the warm start.
+#[derive(Debug, Clone, Copy)]
+struct KappaAnchor {
+    k: f64,
+    ln_i0: f64,
+    a: [f64; SERIES + 1],
+}
+
+impl KappaAnchor {
+    fn at(k: f64) -> Option<KappaAnchor> {
+        if !(1e-3..=ANCHOR_MAX).contains(&k) {
+            return None;
+        }
+        let (i0e, i1e) = i0e_i1e(k);
+        let mut a = [0.0; SERIES + 1];
+        a[0] = i1e / i0e;
+        // q_n: the coefficients of 1 / (k + d).
+        let mut q = [0.0; SERIES + 1];
+        q[0] = 1.0 / k;
+        for n in 1..=SERIES {
+            q[n] = -q[n - 1] / k;
+        }
+        for n in 0..SERIES {
+            let mut rhs = if n == 0 { 1.0 } else { 0.0 };
+            for i in 0..=n {
+                rhs -= a[i] * (q[n - i] + a[n - i]);
+            }
+            a[n + 1] = rhs / (n as f64 + 1.0);
+        }
+        Some(KappaAnchor {
+            k,
+            ln_i0: i0e.ln() + k,
+            a,
+        })
+    }
+
+    /// `kappa` with `A(kappa) = rbar` and `ln I0(kappa)`, or `None` when the
+    /// root lies outside the series' reach.
+    fn solve(&self, rbar: f64) -> Option<(f64, f64)> {
+        let reach = SERIES_REACH * self.k;
+        let mut d = 0.0_f64;
+        for _ in 0..30 {
+            let (mut p, mut dp) = (0.0, 0.0);
+            for n in (0..=SERIES).rev() {
+                dp = dp * d + p;
+                p = p * d + self.a[n];
+            }
+            let step = (p - rbar) / dp;
+            d -= step;
+            // A is concave, so a first step downwards overshoots: iterates
+            // may leave the reach for a while, the root may not.
+            if !(d.abs() <= 2.0 * reach && dp > 0.0) {
+                return None;
+            }
+            if step.abs() <= 1e-15 * self.k {
+                if d.abs() > reach {
+                    return None;
+                }
+                let k = self.k + d;
+                // ln I0(k + d) = ln I0(k) + integral of A.
+                let mut int = 0.0;
+                for n in (0..=SERIES).rev() {
+                    int = int * d + self.a[n] / (n as f64 + 1.0);
+                }
+                return Some((k, self.ln_i0 + int * d));
+            }
+        }
+        None
+    }
+}
+
 /// Sufficient statistics of the von Mises: the count and the sums of cosines
 /// and sines. Adding and removing an observation is O(1), and so is refitting.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+/// [`SufficientStats::fit_from`] keeps the Taylor series of the Bessel ratio
+/// at its last solution, so that most refits evaluate no Bessel function.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct VonMisesStats {
     n: usize,
     sum_cos: f64,
     sum_sin: f64,
+    #[serde(skip)]
+    anchor: Option<KappaAnchor>,
+}
+
+impl PartialEq for VonMisesStats {
+    /// The same sums (the anchor is a cache).
+    fn eq(&self, other: &Self) -> bool {
+        (self.n, self.sum_cos, self.sum_sin) == (other.n, other.sum_cos, other.sum_sin)
+    }
 }
 
 impl VonMisesStats {
@@ -367,7 +550,12 @@ impl SufficientStats<f64> for VonMisesStats {
         if self.n == 0 {
             return Err(DistError::Empty);
         }
-        let (kappa, ln_i0_kappa) = solve_kappa(self.mean_resultant_length(), Some(start.kappa));
+        let rbar = self.mean_resultant_length();
+        if let Some((kappa, ln_i0_kappa)) = self.anchor.as_ref().and_then(|a| a.solve(rbar)) {
+            return VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa);
+        }
+        let (kappa, ln_i0_kappa) = solve_kappa(rbar, Some(start.kappa));
+        self.anchor = KappaAnchor::at(kappa);
         VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa)
     }
 }
@@ -533,5 +721,56 @@ impl<const N: usize> SufficientStats<[f64; N]> for VonMisesProductStats<N> {
             *f = p.fit_from(s)?;
         }
         Ok(VonMisesProduct { factors })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_anchor_series_solves_like_the_bessel_iteration() {
+        for k in [1e-3, 0.01, 0.5, 3.0, 11.0, ANCHOR_MAX] {
+            let anchor = KappaAnchor::at(k).unwrap();
+            for f in [-0.049, -0.01, 0.0, 1e-7, 0.02, 0.049] {
+                let target = k * (1.0 + f);
+                let rbar = bessel_ratio(target);
+                let Some((kappa, ln_i0_kappa)) = anchor.solve(rbar) else {
+                    panic!("k {k}, f {f}: no solution")
+                };
+                let (cold, cold_ln_i0) = solve_kappa(rbar, None);
+                // Both solve A = rbar, the cold one with the Bessel ratio
+                // itself near the root, the series from the anchor's: they
+                // differ by the ratio's own error (1e-15) over A' >= 1e-3.
+                assert!(
+                    (kappa - cold).abs() <= 1e-12 * cold,
+                    "k {k}, f {f}: {kappa} vs {cold}"
+                );
+                assert!(
+                    (ln_i0_kappa - cold_ln_i0).abs() <= 1e-12 * cold_ln_i0.max(1.0),
+                    "k {k}, f {f}: ln I0 {ln_i0_kappa} vs {cold_ln_i0}"
+                );
+            }
+            // Out of reach: no answer rather than a wrong one.
+            assert!(anchor.solve(bessel_ratio(k * 1.2)).is_none());
+        }
+        assert!(KappaAnchor::at(ANCHOR_MAX * 1.01).is_none());
+    }
+
+    #[test]
+    fn the_asymptotic_solve_inverts_the_bessel_ratio() {
+        for k in [20.0, 20.5, 25.0, 60.0, 200.0, 1e3, 9e4] {
+            let rbar = bessel_ratio(k);
+            for start in [None, Some(k * 1.01), Some(5.0)] {
+                let (kappa, ln_i0_kappa) = solve_kappa(rbar, start);
+                // A' is about 1 / (2 k^2): the rounding of rbar alone moves
+                // kappa by about k^2 ulp.
+                assert!(
+                    (kappa - k).abs() <= 1e-15 * k * k.max(30.0),
+                    "{k} from {start:?}: {kappa}"
+                );
+                assert!((ln_i0_kappa - ln_i0(kappa)).abs() <= 1e-14 * kappa);
+            }
+        }
     }
 }

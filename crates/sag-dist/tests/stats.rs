@@ -500,7 +500,13 @@ fn warm_fits_equal_cold_fits() {
                     prop_assert!(rel(sm.polar.kappa(), cold.polar.kappa()) <= 1e-10);
                     vmm = vm.fit_from(&vmm).unwrap();
                     let cold = vm.fit().unwrap();
-                    prop_assert!(rel(vmm.kappa(), cold.kappa()) <= 1e-10);
+                    prop_assert!(
+                        rel(vmm.kappa(), cold.kappa()) <= 1e-10,
+                        "vm warm {} cold {} rbar {}",
+                        vmm.kappa(),
+                        cold.kappa(),
+                        vm.mean_resultant_length()
+                    );
                     // The density's normaliser, carried over from the solve,
                     // equals the one computed afresh (to the rounding of
                     // ln I0(kappa), which is about kappa itself).
