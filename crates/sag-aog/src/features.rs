@@ -4,6 +4,7 @@
 use std::ops::Range;
 
 use glam::DVec3;
+use sag_dist::{SphericalPoint, UnitAngle};
 use sag_skeleton::Agent;
 use sag_skeleton::grounding::Grounding;
 use serde::{Deserialize, Serialize};
@@ -126,5 +127,88 @@ pub fn subtask_features(g: &Grounding, range: Range<usize>) -> SubtaskFeatures {
         distance_change: change,
         object,
         frames: e + 1 - a,
+    }
+}
+
+/// [`LimbFeatures`] prepared for scoring (see [`sag_dist::UnitAngle`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedLimb {
+    /// The angle changes.
+    pub angle_change: [UnitAngle; 4],
+    /// The final angles.
+    pub final_angles: [UnitAngle; 4],
+    /// The hand movement.
+    pub hand_move: SphericalPoint,
+    /// The final hand position.
+    pub final_hand: SphericalPoint,
+}
+
+/// [`ActionFeatures`] prepared once for scoring under many atomic actions
+/// and counting in their statistics: what the Gibbs sampler labels, and what
+/// online inference scores every candidate against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedAction {
+    /// The features themselves.
+    pub features: ActionFeatures,
+    /// `[left, right]`.
+    pub limbs: [PreparedLimb; 2],
+    /// `ln |tau|` (`-inf` for an empty interval).
+    pub ln_frames: f64,
+}
+
+/// [`SubtaskFeatures`] prepared once for scoring and counting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedSubtask {
+    /// The features themselves.
+    pub features: SubtaskFeatures,
+    /// The final facing.
+    pub facing: UnitAngle,
+    /// The final hand vectors.
+    pub final_distance: [[SphericalPoint; 2]; 2],
+    /// Their change.
+    pub distance_change: [[SphericalPoint; 2]; 2],
+    /// The object terms.
+    pub object: Option<([SphericalPoint; 2], [SphericalPoint; 2])>,
+    /// `ln` of the number of frames.
+    pub ln_frames: f64,
+}
+
+impl LimbFeatures {
+    /// The prepared form.
+    pub fn prepare(&self) -> PreparedLimb {
+        PreparedLimb {
+            angle_change: self.angle_change.map(UnitAngle::new),
+            final_angles: self.final_angles.map(UnitAngle::new),
+            hand_move: SphericalPoint::new(self.hand_move),
+            final_hand: SphericalPoint::new(self.final_hand),
+        }
+    }
+}
+
+impl ActionFeatures {
+    /// The prepared form.
+    pub fn prepare(&self) -> PreparedAction {
+        PreparedAction {
+            features: *self,
+            limbs: [self.limbs[0].prepare(), self.limbs[1].prepare()],
+            ln_frames: (self.frames as f64).ln(),
+        }
+    }
+}
+
+impl SubtaskFeatures {
+    /// The prepared form.
+    pub fn prepare(&self) -> PreparedSubtask {
+        let grid = |g: &[[DVec3; 2]; 2]| g.map(|row| row.map(SphericalPoint::new));
+        PreparedSubtask {
+            features: *self,
+            facing: UnitAngle::new(self.facing),
+            final_distance: grid(&self.final_distance),
+            distance_change: grid(&self.distance_change),
+            object: self
+                .object
+                .map(|(f, c)| (f.map(SphericalPoint::new), c.map(SphericalPoint::new))),
+            ln_frames: (self.frames as f64).ln(),
+        }
     }
 }

@@ -26,7 +26,8 @@ mod grammar;
 pub mod model;
 
 pub use features::{
-    ActionFeatures, LimbFeatures, SubtaskFeatures, action_features, subtask_features,
+    ActionFeatures, LimbFeatures, PreparedAction, PreparedLimb, PreparedSubtask, SubtaskFeatures,
+    action_features, subtask_features,
 };
 pub use grammar::{
     AogError, Edge, Edges, FORMAT, Grammar, Interval, LogPosterior, ParseGraphs, Provenance,

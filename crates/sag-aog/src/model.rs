@@ -3,11 +3,14 @@
 
 use sag_dist::{
     DistError, Gaussian2, Gaussian2Stats, LogNormal, LogNormalStats, Spherical3, Spherical3Stats,
-    SufficientStats, VonMises, VonMisesProduct, VonMisesProductStats, VonMisesStats,
+    SphericalPoint, SufficientStats, VonMises, VonMisesProduct, VonMisesProductStats,
+    VonMisesStats,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::features::{ActionFeatures, LimbFeatures, SubtaskFeatures};
+use crate::features::{
+    ActionFeatures, LimbFeatures, PreparedAction, PreparedLimb, PreparedSubtask, SubtaskFeatures,
+};
 
 /// Motion attribute of a limb in an atomic action (Sec. IV, VI-C).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -107,10 +110,15 @@ pub struct LimbModel {
 impl LimbModel {
     /// ln of eq. 2.
     pub fn ln_likelihood(&self, f: &LimbFeatures) -> f64 {
-        self.angle_change.ln_pdf(&f.angle_change)
-            + self.final_angles.ln_pdf(&f.final_angles)
-            + self.hand_move.ln_pdf(f.hand_move)
-            + self.final_hand.ln_pdf(f.final_hand)
+        self.ln_likelihood_prepared(&f.prepare())
+    }
+
+    /// ln of eq. 2 for prepared features.
+    pub fn ln_likelihood_prepared(&self, f: &PreparedLimb) -> f64 {
+        self.angle_change.ln_pdf_units(&f.angle_change)
+            + self.final_angles.ln_pdf_units(&f.final_angles)
+            + self.hand_move.ln_pdf_point(&f.hand_move)
+            + self.final_hand.ln_pdf_point(&f.final_hand)
     }
 }
 
@@ -130,7 +138,13 @@ pub struct ActionModel {
 impl ActionModel {
     /// ln of eq. 3 (both limbs), without the duration.
     pub fn ln_likelihood(&self, f: &ActionFeatures) -> f64 {
-        self.limbs[0].ln_likelihood(&f.limbs[0]) + self.limbs[1].ln_likelihood(&f.limbs[1])
+        self.ln_likelihood_prepared(&f.prepare())
+    }
+
+    /// ln of eq. 3 for prepared features.
+    pub fn ln_likelihood_prepared(&self, f: &PreparedAction) -> f64 {
+        self.limbs[0].ln_likelihood_prepared(&f.limbs[0])
+            + self.limbs[1].ln_likelihood_prepared(&f.limbs[1])
     }
 }
 
@@ -160,16 +174,21 @@ impl SubtaskModel {
     /// ln of eq. 6, without the duration. Object terms count where both the
     /// model and the interval have an object.
     pub fn ln_likelihood(&self, f: &SubtaskFeatures) -> f64 {
-        let mut s = self.facing.ln_pdf(f.facing) + self.base.ln_pdf(f.base);
+        self.ln_likelihood_prepared(&f.prepare())
+    }
+
+    /// ln of eq. 6 for prepared features.
+    pub fn ln_likelihood_prepared(&self, f: &PreparedSubtask) -> f64 {
+        let mut s = self.facing.ln_pdf_unit(&f.facing) + self.base.ln_pdf(f.features.base);
         for l in 0..2 {
             for lp in 0..2 {
-                s += self.final_distance[l][lp].ln_pdf(f.final_distance[l][lp]);
-                s += self.distance_change[l][lp].ln_pdf(f.distance_change[l][lp]);
+                s += self.final_distance[l][lp].ln_pdf_point(&f.final_distance[l][lp]);
+                s += self.distance_change[l][lp].ln_pdf_point(&f.distance_change[l][lp]);
             }
         }
         if let (Some((fin, chg)), Some((of, oc))) = (&self.object, &f.object) {
             for lp in 0..2 {
-                s += fin[lp].ln_pdf(of[lp]) + chg[lp].ln_pdf(oc[lp]);
+                s += fin[lp].ln_pdf_point(&of[lp]) + chg[lp].ln_pdf_point(&oc[lp]);
             }
         }
         s
@@ -258,18 +277,18 @@ pub struct LimbStats {
 }
 
 impl LimbStats {
-    fn add(&mut self, f: &LimbFeatures) -> Result<(), DistError> {
-        self.angle_change.add(&f.angle_change)?;
-        self.final_angles.add(&f.final_angles)?;
-        self.hand_move.add(&f.hand_move)?;
-        self.final_hand.add(&f.final_hand)
+    fn add(&mut self, f: &PreparedLimb) -> Result<(), DistError> {
+        self.angle_change.add_units(&f.angle_change)?;
+        self.final_angles.add_units(&f.final_angles)?;
+        self.hand_move.add_point(&f.hand_move)?;
+        self.final_hand.add_point(&f.final_hand)
     }
 
-    fn remove(&mut self, f: &LimbFeatures) -> Result<(), DistError> {
-        self.angle_change.remove(&f.angle_change)?;
-        self.final_angles.remove(&f.final_angles)?;
-        self.hand_move.remove(&f.hand_move)?;
-        self.final_hand.remove(&f.final_hand)
+    fn remove(&mut self, f: &PreparedLimb) -> Result<(), DistError> {
+        self.angle_change.remove_units(&f.angle_change)?;
+        self.final_angles.remove_units(&f.final_angles)?;
+        self.hand_move.remove_point(&f.hand_move)?;
+        self.final_hand.remove_point(&f.final_hand)
     }
 
     fn fit(&self, lim: &FitLimits) -> Result<LimbModel, DistError> {
@@ -301,16 +320,26 @@ pub struct ActionStats {
 impl ActionStats {
     /// Adds an interval.
     pub fn add(&mut self, f: &ActionFeatures) -> Result<(), DistError> {
-        self.limbs[0].add(&f.limbs[0])?;
-        self.limbs[1].add(&f.limbs[1])?;
-        self.duration.add(&(f.frames as f64))
+        self.add_prepared(&f.prepare())
     }
 
     /// Removes an interval that was added.
     pub fn remove(&mut self, f: &ActionFeatures) -> Result<(), DistError> {
+        self.remove_prepared(&f.prepare())
+    }
+
+    /// Adds a prepared interval.
+    pub fn add_prepared(&mut self, f: &PreparedAction) -> Result<(), DistError> {
+        self.limbs[0].add(&f.limbs[0])?;
+        self.limbs[1].add(&f.limbs[1])?;
+        self.duration.add(&(f.features.frames as f64))
+    }
+
+    /// Removes a prepared interval that was added.
+    pub fn remove_prepared(&mut self, f: &PreparedAction) -> Result<(), DistError> {
         self.limbs[0].remove(&f.limbs[0])?;
         self.limbs[1].remove(&f.limbs[1])?;
-        self.duration.remove(&(f.frames as f64))
+        self.duration.remove(&(f.features.frames as f64))
     }
 
     /// Intervals held.
@@ -382,15 +411,25 @@ pub struct SubtaskStats {
 impl SubtaskStats {
     /// Adds an interval.
     pub fn add(&mut self, f: &SubtaskFeatures) -> Result<(), DistError> {
-        self.apply(f, true)
+        self.apply(&f.prepare(), true)
     }
 
     /// Removes an interval that was added.
     pub fn remove(&mut self, f: &SubtaskFeatures) -> Result<(), DistError> {
+        self.apply(&f.prepare(), false)
+    }
+
+    /// Adds a prepared interval.
+    pub fn add_prepared(&mut self, f: &PreparedSubtask) -> Result<(), DistError> {
+        self.apply(f, true)
+    }
+
+    /// Removes a prepared interval that was added.
+    pub fn remove_prepared(&mut self, f: &PreparedSubtask) -> Result<(), DistError> {
         self.apply(f, false)
     }
 
-    fn apply(&mut self, f: &SubtaskFeatures, add: bool) -> Result<(), DistError> {
+    fn apply(&mut self, f: &PreparedSubtask, add: bool) -> Result<(), DistError> {
         fn op<T: ?Sized, S: SufficientStats<T>>(
             s: &mut S,
             x: &T,
@@ -398,29 +437,32 @@ impl SubtaskStats {
         ) -> Result<(), DistError> {
             if add { s.add(x) } else { s.remove(x) }
         }
-        op(&mut self.facing, &f.facing, add)?;
-        op(&mut self.base, &f.base, add)?;
+        let point = |s: &mut Spherical3Stats, p: &SphericalPoint| {
+            if add {
+                s.add_point(p)
+            } else {
+                s.remove_point(p)
+            }
+        };
+        if add {
+            self.facing.add_unit(&f.facing)?;
+        } else {
+            self.facing.remove_unit(&f.facing)?;
+        }
+        op(&mut self.base, &f.features.base, add)?;
         for l in 0..2 {
             for lp in 0..2 {
-                op(
-                    &mut self.final_distance[l][lp],
-                    &f.final_distance[l][lp],
-                    add,
-                )?;
-                op(
-                    &mut self.distance_change[l][lp],
-                    &f.distance_change[l][lp],
-                    add,
-                )?;
+                point(&mut self.final_distance[l][lp], &f.final_distance[l][lp])?;
+                point(&mut self.distance_change[l][lp], &f.distance_change[l][lp])?;
             }
         }
         if let Some((fin, chg)) = &f.object {
             for lp in 0..2 {
-                op(&mut self.object_final[lp], &fin[lp], add)?;
-                op(&mut self.object_change[lp], &chg[lp], add)?;
+                point(&mut self.object_final[lp], &fin[lp])?;
+                point(&mut self.object_change[lp], &chg[lp])?;
             }
         }
-        op(&mut self.duration, &(f.frames as f64), add)
+        op(&mut self.duration, &(f.features.frames as f64), add)
     }
 
     /// Intervals held.

@@ -39,6 +39,7 @@ mod categorical;
 mod error;
 mod gaussian2;
 mod lognormal;
+mod prepared;
 mod spherical;
 mod von_mises;
 mod weibull;
@@ -49,6 +50,7 @@ pub use categorical::{Categorical, CategoricalParams, CategoricalStats, Transiti
 pub use error::DistError;
 pub use gaussian2::{Gaussian2, Gaussian2Params, Gaussian2Stats};
 pub use lognormal::{LogNormal, LogNormalParams, LogNormalStats};
+pub use prepared::{SphericalPoint, UnitAngle};
 pub use spherical::{Spherical3, Spherical3Stats, from_spherical, to_spherical};
 pub use von_mises::{
     VonMises, VonMisesParams, VonMisesProduct, VonMisesProductStats, VonMisesStats,

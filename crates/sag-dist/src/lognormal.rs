@@ -80,9 +80,17 @@ impl LogNormal {
         if !(x > 0.0) || !x.is_finite() {
             return f64::NEG_INFINITY;
         }
-        let lx = x.ln();
-        let z = (lx - self.mu) / self.sigma;
-        -lx - self.ln_sigma - LN_SQRT_2PI - 0.5 * z * z
+        self.ln_pdf_log(x.ln())
+    }
+
+    /// [`LogNormal::ln_pdf`] at `x > 0` given `ln x`; `-inf` for a
+    /// non-finite log (`x` zero or infinite).
+    pub fn ln_pdf_log(&self, ln_x: f64) -> f64 {
+        if !ln_x.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        let z = (ln_x - self.mu) / self.sigma;
+        -ln_x - self.ln_sigma - LN_SQRT_2PI - 0.5 * z * z
     }
 
     /// `exp(mu + sigma Z)` with `Z` standard normal.

@@ -7,6 +7,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::DistError;
+use crate::prepared::SphericalPoint;
 use crate::von_mises::{VonMises, VonMisesStats};
 use crate::weibull::{Weibull, WeibullStats};
 use crate::{LogDensity, SufficientStats};
@@ -57,8 +58,17 @@ impl Spherical3 {
         if !v.is_finite() {
             return f64::NEG_INFINITY;
         }
-        let (r, t, p) = to_spherical(v);
-        self.radial.ln_pdf(r) + self.polar.ln_pdf(t) + self.azimuth.ln_pdf(p)
+        self.ln_pdf_point(&SphericalPoint::new(v))
+    }
+
+    /// [`Spherical3::ln_pdf`] of a prepared point: one exponential.
+    pub fn ln_pdf_point(&self, p: &SphericalPoint) -> f64 {
+        if !p.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        self.radial.ln_pdf_log(p.ln_r())
+            + self.polar.ln_pdf_unit(&p.polar())
+            + self.azimuth.ln_pdf_unit(&p.azimuth())
     }
 
     /// Draws `(r, theta, phi)` from the three factors.
@@ -120,32 +130,42 @@ impl Spherical3Stats {
     pub fn new() -> Self {
         Self::default()
     }
-}
 
-impl SufficientStats<DVec3> for Spherical3Stats {
-    type Model = Spherical3;
-
-    fn add(&mut self, v: &DVec3) -> Result<(), DistError> {
+    /// Adds a prepared point; on error nothing changes.
+    pub fn add_point(&mut self, p: &SphericalPoint) -> Result<(), DistError> {
+        let v = p.vector();
         if let Some(&value) = v.to_array().iter().find(|x| !x.is_finite()) {
             return Err(DistError::NonFinite {
                 index: self.count(),
                 value,
             });
         }
-        let (r, t, p) = to_spherical(*v);
-        self.radial.add(&r)?;
-        self.polar.add(&t)?;
-        self.azimuth.add(&p)?;
+        self.radial.add_with_log(p.r(), p.ln_r())?;
+        self.polar.add_unit(&p.polar())?;
+        self.azimuth.add_unit(&p.azimuth())?;
         Ok(())
     }
 
-    fn remove(&mut self, v: &DVec3) -> Result<(), DistError> {
-        let (r, t, p) = to_spherical(*v);
-        // Remove the length first: it fails, touching nothing, if v was never added.
-        self.radial.remove(&r)?;
-        self.polar.remove(&t)?;
-        self.azimuth.remove(&p)?;
+    /// Removes a prepared point that was added; on error nothing changes.
+    pub fn remove_point(&mut self, p: &SphericalPoint) -> Result<(), DistError> {
+        // Remove the length first: it fails, touching nothing, if the point
+        // was never added.
+        self.radial.remove(&p.r())?;
+        self.polar.remove_unit(&p.polar())?;
+        self.azimuth.remove_unit(&p.azimuth())?;
         Ok(())
+    }
+}
+
+impl SufficientStats<DVec3> for Spherical3Stats {
+    type Model = Spherical3;
+
+    fn add(&mut self, v: &DVec3) -> Result<(), DistError> {
+        self.add_point(&SphericalPoint::new(*v))
+    }
+
+    fn remove(&mut self, v: &DVec3) -> Result<(), DistError> {
+        self.remove_point(&SphericalPoint::new(*v))
     }
 
     fn count(&self) -> usize {

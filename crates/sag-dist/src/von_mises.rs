@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::angle::wrap_angle;
 use crate::bessel::{bessel_ratio, i0e_i1e, ln_i0};
 use crate::error::{DistError, check_finite, check_param};
+use crate::prepared::UnitAngle;
 use crate::{LogDensity, SufficientStats};
 
 /// The von Mises distribution on the circle, `p(x) = exp(kappa cos(x - mu)) / (2 pi I0(kappa))`.
@@ -25,6 +26,9 @@ pub struct VonMises {
     mu: f64,
     kappa: f64,
     ln_norm: f64,
+    /// `cos mu` and `sin mu`, for [`VonMises::ln_pdf_unit`].
+    cos_mu: f64,
+    sin_mu: f64,
 }
 
 impl PartialEq for VonMises {
@@ -81,21 +85,28 @@ impl VonMises {
                 reason: "must be non-negative",
             });
         }
+        let mu = wrap_angle(mu);
+        let (sin_mu, cos_mu) = mu.sin_cos();
         Ok(VonMises {
-            mu: wrap_angle(mu),
+            mu,
             kappa,
             ln_norm: TAU.ln() + ln_i0(kappa),
+            cos_mu,
+            sin_mu,
         })
     }
 
-    /// A fit's result, with `ln I0(kappa)` already known from the solve.
-    fn solved(mu: f64, kappa: f64, ln_i0_kappa: f64) -> Result<Self, DistError> {
-        check_param("mu", mu, false)?;
+    /// A fit's result: the direction from the statistics, `ln I0(kappa)`
+    /// from the solve.
+    fn solved(dir: Direction, kappa: f64, ln_i0_kappa: f64) -> Result<Self, DistError> {
+        check_param("mu", dir.mu, false)?;
         check_param("kappa", kappa, false)?;
         Ok(VonMises {
-            mu: wrap_angle(mu),
+            mu: dir.mu,
             kappa,
             ln_norm: TAU.ln() + ln_i0_kappa,
+            cos_mu: dir.cos,
+            sin_mu: dir.sin,
         })
     }
 
@@ -105,6 +116,8 @@ impl VonMises {
             mu: 0.0,
             kappa: 0.0,
             ln_norm: TAU.ln(),
+            cos_mu: 1.0,
+            sin_mu: 0.0,
         }
     }
 
@@ -132,6 +145,15 @@ impl VonMises {
         self.kappa * (x - self.mu).cos() - self.ln_norm
     }
 
+    /// [`VonMises::ln_pdf`] of a prepared angle: no trigonometry
+    /// (`cos(x - mu) = cos x cos mu + sin x sin mu`).
+    pub fn ln_pdf_unit(&self, x: &UnitAngle) -> f64 {
+        if !x.value().is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        self.kappa * (x.cos() * self.cos_mu + x.sin() * self.sin_mu) - self.ln_norm
+    }
+
     /// Maximum-likelihood fit: circular mean, and `kappa` the root of
     /// `A(kappa) = R` (`R` the mean resultant length), found by Newton's
     /// method from Fisher's closed-form approximation, safeguarded by
@@ -143,7 +165,7 @@ impl VonMises {
         let mut stats = VonMisesStats::new();
         check_finite(data)?;
         for &x in data {
-            stats.push(x);
+            stats.push(&UnitAngle::new(x));
         }
         stats.fit()
     }
@@ -467,6 +489,14 @@ pub struct VonMisesStats {
     anchor: Option<KappaAnchor>,
 }
 
+/// A circular mean with its cosine and sine.
+#[derive(Debug, Clone, Copy)]
+struct Direction {
+    mu: f64,
+    cos: f64,
+    sin: f64,
+}
+
 impl PartialEq for VonMisesStats {
     /// The same sums (the anchor is a cache).
     fn eq(&self, other: &Self) -> bool {
@@ -480,10 +510,59 @@ impl VonMisesStats {
         Self::default()
     }
 
-    fn push(&mut self, x: f64) {
+    fn push(&mut self, x: &UnitAngle) {
         self.n += 1;
         self.sum_cos += x.cos();
         self.sum_sin += x.sin();
+    }
+
+    /// Adds a prepared angle ([`SufficientStats::add`] without the sine and
+    /// cosine).
+    pub fn add_unit(&mut self, x: &UnitAngle) -> Result<(), DistError> {
+        if !x.value().is_finite() {
+            return Err(DistError::NonFinite {
+                index: self.n,
+                value: x.value(),
+            });
+        }
+        self.push(x);
+        Ok(())
+    }
+
+    /// Removes a prepared angle that was added.
+    pub fn remove_unit(&mut self, x: &UnitAngle) -> Result<(), DistError> {
+        if !x.value().is_finite() {
+            return Err(DistError::NonFinite {
+                index: self.n,
+                value: x.value(),
+            });
+        }
+        if self.n == 0 {
+            return Err(DistError::NotPresent);
+        }
+        self.n -= 1;
+        if self.n == 0 {
+            *self = Self::default();
+        } else {
+            self.sum_cos -= x.cos();
+            self.sum_sin -= x.sin();
+        }
+        Ok(())
+    }
+
+    /// The circular mean with its cosine and sine, from the sums.
+    fn direction(&self) -> Direction {
+        let h = self.sum_cos.hypot(self.sum_sin);
+        let (cos, sin) = if h > 0.0 {
+            (self.sum_cos / h, self.sum_sin / h)
+        } else {
+            (1.0, 0.0)
+        };
+        Direction {
+            mu: self.circular_mean(),
+            cos,
+            sin,
+        }
     }
 
     /// The mean resultant length of the observations held (0 when empty).
@@ -504,34 +583,11 @@ impl SufficientStats<f64> for VonMisesStats {
     type Model = VonMises;
 
     fn add(&mut self, x: &f64) -> Result<(), DistError> {
-        if !x.is_finite() {
-            return Err(DistError::NonFinite {
-                index: self.n,
-                value: *x,
-            });
-        }
-        self.push(*x);
-        Ok(())
+        self.add_unit(&UnitAngle::new(*x))
     }
 
     fn remove(&mut self, x: &f64) -> Result<(), DistError> {
-        if !x.is_finite() {
-            return Err(DistError::NonFinite {
-                index: self.n,
-                value: *x,
-            });
-        }
-        if self.n == 0 {
-            return Err(DistError::NotPresent);
-        }
-        self.n -= 1;
-        if self.n == 0 {
-            *self = Self::default();
-        } else {
-            self.sum_cos -= x.cos();
-            self.sum_sin -= x.sin();
-        }
-        Ok(())
+        self.remove_unit(&UnitAngle::new(*x))
     }
 
     fn count(&self) -> usize {
@@ -543,7 +599,7 @@ impl SufficientStats<f64> for VonMisesStats {
             return Err(DistError::Empty);
         }
         let (kappa, ln_i0_kappa) = solve_kappa(self.mean_resultant_length(), None);
-        VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa)
+        VonMises::solved(self.direction(), kappa, ln_i0_kappa)
     }
 
     fn fit_from(&mut self, start: &VonMises) -> Result<VonMises, DistError> {
@@ -552,11 +608,11 @@ impl SufficientStats<f64> for VonMisesStats {
         }
         let rbar = self.mean_resultant_length();
         if let Some((kappa, ln_i0_kappa)) = self.anchor.as_ref().and_then(|a| a.solve(rbar)) {
-            return VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa);
+            return VonMises::solved(self.direction(), kappa, ln_i0_kappa);
         }
         let (kappa, ln_i0_kappa) = solve_kappa(rbar, Some(start.kappa));
         self.anchor = KappaAnchor::at(kappa);
-        VonMises::solved(self.circular_mean(), kappa, ln_i0_kappa)
+        VonMises::solved(self.direction(), kappa, ln_i0_kappa)
     }
 }
 
@@ -602,6 +658,15 @@ impl<const N: usize> VonMisesProduct<N> {
             .iter()
             .zip(x)
             .map(|(d, &xi)| d.ln_pdf(xi))
+            .sum()
+    }
+
+    /// [`VonMisesProduct::ln_pdf`] of prepared angles.
+    pub fn ln_pdf_units(&self, x: &[UnitAngle; N]) -> f64 {
+        self.factors
+            .iter()
+            .zip(x)
+            .map(|(d, xi)| d.ln_pdf_unit(xi))
             .sum()
     }
 
@@ -669,38 +734,48 @@ impl<const N: usize> VonMisesProductStats<N> {
     pub fn new() -> Self {
         Self::default()
     }
-}
 
-impl<const N: usize> SufficientStats<[f64; N]> for VonMisesProductStats<N> {
-    type Model = VonMisesProduct<N>;
-
-    fn add(&mut self, x: &[f64; N]) -> Result<(), DistError> {
-        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
+    /// Adds prepared angles; on error nothing changes.
+    pub fn add_units(&mut self, x: &[UnitAngle; N]) -> Result<(), DistError> {
+        if let Some(bad) = x.iter().find(|v| !v.value().is_finite()) {
             return Err(DistError::NonFinite {
                 index: self.count(),
-                value: *bad,
+                value: bad.value(),
             });
         }
         for (p, v) in self.parts.iter_mut().zip(x) {
-            p.push(*v);
+            p.push(v);
         }
         Ok(())
     }
 
-    fn remove(&mut self, x: &[f64; N]) -> Result<(), DistError> {
-        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
+    /// Removes prepared angles that were added; on error nothing changes.
+    pub fn remove_units(&mut self, x: &[UnitAngle; N]) -> Result<(), DistError> {
+        if let Some(bad) = x.iter().find(|v| !v.value().is_finite()) {
             return Err(DistError::NonFinite {
                 index: self.count(),
-                value: *bad,
+                value: bad.value(),
             });
         }
         if self.count() == 0 {
             return Err(DistError::NotPresent);
         }
         for (p, v) in self.parts.iter_mut().zip(x) {
-            p.remove(v)?;
+            p.remove_unit(v)?;
         }
         Ok(())
+    }
+}
+
+impl<const N: usize> SufficientStats<[f64; N]> for VonMisesProductStats<N> {
+    type Model = VonMisesProduct<N>;
+
+    fn add(&mut self, x: &[f64; N]) -> Result<(), DistError> {
+        self.add_units(&x.map(UnitAngle::new))
+    }
+
+    fn remove(&mut self, x: &[f64; N]) -> Result<(), DistError> {
+        self.remove_units(&x.map(UnitAngle::new))
     }
 
     fn count(&self) -> usize {

@@ -92,7 +92,16 @@ impl Weibull {
         if !(x >= 0.0) || !x.is_finite() {
             return f64::NEG_INFINITY;
         }
-        let lx = x.max(Self::FLOOR).ln() - self.ln_scale;
+        self.ln_pdf_log(x.max(Self::FLOOR).ln())
+    }
+
+    /// [`Weibull::ln_pdf`] at `x` given `ln max(x, FLOOR)` (see
+    /// [`crate::SphericalPoint::ln_r`]); `-inf` for a non-finite log.
+    pub fn ln_pdf_log(&self, ln_x: f64) -> f64 {
+        if !ln_x.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        let lx = ln_x - self.ln_scale;
         let t = (self.shape * lx).exp();
         self.ln_shape_over_scale + (self.shape - 1.0) * lx - t
     }
@@ -568,6 +577,30 @@ impl WeibullStats {
         Self::default()
     }
 
+    /// Adds `x` with its log `ln max(x, FLOOR)` already computed (the
+    /// caller's, so that a later removal finds the same bits).
+    pub(crate) fn add_with_log(&mut self, x: f64, ln_x: f64) -> Result<(), DistError> {
+        let index = self.samples.len();
+        if !x.is_finite() {
+            return Err(DistError::NonFinite { index, value: x });
+        }
+        if x < 0.0 {
+            return Err(DistError::OutOfSupport {
+                index,
+                value: x,
+                support: "x >= 0",
+            });
+        }
+        self.samples.push(x);
+        self.logs.push(ln_x);
+        if let Some(a) = &mut self.anchor
+            && !a.apply(ln_x, 1.0)
+        {
+            self.anchor = None;
+        }
+        Ok(())
+    }
+
     /// The observations held, in no particular order.
     pub fn samples(&self) -> &[f64] {
         &self.samples
@@ -578,26 +611,7 @@ impl SufficientStats<f64> for WeibullStats {
     type Model = Weibull;
 
     fn add(&mut self, x: &f64) -> Result<(), DistError> {
-        let index = self.samples.len();
-        if !x.is_finite() {
-            return Err(DistError::NonFinite { index, value: *x });
-        }
-        if *x < 0.0 {
-            return Err(DistError::OutOfSupport {
-                index,
-                value: *x,
-                support: "x >= 0",
-            });
-        }
-        let l = x.max(Weibull::FLOOR).ln();
-        self.samples.push(*x);
-        self.logs.push(l);
-        if let Some(a) = &mut self.anchor
-            && !a.apply(l, 1.0)
-        {
-            self.anchor = None;
-        }
-        Ok(())
+        self.add_with_log(*x, x.max(Weibull::FLOOR).ln())
     }
 
     fn remove(&mut self, x: &f64) -> Result<(), DistError> {

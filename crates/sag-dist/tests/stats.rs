@@ -525,3 +525,52 @@ fn warm_fits_equal_cold_fits() {
         )
         .unwrap();
 }
+
+/// The prepared forms (`UnitAngle`, `SphericalPoint`, logs) score and count
+/// like the plain values.
+#[test]
+fn prepared_observations_score_and_count_like_plain_ones() {
+    runner(256)
+        .run(
+            &(
+                -PI..PI,
+                0.0f64..300.0,
+                -10.0f64..10.0,
+                proptest::array::uniform3(-2.0f64..2.0),
+                (0.3f64..30.0, 0.01f64..3.0),
+                (-3.0f64..3.0, 0.05f64..2.0, 0.001f64..50.0),
+            ),
+            |(mu, kappa, x, v, (shape, scale), (m, sigma, y))| {
+                let vm = VonMises::new(mu, kappa).unwrap();
+                let u = sag_dist::UnitAngle::new(x);
+                let tol = 1e-12 * (1.0 + kappa);
+                prop_assert!((vm.ln_pdf_unit(&u) - vm.ln_pdf(x)).abs() <= tol);
+                let v = DVec3::from_array(v);
+                let s = Spherical3 {
+                    radial: Weibull::new(shape, scale).unwrap(),
+                    polar: vm,
+                    azimuth: VonMises::new(-mu, kappa * 0.5).unwrap(),
+                };
+                let p = sag_dist::SphericalPoint::new(v);
+                let plain = s.ln_pdf(v);
+                let (r, t, ph) = sag_dist::to_spherical(v);
+                let by_parts = s.radial.ln_pdf(r) + s.polar.ln_pdf(t) + s.azimuth.ln_pdf(ph);
+                prop_assert!((s.ln_pdf_point(&p) - plain).abs() <= tol * (1.0 + plain.abs()));
+                prop_assert!((plain - by_parts).abs() <= tol * (1.0 + plain.abs()));
+                let ln = LogNormal::new(m, sigma).unwrap();
+                prop_assert!((ln.ln_pdf_log(y.ln()) - ln.ln_pdf(y)).abs() <= 1e-12);
+                // Counting: prepared adds, plain removes restore the sums.
+                let mut st = Spherical3Stats::new();
+                st.add_point(&p).unwrap();
+                st.add(&(v * 0.5)).unwrap();
+                st.remove(&v).unwrap();
+                prop_assert_eq!(st.count(), 1);
+                let mut vs = VonMisesStats::new();
+                vs.add_unit(&u).unwrap();
+                vs.remove(&x).unwrap();
+                prop_assert_eq!(vs.count(), 0);
+                Ok(())
+            },
+        )
+        .unwrap();
+}

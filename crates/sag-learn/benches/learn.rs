@@ -52,7 +52,7 @@ fn chain(seqs: &[sag_skeleton::Sequence], cfg: &LearnConfig) -> Chain<ActionStag
                 sag_segment::intervals(&refs, &seg)
                     .unwrap()
                     .into_iter()
-                    .map(|r| action_features(&g, Agent::Two, r))
+                    .map(|r| action_features(&g, Agent::Two, r).prepare())
                     .collect::<Vec<_>>(),
             )
         })

@@ -3,7 +3,7 @@
 
 use rand::{Rng, RngExt};
 use sag_aog::{
-    ActionFeatures, ActionModel, ActionStats, FitLimits, SubtaskFeatures, SubtaskModel,
+    ActionModel, ActionStats, FitLimits, PreparedAction, PreparedSubtask, SubtaskModel,
     SubtaskStats,
 };
 use sag_dist::{DistError, TransitionTable};
@@ -53,18 +53,18 @@ pub struct ActionStage {
 }
 
 impl Stage for ActionStage {
-    type Feat = ActionFeatures;
+    type Feat = PreparedAction;
     type Stats = ActionStats;
     type Model = ActionModel;
 
     fn empty(&self) -> ActionStats {
         ActionStats::default()
     }
-    fn add(&self, s: &mut ActionStats, f: &ActionFeatures) -> Result<(), DistError> {
-        s.add(f)
+    fn add(&self, s: &mut ActionStats, f: &PreparedAction) -> Result<(), DistError> {
+        s.add_prepared(f)
     }
-    fn remove(&self, s: &mut ActionStats, f: &ActionFeatures) -> Result<(), DistError> {
-        s.remove(f)
+    fn remove(&self, s: &mut ActionStats, f: &PreparedAction) -> Result<(), DistError> {
+        s.remove_prepared(f)
     }
     fn fit(&self, s: &ActionStats, pooled: &ActionModel) -> Result<ActionModel, DistError> {
         s.fit(pooled, &self.limits)
@@ -80,8 +80,8 @@ impl Stage for ActionStage {
     fn fit_pooled(&self, s: &ActionStats) -> Result<ActionModel, DistError> {
         s.fit_pooled(&self.limits)
     }
-    fn score(&self, m: &ActionModel, f: &ActionFeatures) -> f64 {
-        m.ln_likelihood(f) + m.duration.ln_pdf(f.frames as f64)
+    fn score(&self, m: &ActionModel, f: &PreparedAction) -> f64 {
+        m.ln_likelihood_prepared(f) + m.duration.ln_pdf_log(f.ln_frames)
     }
 }
 
@@ -90,7 +90,7 @@ impl Stage for ActionStage {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SubtaskFeat {
     /// Relation features.
-    pub features: SubtaskFeatures,
+    pub features: PreparedSubtask,
     /// `histogram[i][s]`: frames of the interval where agent `i + 1` does `s`.
     pub histogram: [Vec<u32>; 2],
 }
@@ -156,9 +156,9 @@ impl SubtaskStage {
             }
         }
         if add {
-            s.relation.add(&f.features)?;
+            s.relation.add_prepared(&f.features)?;
         } else {
-            s.relation.remove(&f.features)?;
+            s.relation.remove_prepared(&f.features)?;
         }
         for i in 0..2 {
             for (c, &h) in s.counts[i].iter_mut().zip(&f.histogram[i]) {
@@ -220,8 +220,8 @@ impl Stage for SubtaskStage {
         })
     }
     fn score(&self, m: &SubtaskStageModel, f: &SubtaskFeat) -> f64 {
-        let mut s =
-            m.model.ln_likelihood(&f.features) + m.model.duration.ln_pdf(f.features.frames as f64);
+        let mut s = m.model.ln_likelihood_prepared(&f.features)
+            + m.model.duration.ln_pdf_log(f.features.ln_frames);
         for i in 0..2 {
             for (h, l) in f.histogram[i].iter().zip(&m.ln_concurrency[i]) {
                 if *h > 0 {

@@ -472,7 +472,7 @@ pub fn learn(
             )?;
             feats.push(
                 ivs.iter()
-                    .map(|r| action_features(g, agent, r.clone()))
+                    .map(|r| action_features(g, agent, r.clone()).prepare())
                     .collect::<Vec<_>>(),
             );
             action_intervals[i].push(ivs);
@@ -523,7 +523,7 @@ pub fn learn(
                         histogram[1][s2[n][t]] += 1;
                     }
                     SubtaskFeat {
-                        features: subtask_features(g, r.clone()),
+                        features: subtask_features(g, r.clone()).prepare(),
                         histogram,
                     }
                 })

@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use sag_aog::{ActionFeatures, ActionStats, FitLimits, LimbFeatures};
+use sag_aog::{ActionFeatures, ActionStats, FitLimits, LimbFeatures, PreparedAction};
 use sag_learn::gibbs::{ActionStage, Chain, Stage};
 
 const ALPHA: f64 = 0.001;
@@ -31,7 +31,7 @@ fn runner(cases: u32) -> TestRunner {
 
 /// Features around a common pose, so that the labels' scores are of the same
 /// order and every candidate has a real chance.
-fn feature(r: &mut Xoshiro256PlusPlus) -> ActionFeatures {
+fn feature(r: &mut Xoshiro256PlusPlus) -> PreparedAction {
     let mut limb = || LimbFeatures {
         angle_change: std::array::from_fn(|_| r.random_range(-0.3..0.3)),
         final_angles: std::array::from_fn(|_| 0.5 + r.random_range(-0.3..0.3)),
@@ -52,10 +52,11 @@ fn feature(r: &mut Xoshiro256PlusPlus) -> ActionFeatures {
         limbs: [limb(), limb()],
         frames: r.random_range(6..20),
     }
+    .prepare()
 }
 
 /// A random problem: 1-2 sequences of 3-5 intervals, 2-3 labels, a valid labelling.
-fn problem(seed: u64, k: usize) -> (Vec<Vec<ActionFeatures>>, Vec<Vec<usize>>) {
+fn problem(seed: u64, k: usize) -> (Vec<Vec<PreparedAction>>, Vec<Vec<usize>>) {
     let mut r = Xoshiro256PlusPlus::seed_from_u64(seed);
     let nseq = r.random_range(1..=2);
     let mut feats = Vec::new();
@@ -82,7 +83,7 @@ fn problem(seed: u64, k: usize) -> (Vec<Vec<ActionFeatures>>, Vec<Vec<usize>>) {
 fn exact(
     stage: &ActionStage,
     k: usize,
-    feats: &[Vec<ActionFeatures>],
+    feats: &[Vec<PreparedAction>],
     labels: &[Vec<usize>],
     n: usize,
     i: usize,
@@ -91,7 +92,7 @@ fn exact(
     let mut all = ActionStats::default();
     for fs in feats {
         for f in fs {
-            all.add(f).unwrap();
+            all.add_prepared(f).unwrap();
         }
     }
     let pooled = stage.fit_pooled(&all).unwrap();
@@ -120,7 +121,7 @@ fn exact(
         for (m, fs) in feats.iter().enumerate() {
             for (j, f) in fs.iter().enumerate() {
                 if labels[m][j] == s && !(m == n && j == i) {
-                    st.add(f).unwrap();
+                    st.add_prepared(f).unwrap();
                 }
             }
         }
