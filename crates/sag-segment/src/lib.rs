@@ -236,9 +236,7 @@ pub fn entropy_profile(channels: &[&[f64]], cfg: &SegmentConfig) -> Result<Vec<f
             // Interior noise of a difference of a (2r+1)-point moving average.
             let sigma_d = std::f64::consts::SQRT_2 * sigma_e / (2 * radius + 1) as f64;
             let h = (cfg.noise_bins * sigma_d).max(cfg.min_bin_width);
-            for (t, s) in channel_score.iter_mut().enumerate() {
-                *s += window_entropy(&diffs, t, w, h, &mut scratch);
-            }
+            add_window_entropies(&diffs, w, h, &mut channel_score, &mut scratch.window);
         }
         let nw = cfg.windows.len() as f64;
         for (s, c) in score.iter_mut().zip(&channel_score) {
@@ -293,7 +291,6 @@ pub fn intervals_from_points(points: &[usize], len: usize) -> Vec<Range<usize>> 
 struct Scratch {
     smooth: Vec<f64>,
     window: Vec<f64>,
-    bins: Vec<i64>,
 }
 
 /// `(x - min) / (max - min)`, or `None` for a constant channel.
@@ -363,35 +360,71 @@ fn median(v: &mut [f64]) -> f64 {
     0.5 * (below + upper)
 }
 
-/// Entropy (nats) of the histogram of the differences `d[t']`,
-/// `t' in (t - w, t + w]`, clipped to `[1, T)`: exactly the differences inside
-/// the sub-sequence `x[t - w ..= t + w]`.
-fn window_entropy(d: &[f64], t: usize, w: usize, h: f64, s: &mut Scratch) -> f64 {
+/// Adds to `out[t]` the entropy (nats) of the histogram of the differences
+/// `d[t']`, `t' in (t - w, t + w]`, clipped to `[1, T)`: exactly the
+/// differences inside the sub-sequence `x[t - w ..= t + w]`. Bins of width
+/// `h` are centred on the window's median.
+///
+/// The window only moves forwards, so its values are kept sorted as it
+/// slides (one insertion and one removal per frame); the median is then
+/// the middle, and the bins, a monotone function of the values, come out
+/// in order, so their counts are runs.
+fn add_window_entropies(d: &[f64], w: usize, h: f64, out: &mut [f64], sorted: &mut Vec<f64>) {
     let n = d.len();
-    let lo = (t + 1).saturating_sub(w).max(1);
-    let hi = (t + w).min(n.saturating_sub(1));
-    if hi < lo + 1 {
-        return 0.0;
+    sorted.clear();
+    // The window held is d[held_lo..held_hi].
+    let (mut held_lo, mut held_hi) = (1usize, 1usize);
+    for (t, o) in out.iter_mut().enumerate().take(n) {
+        let lo = (t + 1).saturating_sub(w).max(1);
+        let hi = (t + w).min(n.saturating_sub(1));
+        if hi < lo + 1 {
+            continue;
+        }
+        while held_hi <= hi {
+            let x = d[held_hi];
+            let at = sorted.partition_point(|y| y.total_cmp(&x).is_lt());
+            sorted.insert(at, x);
+            held_hi += 1;
+        }
+        while held_lo < lo {
+            let x = d[held_lo];
+            if let Ok(at) = sorted.binary_search_by(|y| y.total_cmp(&x)) {
+                sorted.remove(at);
+            }
+            held_lo += 1;
+        }
+        *o += sorted_entropy(sorted, h);
     }
-    s.window.clear();
-    s.window.extend_from_slice(&d[lo..=hi]);
-    let median = median(&mut s.window);
-    s.bins.clear();
-    s.bins
-        .extend(d[lo..=hi].iter().map(|x| ((x - median) / h).round() as i64));
-    s.bins.sort_unstable();
-    let total = s.bins.len() as f64;
+}
+
+/// The entropy of the histogram of sorted values in bins of width `h`
+/// centred on their median.
+fn sorted_entropy(v: &[f64], h: f64) -> f64 {
+    let n = v.len();
+    let mid = n / 2;
+    let median = if n % 2 == 1 {
+        v[mid]
+    } else {
+        0.5 * (v[mid - 1] + v[mid])
+    };
+    let bin = |x: f64| ((x - median) / h).round() as i64;
+    let total = n as f64;
     let mut entropy = 0.0;
     let mut run = 1usize;
-    for i in 1..=s.bins.len() {
-        if i < s.bins.len() && s.bins[i] == s.bins[i - 1] {
+    let mut last = bin(v[0]);
+    for &x in &v[1..] {
+        let b = bin(x);
+        if b == last {
             run += 1;
         } else {
             let p = run as f64 / total;
             entropy -= p * p.ln();
             run = 1;
+            last = b;
         }
     }
+    let p = run as f64 / total;
+    entropy -= p * p.ln();
     entropy.max(0.0)
 }
 
