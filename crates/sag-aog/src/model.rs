@@ -332,14 +332,14 @@ impl ActionStats {
     pub fn add_prepared(&mut self, f: &PreparedAction) -> Result<(), DistError> {
         self.limbs[0].add(&f.limbs[0])?;
         self.limbs[1].add(&f.limbs[1])?;
-        self.duration.add(&(f.features.frames as f64))
+        self.duration.add_log(f.ln_frames)
     }
 
     /// Removes a prepared interval that was added.
     pub fn remove_prepared(&mut self, f: &PreparedAction) -> Result<(), DistError> {
         self.limbs[0].remove(&f.limbs[0])?;
         self.limbs[1].remove(&f.limbs[1])?;
-        self.duration.remove(&(f.features.frames as f64))
+        self.duration.remove_log(f.ln_frames)
     }
 
     /// Intervals held.
@@ -462,7 +462,11 @@ impl SubtaskStats {
                 point(&mut self.object_change[lp], &chg[lp])?;
             }
         }
-        op(&mut self.duration, &(f.features.frames as f64), add)
+        if add {
+            self.duration.add_log(f.ln_frames)
+        } else {
+            self.duration.remove_log(f.ln_frames)
+        }
     }
 
     /// Intervals held.

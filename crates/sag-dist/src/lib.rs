@@ -40,6 +40,7 @@ mod error;
 mod gaussian2;
 mod lognormal;
 mod prepared;
+mod solve;
 mod spherical;
 mod von_mises;
 mod weibull;

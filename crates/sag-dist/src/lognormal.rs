@@ -136,6 +136,33 @@ impl LogNormalStats {
     pub fn new() -> Self {
         Self::default()
     }
+
+    /// Adds `x > 0` given `ln x` (a non-finite log is refused).
+    pub fn add_log(&mut self, ln_x: f64) -> Result<(), DistError> {
+        if !ln_x.is_finite() {
+            return Err(DistError::NonFinite {
+                index: self.moments.n,
+                value: ln_x,
+            });
+        }
+        self.moments.add(&[ln_x]);
+        Ok(())
+    }
+
+    /// Removes `x` given `ln x`, as added by [`LogNormalStats::add_log`].
+    pub fn remove_log(&mut self, ln_x: f64) -> Result<(), DistError> {
+        if !ln_x.is_finite() {
+            return Err(DistError::NonFinite {
+                index: self.moments.n,
+                value: ln_x,
+            });
+        }
+        if self.moments.n == 0 {
+            return Err(DistError::NotPresent);
+        }
+        self.moments.remove(&[ln_x]);
+        Ok(())
+    }
 }
 
 fn check_positive(index: usize, x: f64) -> Result<f64, DistError> {
@@ -156,18 +183,11 @@ impl SufficientStats<f64> for LogNormalStats {
     type Model = LogNormal;
 
     fn add(&mut self, x: &f64) -> Result<(), DistError> {
-        let l = check_positive(self.moments.n, *x)?;
-        self.moments.add(&[l]);
-        Ok(())
+        self.add_log(check_positive(self.moments.n, *x)?)
     }
 
     fn remove(&mut self, x: &f64) -> Result<(), DistError> {
-        let l = check_positive(self.moments.n, *x)?;
-        if self.moments.n == 0 {
-            return Err(DistError::NotPresent);
-        }
-        self.moments.remove(&[l]);
-        Ok(())
+        self.remove_log(check_positive(self.moments.n, *x)?)
     }
 
     fn count(&self) -> usize {

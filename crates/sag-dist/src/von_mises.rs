@@ -11,6 +11,7 @@ use crate::angle::wrap_angle;
 use crate::bessel::{bessel_ratio, i0e_i1e, ln_i0};
 use crate::error::{DistError, check_finite, check_param};
 use crate::prepared::UnitAngle;
+use crate::solve::halley_step;
 use crate::{LogDensity, SufficientStats};
 
 /// The von Mises distribution on the circle, `p(x) = exp(kappa cos(x - mu)) / (2 pi I0(kappa))`.
@@ -270,38 +271,57 @@ fn solve_kappa_asymptotic(beta: f64, start: Option<f64>) -> (f64, f64) {
     }
     .clamp(1.0 / VonMises::MAX_KAPPA, 1.0 / ASYMPTOTIC_FROM);
     for _ in 0..50 {
-        // S, S', D, D' at t, summed forwards until the terms fall below
-        // 1e-18 (8 terms at kappa = 200, 28 at kappa = 20).
-        let (mut sv, mut ds, mut dv, mut dd) = (c[0], 0.0, d[0], 0.0);
-        let mut below = 1.0; // t^(m-1)
-        for m in 1..ASYMPTOTIC_TERMS {
-            let p = below * t;
-            let mf = m as f64;
-            sv += c[m] * p;
-            ds += mf * c[m] * below;
-            dv += d[m] * p;
-            dd += mf * d[m] * below;
-            if c[m] * p < 1e-18 {
-                break;
-            }
-            below = p;
-        }
-        let step = (dv - beta * sv) / (dd - beta * ds);
+        let (sv, dv) = series_with_derivatives(c, d, t, ASYMPTOTIC_TERMS - 1);
+        let step = halley_step(
+            dv[0] - beta * sv[0],
+            dv[1] - beta * sv[1],
+            dv[2] - beta * sv[2],
+        );
         let next = (t - step).clamp(0.5 / VonMises::MAX_KAPPA, 1.0 / ASYMPTOTIC_FROM);
-        // Newton's error after a step of relative size e is about e^2 t / 4.
-        if (next - t).abs() <= 1e-8 * t {
-            let kappa = 1.0 / next;
-            // ln I0 = kappa + ln S - ln(2 pi kappa) / 2, S carried to `next`.
-            let ln_s = sv.ln() + ds / sv * (next - t);
-            return (
-                kappa,
-                kappa + ln_s - 0.5 * (std::f64::consts::TAU * kappa).ln(),
-            );
+        // A Halley step of relative size e leaves an error of order e^3.
+        if (next - t).abs() <= 1e-6 * t {
+            return asymptotic_result(next, next - t, sv);
         }
         t = next;
     }
     let kappa = 1.0 / t;
     (kappa, ln_i0(kappa))
+}
+
+/// The polynomials with coefficients `s` and `d` (up to `degree`) and their
+/// first two derivatives at `x`, summed forwards until the terms of `s` fall
+/// below `1e-18` (from the third on).
+fn series_with_derivatives(s: &[f64], d: &[f64], x: f64, degree: usize) -> ([f64; 3], [f64; 3]) {
+    let (mut sv, mut dv) = ([s[0], 0.0, 0.0], [d[0], 0.0, 0.0]);
+    let (mut below2, mut below) = (0.0, 1.0); // x^(m-2), x^(m-1)
+    for m in 1..=degree {
+        let p = below * x;
+        let mf = m as f64;
+        let mm = mf * (mf - 1.0);
+        for (v, c) in [(&mut sv, s[m]), (&mut dv, d[m])] {
+            v[0] += c * p;
+            v[1] += mf * c * below;
+            v[2] += mm * c * below2;
+        }
+        if m >= 3 && (s[m] * p).abs() < 1e-18 {
+            break;
+        }
+        below2 = below;
+        below = p;
+    }
+    (sv, dv)
+}
+
+/// `kappa = 1 / t` and `ln I0(kappa) = kappa + ln S(t) - ln(2 pi kappa) / 2`,
+/// with `S` and its derivatives `sv` known at `t - e` (`e` small).
+fn asymptotic_result(t: f64, e: f64, sv: [f64; 3]) -> (f64, f64) {
+    let [s0, s1, s2] = sv;
+    let ln_s = s0.ln() + e * (s1 / s0 + 0.5 * e * (s2 / s0 - (s1 / s0).powi(2)));
+    let kappa = 1.0 / t;
+    (
+        kappa,
+        kappa + ln_s - 0.5 * (std::f64::consts::TAU * kappa).ln(),
+    )
 }
 
 /// Solves `A(kappa) = rbar` for `kappa` in `[0, MAX_KAPPA]`. From
@@ -445,34 +465,156 @@ impl KappaAnchor {
     /// root lies outside the series' reach.
     fn solve(&self, rbar: f64) -> Option<(f64, f64)> {
         let reach = SERIES_REACH * self.k;
-        let mut d = 0.0_f64;
+        // Halley's method; at d = 0 the series is its first three terms.
+        let (mut d, mut p, mut dp, mut d2p) = (0.0_f64, self.a[0], self.a[1], 2.0 * self.a[2]);
         for _ in 0..30 {
-            let (mut p, mut dp) = (0.0, 0.0);
-            for n in (0..=SERIES).rev() {
-                dp = dp * d + p;
-                p = p * d + self.a[n];
-            }
-            let step = (p - rbar) / dp;
+            let step = halley_step(p - rbar, dp, d2p);
             d -= step;
-            // A is concave, so a first step downwards overshoots: iterates
-            // may leave the reach for a while, the root may not.
+            // Iterates may leave the reach for a while, the root may not.
             if !(d.abs() <= 2.0 * reach && dp > 0.0) {
                 return None;
             }
-            if step.abs() <= 1e-15 * self.k {
+            let terms = self.terms_at(d);
+            // A Halley step of relative size e leaves an error of order e^3.
+            if step.abs() <= 1e-6 * self.k {
                 if d.abs() > reach {
                     return None;
                 }
-                let k = self.k + d;
                 // ln I0(k + d) = ln I0(k) + integral of A.
                 let mut int = 0.0;
-                for n in (0..=SERIES).rev() {
+                for n in (0..=terms).rev() {
                     int = int * d + self.a[n] / (n as f64 + 1.0);
                 }
-                return Some((k, self.ln_i0 + int * d));
+                return Some((self.k + d, self.ln_i0 + int * d));
+            }
+            // The series, its derivative and half its second derivative.
+            let (mut v, mut v1, mut v2) = (0.0, 0.0, 0.0);
+            for n in (0..=terms).rev() {
+                v2 = v2 * d + v1;
+                v1 = v1 * d + v;
+                v = v * d + self.a[n];
+            }
+            (p, dp, d2p) = (v, v1, 2.0 * v2);
+        }
+        None
+    }
+
+    /// The last term needed at `d`: the smallest `m` with
+    /// `(1.5 |d| / k)^(m + 1) <= 1e-17` (the series' terms fall at least
+    /// like `(|d| / k)^n`), at most [`SERIES`].
+    fn terms_at(&self, d: f64) -> usize {
+        let ratio = 1.5 * d.abs() / self.k;
+        let mut pow = ratio * ratio;
+        let mut m = 1;
+        while m < SERIES && pow > 1e-17 {
+            pow *= ratio;
+            m += 1;
+        }
+        m
+    }
+}
+
+/// The asymptotic series of [`solve_kappa_asymptotic`] re-expanded around
+/// `t_a = 1 / kappa_a`: `S(t_a + u)` and `D(t_a + u)` as polynomials in `u`
+/// (an exact Taylor shift of polynomials whose coefficients are all
+/// positive, so without cancellation). Near `t_a` their terms fall quickly:
+/// within twice the reach (`|u| <= 0.1 t_a`) the terms past `u^9` are below
+/// `1e-18` for every `kappa >= 20`, so [`SHIFTED_TERMS`] are kept and a refit
+/// sums a few of them instead of up to 31.
+#[derive(Debug, Clone, Copy)]
+struct TAnchor {
+    t: f64,
+    /// Degree kept.
+    degree: usize,
+    s: [f64; SHIFTED_TERMS],
+    d: [f64; SHIFTED_TERMS],
+}
+
+/// Coefficients a [`TAnchor`] keeps.
+const SHIFTED_TERMS: usize = 12;
+
+impl TAnchor {
+    fn at(kappa: f64) -> Option<TAnchor> {
+        if !(ASYMPTOTIC_FROM..VonMises::MAX_KAPPA).contains(&kappa) {
+            return None;
+        }
+        let t = 1.0 / kappa;
+        let (c, d) = asymptotic_coefficients();
+        // The original terms needed anywhere within the reach.
+        let t_hi = (t * (1.0 + 2.0 * SERIES_REACH)).min(1.0 / ASYMPTOTIC_FROM);
+        let mut degree = ASYMPTOTIC_TERMS - 1;
+        let mut p = 1.0;
+        for (m, cm) in c.iter().enumerate().skip(1) {
+            p *= t_hi;
+            if cm * p < 1e-18 {
+                degree = m;
+                break;
+            }
+        }
+        let (mut s, mut dd) = (*c, *d);
+        for i in 0..degree {
+            for j in (i..degree).rev() {
+                s[j] += t * s[j + 1];
+                dd[j] += t * dd[j + 1];
+            }
+        }
+        Some(TAnchor {
+            t,
+            degree: degree.min(SHIFTED_TERMS - 1),
+            s: std::array::from_fn(|i| s[i]),
+            d: std::array::from_fn(|i| dd[i]),
+        })
+    }
+
+    /// `kappa` with `A(kappa) = 1 - beta` and `ln I0(kappa)`, or `None`
+    /// outside the reach (or below [`ASYMPTOTIC_FROM`]).
+    fn solve(&self, beta: f64) -> Option<(f64, f64)> {
+        let reach = SERIES_REACH * self.t;
+        // Halley's method on f = D - beta S from u = 0.
+        let mut u = 0.0_f64;
+        for _ in 0..30 {
+            let (sv, dv) = series_with_derivatives(&self.s, &self.d, u, self.degree);
+            let f1 = dv[1] - beta * sv[1];
+            let step = halley_step(dv[0] - beta * sv[0], f1, dv[2] - beta * sv[2]);
+            u -= step;
+            let t = self.t + u;
+            if !(u.abs() <= 2.0 * reach && f1 > 0.0) {
+                return None;
+            }
+            if step.abs() <= 1e-6 * t {
+                if u.abs() > reach
+                    || !(1.0 / VonMises::MAX_KAPPA..=1.0 / ASYMPTOTIC_FROM).contains(&t)
+                {
+                    return None;
+                }
+                return Some(asymptotic_result(t, -step, sv));
             }
         }
         None
+    }
+}
+
+/// What a [`VonMisesStats`] keeps of its last solve.
+#[derive(Debug, Clone, Copy)]
+enum Anchor {
+    /// Below [`ASYMPTOTIC_FROM`].
+    Small(KappaAnchor),
+    /// From [`ASYMPTOTIC_FROM`] on.
+    Large(TAnchor),
+}
+
+impl Anchor {
+    fn at(kappa: f64) -> Option<Anchor> {
+        KappaAnchor::at(kappa)
+            .map(Anchor::Small)
+            .or_else(|| TAnchor::at(kappa).map(Anchor::Large))
+    }
+
+    fn solve(&self, rbar: f64) -> Option<(f64, f64)> {
+        match self {
+            Anchor::Small(a) => a.solve(rbar),
+            Anchor::Large(a) => a.solve(1.0 - rbar),
+        }
     }
 }
 
@@ -486,7 +628,7 @@ pub struct VonMisesStats {
     sum_cos: f64,
     sum_sin: f64,
     #[serde(skip)]
-    anchor: Option<KappaAnchor>,
+    anchor: Option<Anchor>,
 }
 
 /// A circular mean with its cosine and sine.
@@ -611,7 +753,7 @@ impl SufficientStats<f64> for VonMisesStats {
             return VonMises::solved(self.direction(), kappa, ln_i0_kappa);
         }
         let (kappa, ln_i0_kappa) = solve_kappa(rbar, Some(start.kappa));
-        self.anchor = KappaAnchor::at(kappa);
+        self.anchor = Anchor::at(kappa);
         VonMises::solved(self.direction(), kappa, ln_i0_kappa)
     }
 }
@@ -830,6 +972,35 @@ mod tests {
             assert!(anchor.solve(bessel_ratio(k * 1.2)).is_none());
         }
         assert!(KappaAnchor::at(ANCHOR_MAX * 1.01).is_none());
+    }
+
+    #[test]
+    fn the_large_anchor_solves_like_the_asymptotic_iteration() {
+        for k in [20.0, 21.0, 40.0, 200.0, 3e3, 9e4] {
+            let anchor = TAnchor::at(k).unwrap();
+            for f in [-0.045, -0.01, 0.0, 1e-7, 0.02, 0.045] {
+                let target = k * (1.0 + f);
+                let rbar = bessel_ratio(target);
+                let got = anchor.solve(1.0 - rbar);
+                if target < ASYMPTOTIC_FROM {
+                    assert!(got.is_none());
+                    continue;
+                }
+                let Some((kappa, ln_i0_kappa)) = got else {
+                    panic!("k {k}, f {f}: no solution")
+                };
+                let (cold, cold_ln_i0) = solve_kappa(rbar, None);
+                assert!(
+                    (kappa - cold).abs() <= 1e-13 * cold,
+                    "k {k}, f {f}: {kappa} vs {cold}"
+                );
+                assert!(
+                    (ln_i0_kappa - cold_ln_i0).abs() <= 1e-14 * cold_ln_i0,
+                    "k {k}, f {f}: ln I0 {ln_i0_kappa} vs {cold_ln_i0}"
+                );
+            }
+            assert!(anchor.solve(1.0 - bessel_ratio(k * 0.8)).is_none());
+        }
     }
 
     #[test]

@@ -5,6 +5,7 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{DistError, check_finite, check_param};
+use crate::solve::halley_step;
 use crate::{LogDensity, SufficientStats};
 
 /// The two-parameter Weibull distribution on `[0, inf)`,
@@ -383,7 +384,7 @@ impl rand::distr::Distribution<f64> for Weibull {
 ///
 /// [`SufficientStats::fit_from`] is O(1) most of the time. After an exact
 /// fit it anchors at the fitted shape `k_a`: it keeps the moments
-/// `T_p = sum exp(k_a (l - c)) (l - c)^p`, `p = 0..=12`, of the logs `l`
+/// `T_p = sum exp(k_a (l - c)) (l - c)^p`, `p = 0..=13`, of the logs `l`
 /// about their maximum `c`, and updates them on every add and remove. The
 /// profile equation at a nearby shape `k_a + d` then follows from the
 /// Taylor series of `exp(d (l - c))`; with every `|l - c| <= L` its
@@ -411,8 +412,8 @@ impl PartialEq for WeibullStats {
 }
 
 /// Number of moments an [`Anchor`] keeps: the series of order 10 for
-/// `S_0`, `S_1`, `S_2` needs `T_0 ..= T_12`.
-const MOMENTS: usize = 13;
+/// `S_0 ..= S_3` needs `T_0 ..= T_13`.
+const MOMENTS: usize = 14;
 /// Order of the Taylor series in `d`.
 const ORDER: usize = 10;
 /// Largest `|d| L` the series is trusted with.
@@ -485,9 +486,9 @@ impl Anchor {
         }
     }
 
-    /// `S_j(d) = sum exp(k (l - c)) (l - c)^j exp(d (l - c))` for `j = 0, 1, 2`,
-    /// to order [`ORDER`] in `d`.
-    fn sums(&self, d: f64) -> [f64; 3] {
+    /// `S_j(d) = sum exp(k (l - c)) (l - c)^j exp(d (l - c))` for
+    /// `j = 0..=3`, to order `order` in `d`.
+    fn sums(&self, d: f64, order: usize) -> [f64; 4] {
         /// `1 / m!`.
         const INV_FACT: [f64; ORDER + 1] = {
             let mut f = [1.0; ORDER + 1];
@@ -500,11 +501,26 @@ impl Anchor {
         };
         std::array::from_fn(|j| {
             let mut acc = 0.0;
-            for m in (0..=ORDER).rev() {
+            for m in (0..=order).rev() {
                 acc = acc * d + self.t[j + m] * INV_FACT[m];
             }
             acc
         })
+    }
+
+    /// The order the series needs at `d`: the smallest `m` whose remainder
+    /// bound `x^(m+1) / (m+1)! e^(2x)`, `x = 1.5 |d| L`, is below `1e-17`;
+    /// at most [`ORDER`].
+    fn order_at(&self, d: f64) -> usize {
+        let x = 1.5 * d.abs() * self.span;
+        let mut term = x; // x^(m+1) / (m+1)! for m = 0
+        let mut m = 0;
+        // e^(2x) <= 2.2 while |d| L stays within the reach.
+        while m < ORDER && 2.2 * term > 1e-17 {
+            m += 1;
+            term *= x / (m as f64 + 1.0);
+        }
+        m
     }
 
     /// The fit of the `n` logs held, or `None` when the series cannot be
@@ -515,30 +531,39 @@ impl Anchor {
         }
         let mean = self.sum / n as f64;
         let limit = REACH / self.span.max(1e-300);
+        // Halley's method on the profile equation; at d = 0 the sums are
+        // the moments themselves.
         let mut d = 0.0_f64;
+        let mut sums = [self.t[0], self.t[1], self.t[2], self.t[3]];
         for _ in 0..30 {
-            let [s0, s1, s2] = self.sums(d);
+            let [s0, s1, s2, s3] = sums;
             if !(s0 > 1e-250) {
                 return None;
             }
             let k = self.k + d;
-            let m1 = s1 / s0;
+            let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
+            let c2 = (m2 - m1 * m1).max(0.0);
+            let c3 = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1;
             let g = m1 - 1.0 / k - mean;
-            let dg = (s2 / s0 - m1 * m1).max(0.0) + 1.0 / (k * k);
-            let step = g / dg;
+            let dg = c2 + 1.0 / (k * k);
+            let d2g = c3 - 2.0 / (k * k * k);
+            let step = halley_step(g, dg, d2g);
             d -= step;
             let k = self.k + d;
             if !(d.abs() <= limit && k > Weibull::MIN_SHAPE && k < Weibull::MAX_SHAPE) {
                 return None;
             }
-            if step.abs() <= 1e-14 * k {
-                let s0 = self.sums(d)[0];
+            let order = self.order_at(d);
+            // A Halley step of relative size e leaves an error of order e^3.
+            if step.abs() <= 1e-6 * k {
+                let s0 = self.sums(d, order)[0];
                 if !(s0 > 1e-250) {
                     return None;
                 }
                 let ln_mean = (s0 / n as f64).ln();
                 return Some((k, (self.c + ln_mean / k).exp()));
             }
+            sums = self.sums(d, order);
         }
         None
     }

@@ -397,6 +397,17 @@ fn add_window_entropies(d: &[f64], w: usize, h: f64, out: &mut [f64], sorted: &m
     }
 }
 
+/// `r ln r`, from a table for the counts a window holds.
+fn r_ln_r(r: usize) -> f64 {
+    const TABLE: usize = 64;
+    static T: std::sync::OnceLock<[f64; TABLE]> = std::sync::OnceLock::new();
+    let t = T.get_or_init(|| std::array::from_fn(|i| i as f64 * (i as f64).ln().max(0.0)));
+    match t.get(r) {
+        Some(v) => *v,
+        None => r as f64 * (r as f64).ln(),
+    }
+}
+
 /// The entropy of the histogram of sorted values in bins of width `h`
 /// centred on their median.
 fn sorted_entropy(v: &[f64], h: f64) -> f64 {
@@ -408,8 +419,8 @@ fn sorted_entropy(v: &[f64], h: f64) -> f64 {
         0.5 * (v[mid - 1] + v[mid])
     };
     let bin = |x: f64| ((x - median) / h).round() as i64;
-    let total = n as f64;
-    let mut entropy = 0.0;
+    // -sum (r/n) ln(r/n) = ln n - sum r ln r / n over the runs r of equal bins.
+    let mut sum_r_ln_r = 0.0;
     let mut run = 1usize;
     let mut last = bin(v[0]);
     for &x in &v[1..] {
@@ -417,14 +428,13 @@ fn sorted_entropy(v: &[f64], h: f64) -> f64 {
         if b == last {
             run += 1;
         } else {
-            let p = run as f64 / total;
-            entropy -= p * p.ln();
+            sum_r_ln_r += r_ln_r(run);
             run = 1;
             last = b;
         }
     }
-    let p = run as f64 / total;
-    entropy -= p * p.ln();
+    sum_r_ln_r += r_ln_r(run);
+    let entropy = (n as f64).ln() - sum_r_ln_r / n as f64;
     entropy.max(0.0)
 }
 

@@ -1,0 +1,13 @@
+//! Root-finding steps shared by the fits.
+
+/// The step `x - x_next` of Halley's method for `f(x) = 0` given `f`, `f'`
+/// and `f''` at `x`: `2 f f' / (2 f'^2 - f f'')`, or Newton's `f / f'`
+/// where Halley's denominator is not positive (far from the root).
+pub(crate) fn halley_step(f: f64, f1: f64, f2: f64) -> f64 {
+    let denom = 2.0 * f1 * f1 - f * f2;
+    if denom > 0.0 {
+        2.0 * f * f1 / denom
+    } else {
+        f / f1
+    }
+}
