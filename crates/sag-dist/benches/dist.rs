@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sag_dist::{
     Categorical, Gaussian2, LogNormal, LogNormalStats, Spherical3, SufficientStats, VonMises,
-    VonMisesProduct, VonMisesStats, Weibull,
+    VonMisesProduct, VonMisesStats, Weibull, WeibullStats,
 };
 
 const N: usize = 1000;
@@ -135,6 +135,63 @@ fn fits(c: &mut Criterion) {
             bstats.remove(&x).unwrap();
             a.add(&x).unwrap();
             (fa, fb)
+        })
+    });
+    // The same move, refitted the way the Gibbs sampler does: from the
+    // previous fits (the anchored series: kappa 8 below the asymptotic
+    // range, kappa 60 in it).
+    for (name, kappa) in [
+        ("von_mises_move_and_refit_warm", 8.0),
+        ("von_mises_move_and_refit_warm_kappa60", 60.0),
+    ] {
+        let d = VonMises::new(0.4, kappa).unwrap();
+        let xs: Vec<f64> = (0..N).map(|_| d.sample(&mut r)).collect();
+        let (mut a, mut bs) = (VonMisesStats::new(), VonMisesStats::new());
+        for x in &xs[..500] {
+            a.add(x).unwrap();
+        }
+        for x in &xs[500..] {
+            bs.add(x).unwrap();
+        }
+        let (mut fa, mut fb) = (a.fit().unwrap(), bs.fit().unwrap());
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let x = black_box(xs[3]);
+                a.remove(&x).unwrap();
+                bs.add(&x).unwrap();
+                fa = a.fit_from(&fa).unwrap();
+                fb = bs.fit_from(&fb).unwrap();
+                bs.remove(&x).unwrap();
+                a.add(&x).unwrap();
+                fa = a.fit_from(&fa).unwrap();
+                fb = bs.fit_from(&fb).unwrap();
+                (fa, fb)
+            })
+        });
+    }
+    // A Weibull of 200 lengths losing and regaining one, refitted cold (the
+    // rescan) and warm (the anchored moments).
+    let mut w = WeibullStats::new();
+    for x in &lengths[..200] {
+        w.add(x).unwrap();
+    }
+    group.bench_function("weibull_200_remove_refit_add_cold", |b| {
+        b.iter(|| {
+            let x = black_box(lengths[7]);
+            w.remove(&x).unwrap();
+            let f = w.fit().unwrap();
+            w.add(&x).unwrap();
+            f
+        })
+    });
+    let mut fw = w.fit().unwrap();
+    group.bench_function("weibull_200_remove_refit_add_warm", |b| {
+        b.iter(|| {
+            let x = black_box(lengths[7]);
+            w.remove(&x).unwrap();
+            fw = w.fit_from(&fw).unwrap();
+            w.add(&x).unwrap();
+            fw
         })
     });
     let mut l = LogNormalStats::new();

@@ -18,7 +18,11 @@
 //! `fit`. Every family also has a [`SufficientStats`] type that adds and
 //! removes one observation without rescanning (O(1) except the Weibull,
 //! which keeps its observations), because the Gibbs sampler of `sag-learn`
-//! refits the affected distributions after every label change.
+//! refits the affected distributions after every label change. Its
+//! [`SufficientStats::fit_from`] refits from a nearby fit, in O(1) for the
+//! Weibull too (anchored series, see [`WeibullStats`]), and
+//! [`UnitAngle`] / [`SphericalPoint`] hold an observation's transcendental
+//! values so that scoring it under many models costs no trigonometry.
 //!
 //! Conventions: all in f64; angles in radians, wrapped to `(-pi, pi]`; log
 //! densities are natural logarithms and never NaN for finite parameters

@@ -80,7 +80,9 @@ impl LogNormal {
         if !(x > 0.0) || !x.is_finite() {
             return f64::NEG_INFINITY;
         }
-        self.ln_pdf_log(x.ln())
+        let lx = x.ln();
+        let z = (lx - self.mu) / self.sigma;
+        -lx - self.ln_sigma - LN_SQRT_2PI - 0.5 * z * z
     }
 
     /// [`LogNormal::ln_pdf`] at `x > 0` given `ln x`; `-inf` for a

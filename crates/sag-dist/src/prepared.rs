@@ -6,8 +6,9 @@
 //! sine, a vector's length, logarithm and spherical angles) do not depend
 //! on the model, so they are computed here once. The `*_unit`, `*_point`
 //! and `*_log` methods of the families take these forms and agree with
-//! their plain counterparts to rounding (the plain ones are built on them
-//! where they can be).
+//! their plain counterparts to rounding (tested). For a single evaluation
+//! the plain methods are the faster ones; preparing pays from the second
+//! model on.
 
 use glam::DVec3;
 

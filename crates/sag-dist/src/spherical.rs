@@ -58,7 +58,8 @@ impl Spherical3 {
         if !v.is_finite() {
             return f64::NEG_INFINITY;
         }
-        self.ln_pdf_point(&SphericalPoint::new(v))
+        let (r, t, p) = to_spherical(v);
+        self.radial.ln_pdf(r) + self.polar.ln_pdf(t) + self.azimuth.ln_pdf(p)
     }
 
     /// [`Spherical3::ln_pdf`] of a prepared point: one exponential.

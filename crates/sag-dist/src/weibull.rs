@@ -93,7 +93,9 @@ impl Weibull {
         if !(x >= 0.0) || !x.is_finite() {
             return f64::NEG_INFINITY;
         }
-        self.ln_pdf_log(x.max(Self::FLOOR).ln())
+        let lx = x.max(Self::FLOOR).ln() - self.ln_scale;
+        let t = (self.shape * lx).exp();
+        self.ln_shape_over_scale + (self.shape - 1.0) * lx - t
     }
 
     /// [`Weibull::ln_pdf`] at `x` given `ln max(x, FLOOR)` (see
