@@ -375,6 +375,13 @@ impl<S: Stage> Chain<S> {
     /// counts, score every label that differs from both neighbours,
     /// sample one with probability proportional to `exp(score / temp)`, and
     /// put the interval back under it. Returns whether the label changed.
+    ///
+    /// The label left and the label joined are refitted with
+    /// [`Stage::refit`] from their previous models (one interval away), which
+    /// gives the maximum-likelihood fits to about 1e-13 at a fraction of the
+    /// cost of fitting afresh; the step's conditional is the one of eq. 9
+    /// with every model refitted without the interval (tested against exact
+    /// enumeration).
     pub fn step<R: Rng + ?Sized>(
         &mut self,
         n: usize,

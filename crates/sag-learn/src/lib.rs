@@ -9,7 +9,8 @@
 //!    random initial labels, then Gibbs sweeps that resample each interval's
 //!    label from eq. 9-10 (likelihood of eq. 4, transitions and duration),
 //!    never equal to a neighbour's, with every affected distribution refitted
-//!    from incremental statistics after each change, under a simulated-
+//!    from incremental statistics after each change (warm refits from the
+//!    label's previous model, `SufficientStats::fit_from`), under a simulated-
 //!    annealing temperature `T_k = max(t_min, t0 * decay^k)`; a chain stops
 //!    when a sweep changes nothing, or after `sweeps` sweeps.
 //! 2. **Joint sub-tasks**: proposals from turning points of `O`, `X`, `D`
