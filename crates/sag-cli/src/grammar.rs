@@ -1,15 +1,20 @@
 //! `sag learn` and `sag show`.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sag_aog::Grammar;
 use sag_learn::{LearnConfig, Observer, Progress, StageName};
-use sag_skeleton::read_any;
+use sag_skeleton::{Sequence, read_any};
 
-/// Shows sweeps, labels changed and the log posterior as learning goes.
-struct Bar(ProgressBar);
+/// Shows sweeps, labels changed and the log posterior as learning goes
+/// (with the category's name when several are learned at once).
+struct Bar {
+    bar: ProgressBar,
+    names: Vec<String>,
+}
 
 impl Observer for Bar {
     fn sweep(&self, p: &Progress) {
@@ -17,68 +22,163 @@ impl Observer for Bar {
             StageName::Actions(i) => format!("atomic actions of agent {i}"),
             StageName::Subtasks => "joint sub-tasks".to_owned(),
         };
-        self.0.set_message(format!(
-            "{stage}, restart {}: sweep {} at T {:.2}, {} labels changed, log posterior {:.1}",
+        let who = self
+            .names
+            .get(p.job)
+            .map(|n| format!("{n}: "))
+            .unwrap_or_default();
+        self.bar.set_message(format!(
+            "{who}{stage}, restart {}: sweep {} at T {:.2}, {} labels changed, log posterior {:.1}",
             p.restart + 1,
             p.sweep + 1,
             p.temperature,
             p.changed,
             p.log_posterior
         ));
-        self.0.tick();
+        self.bar.tick();
     }
 }
 
+/// `sag learn`: one category into the file `out`, or several (repeated
+/// `--category`, or `all`) in parallel into the folder `out`, one
+/// `CATEGORY.json` each.
 pub(crate) fn learn(
-    category: &str,
+    categories: &[String],
     data: &Path,
     out: &Path,
     cfg: &LearnConfig,
 ) -> Result<(), String> {
     let files = crate::inspect::find(data)?;
-    let mut seqs = Vec::new();
-    let mut seen = std::collections::BTreeMap::new();
+    let mut by_category: BTreeMap<String, Vec<Sequence>> = BTreeMap::new();
     for f in &files {
         let s = read_any(f).map_err(|e| e.to_string())?;
-        *seen.entry(s.meta.category.clone()).or_insert(0) += 1;
-        if s.meta.category == category {
-            seqs.push(s);
+        by_category
+            .entry(s.meta.category.clone())
+            .or_default()
+            .push(s);
+    }
+    let found = || -> String {
+        let found: Vec<String> = by_category
+            .iter()
+            .map(|(c, v)| format!("{c} ({})", v.len()))
+            .collect();
+        if found.is_empty() {
+            "none".to_owned()
+        } else {
+            found.join(", ")
+        }
+    };
+    let wanted: Vec<String> = if categories.iter().any(|c| c == "all") {
+        by_category.keys().cloned().collect()
+    } else {
+        let mut w: Vec<String> = Vec::new();
+        for c in categories {
+            if !w.contains(c) {
+                w.push(c.clone());
+            }
+        }
+        w
+    };
+    if wanted.is_empty() {
+        return Err(format!("{}: no recordings; found: none", data.display()));
+    }
+    for c in &wanted {
+        if !by_category.contains_key(c) {
+            return Err(format!(
+                "{}: no recordings of category {c:?}; found: {}",
+                data.display(),
+                found()
+            ));
         }
     }
-    if seqs.is_empty() {
-        let found: Vec<String> = seen.iter().map(|(c, n)| format!("{c} ({n})")).collect();
-        return Err(format!(
-            "{}: no recordings of category {category:?}; found: {}",
-            data.display(),
-            if found.is_empty() {
-                "none".to_owned()
-            } else {
-                found.join(", ")
-            }
-        ));
-    }
+    let single = wanted.len() == 1 && !categories.iter().any(|c| c == "all");
     let bar = ProgressBar::new_spinner();
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed}] {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
+    let observer = Bar {
+        bar: bar.clone(),
+        names: if single { Vec::new() } else { wanted.clone() },
+    };
+    let jobs: Vec<(&str, &[Sequence])> = wanted
+        .iter()
+        .filter_map(|c| by_category.get(c).map(|v| (c.as_str(), v.as_slice())))
+        .collect();
     let start = Instant::now();
-    let learned =
-        sag_learn::learn(category, &seqs, cfg, &Bar(bar.clone())).map_err(|e| e.to_string())?;
+    let results = sag_learn::learn_many(&jobs, cfg, &observer);
+    let elapsed = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    for (name, why) in &learned.skipped {
-        eprintln!("sag: skipped {name}: {why}");
+    if !single {
+        std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     }
-    learned.grammar.write_file(out).map_err(|e| e.to_string())?;
-    println!(
-        "learned {category} from {} sequences in {:.2} s (sweeps {:?}, log posterior {:.1}); grammar written to {}",
-        seqs.len() - learned.skipped.len(),
-        start.elapsed().as_secs_f64(),
-        learned.sweeps,
-        learned.log_posterior,
-        out.display()
-    );
-    Ok(())
+    let mut failed = Vec::new();
+    for ((category, seqs), result) in jobs.iter().zip(results) {
+        let learned = match result {
+            Ok(l) => l,
+            Err(e) => {
+                eprintln!("sag: {category}: {e}");
+                failed.push(category.to_string());
+                continue;
+            }
+        };
+        for (name, why) in &learned.skipped {
+            eprintln!("sag: skipped {name}: {why}");
+        }
+        let path = if single {
+            out.to_path_buf()
+        } else {
+            out.join(format!("{}.json", file_stem(category)))
+        };
+        learned
+            .grammar
+            .write_file(&path)
+            .map_err(|e| e.to_string())?;
+        let timing = if single {
+            format!(" in {elapsed:.2} s")
+        } else {
+            String::new()
+        };
+        println!(
+            "learned {category} from {} sequences{timing} (sweeps {:?}, log posterior {:.1}); grammar written to {}",
+            seqs.len() - learned.skipped.len(),
+            learned.sweeps,
+            learned.log_posterior,
+            path.display()
+        );
+    }
+    if !single {
+        println!(
+            "learned {} of {} categories in {elapsed:.2} s",
+            jobs.len() - failed.len(),
+            jobs.len()
+        );
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("learning failed for {}", failed.join(", ")))
+    }
+}
+
+/// A category name as a file name: anything but letters, digits, `-`, `_`
+/// and `.` becomes `_`.
+fn file_stem(category: &str) -> String {
+    let s: String = category
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.chars().all(|c| c == '.') {
+        "category".to_owned()
+    } else {
+        s
+    }
 }
 
 pub(crate) fn show(

@@ -102,12 +102,15 @@ enum Command {
     )]
     Learn {
         /// The category, as the recordings name it (e.g. shake-hands, or shaking-hands for SBU).
-        #[arg(long)]
-        category: String,
+        /// Repeat it (or separate names by commas), or give `all`, to learn several
+        /// categories in parallel; --out is then a folder.
+        #[arg(long, required = true, value_delimiter = ',')]
+        category: Vec<String>,
         /// Folder of recordings.
         #[arg(long)]
         data: PathBuf,
-        /// Output grammar file (JSON).
+        /// Output grammar file (JSON); with several categories, a folder that
+        /// receives one CATEGORY.json each.
         #[arg(long)]
         out: PathBuf,
         /// Size of the joint sub-task dictionary.

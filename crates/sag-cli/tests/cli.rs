@@ -267,3 +267,70 @@ fn learn_then_show_a_grammar_from_real_recordings() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("again.json:"));
     std::fs::remove_dir_all(d).unwrap();
 }
+
+#[test]
+fn learn_several_categories_at_once_into_a_folder() {
+    let d = tmp("learn-many");
+    let synth = fixtures().join("synth");
+    let text = ok(&sag(&[
+        "learn",
+        "--category",
+        "shake-hands,pull-up",
+        "--data",
+        synth.to_str().unwrap(),
+        "--restarts",
+        "1",
+        "--out",
+        d.to_str().unwrap(),
+    ]));
+    assert!(
+        text.contains("learned shake-hands from 2 sequences"),
+        "{text}"
+    );
+    assert!(text.contains("learned pull-up from 3 sequences"), "{text}");
+    assert!(text.contains("learned 2 of 2 categories"), "{text}");
+    let names: Vec<String> = files(&d)
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["pull-up.json", "shake-hands.json"]);
+    // Each is the grammar learning that category alone gives.
+    let alone = d.join("alone.json");
+    ok(&sag(&[
+        "learn",
+        "--category",
+        "pull-up",
+        "--data",
+        synth.to_str().unwrap(),
+        "--restarts",
+        "1",
+        "--out",
+        alone.to_str().unwrap(),
+    ]));
+    assert_eq!(
+        std::fs::read(&alone).unwrap(),
+        std::fs::read(d.join("pull-up.json")).unwrap()
+    );
+    std::fs::remove_file(&alone).unwrap();
+    // `all` takes every category the folder holds.
+    let all = d.join("all");
+    let text = ok(&sag(&[
+        "learn",
+        "--category",
+        "all",
+        "--data",
+        synth.to_str().unwrap(),
+        "--restarts",
+        "1",
+        "--out",
+        all.to_str().unwrap(),
+    ]));
+    assert!(text.contains("learned 5 of 5 categories"), "{text}");
+    assert_eq!(files(&all).len(), 5);
+    let shown = ok(&sag(&[
+        "show",
+        all.join("hand-over.json").to_str().unwrap(),
+    ]));
+    assert!(shown.contains("grammar of hand-over"), "{shown}");
+    std::fs::remove_dir_all(d).unwrap();
+}

@@ -29,6 +29,9 @@
 //! keeps the one with the highest log posterior; the same seed and data give
 //! the same grammar bit for bit. Progress goes to an [`Observer`].
 //!
+//! [`learn`] learns one category; [`learn_many`] learns several in parallel,
+//! each with the result [`learn`] gives it alone.
+//!
 //! Depends on: `sag-aog`, `sag-dist`, `sag-segment`, `sag-skeleton`, `rand`,
 //! `rand_xoshiro`, `rayon`. Must never depend on: kinematics, control or
 //! hardware.
@@ -215,6 +218,8 @@ pub enum StageName {
 /// One sweep's report.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
+    /// Which of [`learn_many`]'s jobs (0 for [`learn`]).
+    pub job: usize,
     /// The stage.
     pub stage: StageName,
     /// The restart.
@@ -238,6 +243,21 @@ pub trait Observer: Sync {
 /// An observer that ignores everything.
 pub struct Silent;
 impl Observer for Silent {}
+
+/// Passes reports on with the job they belong to.
+struct Tagged<'a> {
+    inner: &'a dyn Observer,
+    job: usize,
+}
+
+impl Observer for Tagged<'_> {
+    fn sweep(&self, p: &Progress) {
+        self.inner.sweep(&Progress {
+            job: self.job,
+            ..*p
+        });
+    }
+}
 
 /// What learning produced.
 #[derive(Debug, Clone)]
@@ -384,6 +404,7 @@ where
                 let changed = chain.sweep(temperature, &mut rng).map_err(wrap)?;
                 sweeps = s + 1;
                 observer.sweep(&Progress {
+                    job: 0,
                     stage: stage_name,
                     restart: r,
                     sweep: s,
@@ -408,6 +429,33 @@ where
     }
     best.map(|(c, s, _)| (c, s))
         .ok_or_else(|| LearnError::Config("no restarts".into()))
+}
+
+/// Learns several categories at once: the jobs `(category, sequences)` run in
+/// parallel with rayon, and each runs its restarts in parallel as [`learn`]
+/// does. Results come in the order of `jobs`, each the one [`learn`] gives
+/// for that job alone, bit for bit (every random stream is seeded from the
+/// config, not from the schedule); reports carry the job's index in
+/// [`Progress::job`].
+pub fn learn_many(
+    jobs: &[(&str, &[Sequence])],
+    cfg: &LearnConfig,
+    observer: &dyn Observer,
+) -> Vec<Result<Learned, LearnError>> {
+    jobs.par_iter()
+        .enumerate()
+        .map(|(job, (category, seqs))| {
+            learn(
+                category,
+                seqs,
+                cfg,
+                &Tagged {
+                    inner: observer,
+                    job,
+                },
+            )
+        })
+        .collect()
 }
 
 /// Learns the ST-AOG of `category` from its training sequences.
