@@ -112,6 +112,22 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+
+    // The same on one thread: the target of issue 4 is a whole category in
+    // under 2 s on one core.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut g = c.benchmark_group("learn_category_table1_one_thread");
+    g.sample_size(10);
+    for cat in Category::ALL {
+        let seqs = category(cat);
+        g.bench_function(BenchmarkId::new(cat.name(), seqs.len()), |b| {
+            b.iter(|| pool.install(|| learn(cat.name(), &seqs, &cfg, &Silent).unwrap()))
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench);
