@@ -58,3 +58,20 @@ fn learn_many_equals_learning_each_alone() {
     assert!(mixed[0].is_err());
     assert!(mixed[1].is_ok());
 }
+
+#[test]
+fn the_grammar_does_not_depend_on_the_number_of_threads() {
+    let shake = seqs(Category::ShakeHands, 1, 5);
+    let cfg = LearnConfig {
+        restarts: 3,
+        ..LearnConfig::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let one = pool.install(|| learn("shake-hands", &shake, &cfg, &Silent).unwrap());
+    let many = learn("shake-hands", &shake, &cfg, &Silent).unwrap();
+    assert_eq!(one.grammar.to_json(), many.grammar.to_json());
+    assert_eq!(one.log_posterior.to_bits(), many.log_posterior.to_bits());
+}
