@@ -350,13 +350,18 @@ impl ActionStats {
     /// The model; `pooled` (the fit of all intervals) when too few are held.
     /// Motion attributes are left `Moving`; the grammar builder sets them.
     pub fn fit(&self, pooled: &ActionModel, lim: &FitLimits) -> Result<ActionModel, DistError> {
-        if self.count() < lim.min_count.max(1) {
-            return Ok(ActionModel {
-                count: self.count(),
-                ..pooled.clone()
-            });
+        match self.scarce(pooled, lim) {
+            Some(m) => Ok(m),
+            None => self.fit_pooled(lim),
         }
-        self.fit_pooled(lim)
+    }
+
+    /// `pooled` (with this count) when too few intervals are held to fit.
+    fn scarce(&self, pooled: &ActionModel, lim: &FitLimits) -> Option<ActionModel> {
+        (self.count() < lim.min_count.max(1)).then(|| ActionModel {
+            count: self.count(),
+            ..pooled.clone()
+        })
     }
 
     /// The same model, with every iterative fit started at `start`'s
@@ -368,11 +373,8 @@ impl ActionStats {
         lim: &FitLimits,
         start: &ActionModel,
     ) -> Result<ActionModel, DistError> {
-        if self.count() < lim.min_count.max(1) {
-            return Ok(ActionModel {
-                count: self.count(),
-                ..pooled.clone()
-            });
+        if let Some(m) = self.scarce(pooled, lim) {
+            return Ok(m);
         }
         Ok(ActionModel {
             limbs: [

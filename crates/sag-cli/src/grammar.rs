@@ -68,7 +68,8 @@ pub(crate) fn learn(
             found.join(", ")
         }
     };
-    let wanted: Vec<String> = if categories.iter().any(|c| c == "all") {
+    let all = categories.iter().any(|c| c == "all");
+    let wanted: Vec<String> = if all {
         by_category.keys().cloned().collect()
     } else {
         let mut w: Vec<String> = Vec::new();
@@ -82,16 +83,18 @@ pub(crate) fn learn(
     if wanted.is_empty() {
         return Err(format!("{}: no recordings; found: none", data.display()));
     }
+    let mut jobs: Vec<(&str, &[Sequence])> = Vec::with_capacity(wanted.len());
     for c in &wanted {
-        if !by_category.contains_key(c) {
+        let Some(seqs) = by_category.get(c) else {
             return Err(format!(
                 "{}: no recordings of category {c:?}; found: {}",
                 data.display(),
                 found()
             ));
-        }
+        };
+        jobs.push((c.as_str(), seqs.as_slice()));
     }
-    let single = wanted.len() == 1 && !categories.iter().any(|c| c == "all");
+    let single = wanted.len() == 1 && !all;
     let bar = ProgressBar::new_spinner();
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed}] {msg}")
@@ -101,10 +104,6 @@ pub(crate) fn learn(
         bar: bar.clone(),
         names: if single { Vec::new() } else { wanted.clone() },
     };
-    let jobs: Vec<(&str, &[Sequence])> = wanted
-        .iter()
-        .filter_map(|c| by_category.get(c).map(|v| (c.as_str(), v.as_slice())))
-        .collect();
     let start = Instant::now();
     let results = sag_learn::learn_many(&jobs, cfg, &observer);
     let elapsed = start.elapsed().as_secs_f64();

@@ -11,7 +11,7 @@ use crate::angle::wrap_angle;
 use crate::bessel::{bessel_ratio, i0e_i1e, ln_i0};
 use crate::error::{DistError, check_finite, check_param};
 use crate::prepared::UnitAngle;
-use crate::solve::halley_step;
+use crate::solve::{halley, halley_step};
 use crate::{LogDensity, SufficientStats};
 
 /// The von Mises distribution on the circle, `p(x) = exp(kappa cos(x - mu)) / (2 pi I0(kappa))`.
@@ -259,7 +259,7 @@ fn asymptotic_coefficients() -> &'static ([f64; ASYMPTOTIC_TERMS], [f64; ASYMPTO
 
 /// Solves `A(kappa) = 1 - beta` for `kappa >= 20` in the variable
 /// `t = 1 / kappa`, where `1 - A = D(t) / S(t)` with `S(t) = sum c_m(0) t^m`
-/// and `D(t) = sum (c_m(0) - c_m(1)) t^m`: Newton's method on the
+/// and `D(t) = sum (c_m(0) - c_m(1)) t^m`: Halley's method on the
 /// polynomial `D - beta S`, which is about `t / 2 - beta`, so it needs no
 /// Bessel evaluation and has no cancellation even where `A` is within
 /// `1e-5` of 1. Returns `kappa` and `ln I0(kappa)`.
@@ -362,7 +362,7 @@ pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
         _ => 1.0 / (rbar.powi(3) - 4.0 * rbar * rbar + 3.0 * rbar),
     }
     .clamp(lo, hi);
-    let mut last = (k, f64::NAN, 0.0, 0.0);
+    let mut last = (k, f64::NAN);
     for _ in 0..200 {
         let (i0e, i1e) = i0e_i1e(k);
         let a = i1e / i0e;
@@ -376,7 +376,7 @@ pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
             let d1 = 1.0 - a / k - a * a;
             (d1, a / (k * k) - d1 / k - 2.0 * a * d1)
         };
-        last = (k, ln_i0_k, a, d1);
+        last = (k, ln_i0_k);
         if f == 0.0 {
             return (k, ln_i0_k);
         }
@@ -385,13 +385,8 @@ pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
         } else {
             lo = k;
         }
-        let denom = 2.0 * d1 * d1 - f * d2;
-        let halley = denom > 0.0;
-        let mut next = if halley {
-            k - 2.0 * f * d1 / denom
-        } else {
-            k - f / d1
-        };
+        let (step, halley) = halley(f, d1, d2);
+        let mut next = k - step;
         let inside = next > lo && next < hi && next.is_finite();
         if !inside {
             next = 0.5 * (lo + hi);
@@ -403,16 +398,15 @@ pub(crate) fn solve_kappa(rbar: f64, start: Option<f64>) -> (f64, f64) {
         }
         k = next;
     }
-    let (k, ln_i0_k, ..) = last;
-    (k, ln_i0_k)
+    last
 }
 
 /// Terms of the Taylor series of `A` kept by a [`KappaAnchor`].
 const SERIES: usize = 12;
 /// Largest relative distance from the anchor the series is used at.
 const SERIES_REACH: f64 = 0.05;
-/// No anchor above this concentration.
-const ANCHOR_MAX: f64 = 20.0;
+/// No Riccati anchor above this concentration: the asymptotic form takes over.
+const ANCHOR_MAX: f64 = ASYMPTOTIC_FROM;
 
 /// The Taylor series of `A(k) = I1(k) / I0(k)` around a concentration `k`,
 /// with `ln I0(k)`: from one Bessel evaluation, the coefficients follow
@@ -631,12 +625,13 @@ pub struct VonMisesStats {
     anchor: Option<Anchor>,
 }
 
-/// A circular mean with its cosine and sine.
+/// A circular mean with its cosine and sine, and the mean resultant length.
 #[derive(Debug, Clone, Copy)]
 struct Direction {
     mu: f64,
     cos: f64,
     sin: f64,
+    rbar: f64,
 }
 
 impl PartialEq for VonMisesStats {
@@ -692,7 +687,8 @@ impl VonMisesStats {
         Ok(())
     }
 
-    /// The circular mean with its cosine and sine, from the sums.
+    /// The circular mean with its cosine and sine, and the mean resultant
+    /// length, from one `hypot` of the sums.
     fn direction(&self) -> Direction {
         let h = self.sum_cos.hypot(self.sum_sin);
         let (cos, sin) = if h > 0.0 {
@@ -704,15 +700,17 @@ impl VonMisesStats {
             mu: self.circular_mean(),
             cos,
             sin,
+            rbar: if self.n == 0 {
+                0.0
+            } else {
+                (h / self.n as f64).min(1.0)
+            },
         }
     }
 
     /// The mean resultant length of the observations held (0 when empty).
     pub fn mean_resultant_length(&self) -> f64 {
-        if self.n == 0 {
-            return 0.0;
-        }
-        (self.sum_cos.hypot(self.sum_sin) / self.n as f64).min(1.0)
+        self.direction().rbar
     }
 
     /// The circular mean of the observations held (0 when empty or balanced).
@@ -740,21 +738,22 @@ impl SufficientStats<f64> for VonMisesStats {
         if self.n == 0 {
             return Err(DistError::Empty);
         }
-        let (kappa, ln_i0_kappa) = solve_kappa(self.mean_resultant_length(), None);
-        VonMises::solved(self.direction(), kappa, ln_i0_kappa)
+        let dir = self.direction();
+        let (kappa, ln_i0_kappa) = solve_kappa(dir.rbar, None);
+        VonMises::solved(dir, kappa, ln_i0_kappa)
     }
 
     fn fit_from(&mut self, start: &VonMises) -> Result<VonMises, DistError> {
         if self.n == 0 {
             return Err(DistError::Empty);
         }
-        let rbar = self.mean_resultant_length();
-        if let Some((kappa, ln_i0_kappa)) = self.anchor.as_ref().and_then(|a| a.solve(rbar)) {
-            return VonMises::solved(self.direction(), kappa, ln_i0_kappa);
+        let dir = self.direction();
+        if let Some((kappa, ln_i0_kappa)) = self.anchor.as_ref().and_then(|a| a.solve(dir.rbar)) {
+            return VonMises::solved(dir, kappa, ln_i0_kappa);
         }
-        let (kappa, ln_i0_kappa) = solve_kappa(rbar, Some(start.kappa));
+        let (kappa, ln_i0_kappa) = solve_kappa(dir.rbar, Some(start.kappa));
         self.anchor = Anchor::at(kappa);
-        VonMises::solved(self.direction(), kappa, ln_i0_kappa)
+        VonMises::solved(dir, kappa, ln_i0_kappa)
     }
 }
 

@@ -5,7 +5,7 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{DistError, check_finite, check_param};
-use crate::solve::halley_step;
+use crate::solve::{halley, halley_step};
 use crate::{LogDensity, SufficientStats};
 
 /// The two-parameter Weibull distribution on `[0, inf)`,
@@ -171,7 +171,7 @@ fn fit_logs(logs: &[f64], start: Option<f64>) -> Result<Weibull, DistError> {
         / n;
     let (shape, ln_mean_yk) = if var_ly <= 1e-24 {
         let k = Weibull::MAX_SHAPE;
-        (k, tilted(logs, lmax, k).ln_mean)
+        (k, tilted(logs, lmax, k).mean.ln())
     } else {
         solve_shape(logs, lmax, mean_ly, var_ly.sqrt(), start)
     };
@@ -225,17 +225,32 @@ struct Tilted {
     g: f64,
     dg: f64,
     d2g: f64,
-    /// `ln mean(y^k)`.
-    ln_mean: f64,
+    /// `mean(y^k)`; its log is taken only when a fit ends.
+    mean: f64,
     /// Mean, variance and third cumulant of `l` under the weights `y^k`.
     cumulants: [f64; 3],
 }
 
 impl Tilted {
+    /// From the weighted sums `S_j = sum y^k l^j`, `j = 0..=3`, of `n` logs:
+    /// `g` without its `- mean(l)`, which the caller subtracts.
+    fn from_sums([s0, s1, s2, s3]: [f64; 4], k: f64, n: usize) -> Tilted {
+        let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
+        let c2 = (m2 - m1 * m1).max(0.0);
+        let c3 = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1;
+        Tilted {
+            g: m1 - 1.0 / k,
+            dg: c2 + 1.0 / (k * k),
+            d2g: c3 - 2.0 / (k * k * k),
+            mean: s0 / n as f64,
+            cumulants: [m1, c2, c3],
+        }
+    }
+
     /// `ln mean(y^(k + d))` to third order in `d`.
     fn ln_mean_at(&self, d: f64) -> f64 {
         let [c1, c2, c3] = self.cumulants;
-        self.ln_mean + d * (c1 + d * (0.5 * c2 + d * c3 / 6.0))
+        self.mean.ln() + d * (c1 + d * (0.5 * c2 + d * c3 / 6.0))
     }
 }
 
@@ -261,17 +276,7 @@ fn tilted(logs: &[f64], lmax: f64, k: f64) -> Tilted {
         put(j, x);
     }
     let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-    let (s0, s1, s2, s3) = (sum(acc[0]), sum(acc[1]), sum(acc[2]), sum(acc[3]));
-    let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
-    let c2 = (m2 - m1 * m1).max(0.0);
-    let c3 = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1;
-    Tilted {
-        g: m1 - 1.0 / k,
-        dg: c2 + 1.0 / (k * k),
-        d2g: c3 - 2.0 / (k * k * k),
-        ln_mean: (s0 / logs.len() as f64).ln(),
-        cumulants: [m1, c2, c3],
-    }
+    Tilted::from_sums(acc.map(sum), k, logs.len())
 }
 
 /// Solves the profile equation; returns the shape and `ln mean(y^shape)`.
@@ -298,32 +303,27 @@ fn solve_shape(
     for _ in 0..200 {
         let t = eval(k);
         if t.g == 0.0 {
-            return (k, t.ln_mean);
+            return (k, t.mean.ln());
         }
         if t.g > 0.0 {
             hi = k;
         } else {
             lo = k;
         }
-        let denom = 2.0 * t.dg * t.dg - t.g * t.d2g;
-        let halley = denom > 0.0;
-        let mut next = if halley {
-            k - 2.0 * t.g * t.dg / denom
-        } else {
-            k - t.g / t.dg
-        };
+        let (step, halley) = halley(t.g, t.dg, t.d2g);
+        let mut next = k - step;
         if next <= Weibull::MIN_SHAPE && !lo_checked {
             lo_checked = true;
             let b = eval(Weibull::MIN_SHAPE);
             if b.g >= 0.0 {
-                return (Weibull::MIN_SHAPE, b.ln_mean);
+                return (Weibull::MIN_SHAPE, b.mean.ln());
             }
         }
         if next >= Weibull::MAX_SHAPE && !hi_checked {
             hi_checked = true;
             let b = eval(Weibull::MAX_SHAPE);
             if b.g <= 0.0 {
-                return (Weibull::MAX_SHAPE, b.ln_mean);
+                return (Weibull::MAX_SHAPE, b.mean.ln());
             }
         }
         let inside = next > lo && next < hi && next.is_finite();
@@ -337,7 +337,7 @@ fn solve_shape(
         }
         k = next;
     }
-    (k, eval(k).ln_mean)
+    (k, eval(k).mean.ln())
 }
 
 /// The gamma function for positive arguments (Lanczos, g = 7, 9 terms;
@@ -538,18 +538,11 @@ impl Anchor {
         let mut d = 0.0_f64;
         let mut sums = [self.t[0], self.t[1], self.t[2], self.t[3]];
         for _ in 0..30 {
-            let [s0, s1, s2, s3] = sums;
-            if !(s0 > 1e-250) {
+            if !(sums[0] > 1e-250) {
                 return None;
             }
-            let k = self.k + d;
-            let (m1, m2, m3) = (s1 / s0, s2 / s0, s3 / s0);
-            let c2 = (m2 - m1 * m1).max(0.0);
-            let c3 = m3 - 3.0 * m2 * m1 + 2.0 * m1 * m1 * m1;
-            let g = m1 - 1.0 / k - mean;
-            let dg = c2 + 1.0 / (k * k);
-            let d2g = c3 - 2.0 / (k * k * k);
-            let step = halley_step(g, dg, d2g);
+            let t = Tilted::from_sums(sums, self.k + d, n);
+            let step = halley_step(t.g - mean, t.dg, t.d2g);
             d -= step;
             let k = self.k + d;
             if !(d.abs() <= limit && k > Weibull::MIN_SHAPE && k < Weibull::MAX_SHAPE) {
