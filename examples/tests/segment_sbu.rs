@@ -24,13 +24,10 @@ fn runs_on_the_shipped_recordings() {
     assert_eq!(text.lines().filter(|l| l.contains(" agent ")).count(), 56);
     let shake = text
         .lines()
-        .find(|l| l.starts_with("shaking-hands "))
+        .find(|l| l.starts_with("shake-hands "))
         .unwrap();
     assert!(shake.contains(" 9 sequences"), "{shake}");
-    let exchange = text
-        .lines()
-        .find(|l| l.starts_with("exchanging-object "))
-        .unwrap();
+    let exchange = text.lines().find(|l| l.starts_with("hand-over ")).unwrap();
     assert!(exchange.contains("19 sequences"), "{exchange}");
 }
 

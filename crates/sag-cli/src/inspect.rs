@@ -71,6 +71,7 @@ struct Summary {
     file: String,
     name: String,
     category: String,
+    source: String,
     frames: usize,
     fps: f64,
     duration_s: f64,
@@ -123,6 +124,7 @@ fn summarise(path: &Path, seq: &Sequence) -> Summary {
         file: path.display().to_string(),
         name: seq.meta.name.clone(),
         category: seq.meta.category.clone(),
+        source: seq.meta.source.clone(),
         frames: seq.len(),
         fps: seq.fps,
         duration_s: seq.timestamps.last().copied().unwrap_or(0.0)
@@ -196,6 +198,7 @@ fn grounding(seq: &Sequence) -> Result<Grounding, String> {
 
 fn print_text(s: &Summary) {
     println!("{} ({}): {}", s.name, s.category, s.file);
+    println!("  source: {}", s.source);
     println!(
         "  {} frames at {} fps, {:.2} s; object: {}; labels: {}",
         s.frames,

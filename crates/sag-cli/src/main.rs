@@ -101,7 +101,9 @@ enum Command {
         long_about = "Learn the grammar of one interaction category from a folder of recordings         (.sagseq, SBU skeleton_pos.txt or NTU .skeleton; searched recursively), without labels:         turning-point intervals, Gibbs sampling with simulated annealing of the atomic actions of         each agent and then of the joint sub-tasks, and the construction of the ST-AOG (Sec. VI of         the paper). Only recordings of --category are used. The grammar is written as JSON;         `sag show` summarises and draws it."
     )]
     Learn {
-        /// The category, as the recordings name it (e.g. shake-hands, or shaking-hands for SBU).
+        /// The category: one of the paper's five (shake-hands, high-five, pull-up, wave-hands,
+        /// hand-over; SBU shaking hands and NTU A058 are shake-hands, SBU exchanging and
+        /// NTU A056 hand-over), or another dataset class by its name.
         /// Repeat it (or separate names by commas), or give `all`, to learn several
         /// categories in parallel; --out is then a folder.
         #[arg(long, required = true, value_delimiter = ',')]

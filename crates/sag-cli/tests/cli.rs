@@ -125,7 +125,7 @@ fn convert_then_inspect_real_recordings() {
     assert_eq!(rows.len(), 29);
     let shakes: Vec<&serde_json::Value> = rows
         .iter()
-        .filter(|r| r["category"] == "shaking-hands")
+        .filter(|r| r["category"] == "shake-hands" && r["fps"] == 15.0)
         .collect();
     assert_eq!(shakes.len(), 9);
     // Right hands meet in most handshakes.
@@ -143,10 +143,19 @@ fn convert_then_inspect_real_recordings() {
     assert!(met >= 6, "{met}/9");
     assert_eq!(shakes[0]["fps"], 15.0);
     assert_eq!(shakes[0]["joints"].as_array().unwrap().len(), 15);
+    // One vocabulary: every SBU handshake is `shake-hands`, and the
+    // dataset's own class stays in `source`.
+    assert!(shakes.iter().all(|r| {
+        r["source"]
+            .as_str()
+            .unwrap()
+            .contains("class 05 shaking hands")
+    }),);
     let ntu = rows
         .iter()
-        .find(|r| r["category"] == "handshaking")
+        .find(|r| r["category"] == "shake-hands" && r["fps"] == 30.0)
         .unwrap();
+    assert!(ntu["source"].as_str().unwrap().contains("A058 handshaking"));
     assert_eq!(ntu["fps"], 30.0);
     assert_eq!(ntu["joints"].as_array().unwrap().len(), 25);
     // The text form names every part of the summary.
@@ -195,12 +204,12 @@ fn learn_then_show_a_grammar_from_real_recordings() {
     // The README's main job, as written there.
     let d = tmp("learn");
     std::fs::create_dir_all(&d).unwrap();
-    let g = d.join("shaking-hands.json");
+    let g = d.join("shake-hands.json");
     let sbu = fixtures().join("sbu");
     let text = ok(&sag(&[
         "learn",
         "--category",
-        "shaking-hands",
+        "shake-hands",
         "--data",
         sbu.to_str().unwrap(),
         "--subtask-seconds",
@@ -209,7 +218,7 @@ fn learn_then_show_a_grammar_from_real_recordings() {
         g.to_str().unwrap(),
     ]));
     assert!(
-        text.contains("learned shaking-hands from 9 sequences"),
+        text.contains("learned shake-hands from 9 sequences"),
         "{text}"
     );
     let dot = d.join("g.dot");
@@ -234,7 +243,7 @@ fn learn_then_show_a_grammar_from_real_recordings() {
     ok(&sag(&[
         "learn",
         "--category",
-        "shaking-hands",
+        "shake-hands",
         "--data",
         sbu.to_str().unwrap(),
         "--subtask-seconds",
@@ -256,7 +265,7 @@ fn learn_then_show_a_grammar_from_real_recordings() {
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(
-        err.contains("shaking-hands (9)") && err.contains("exchanging-object (19)"),
+        err.contains("shake-hands (9)") && err.contains("hand-over (19)"),
         "{err}"
     );
     // A damaged grammar file is refused with its line and column.

@@ -253,14 +253,14 @@ fn sbu_handshakes_hold_right_hands() {
     let seqs: Vec<Sequence> = sag_skeleton::datasets::sbu::read(&root)
         .unwrap()
         .into_iter()
-        .filter(|s| s.meta.category == "shaking-hands")
+        .filter(|s| s.meta.category == "shake-hands")
         .collect();
     assert_eq!(seqs.len(), 9);
     let cfg = LearnConfig {
         subtask_seconds: (0.3, 0.25),
         ..LearnConfig::default()
     };
-    let learned = learn("shaking-hands", &seqs, &cfg, &Silent).unwrap();
+    let learned = learn("shake-hands", &seqs, &cfg, &Silent).unwrap();
     let g = &learned.grammar;
     for m in &g.subtasks {
         eprintln!(
@@ -272,7 +272,7 @@ fn sbu_handshakes_hold_right_hands() {
         );
     }
     assert!(has(g, 1, Target::Hand(1), &[Relation::Holding]));
-    let default = learn("shaking-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
+    let default = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
     assert!(has(
         &default.grammar,
         1,

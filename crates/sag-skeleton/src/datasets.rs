@@ -85,26 +85,19 @@ pub mod sbu {
         Joint::FootRight,
     ];
 
-    /// The eight classes of the dataset, by folder code.
+    /// The category of a class folder code in our vocabulary
+    /// ([`crate::vocabulary::sbu_class`]): `05` is `shake-hands`, `07`
+    /// `hand-over`, the others keep the dataset's name.
     pub fn category(code: &str) -> Option<&'static str> {
-        Some(match code {
-            "01" => "approaching",
-            "02" => "departing",
-            "03" => "kicking",
-            "04" => "pushing",
-            "05" => "shaking-hands",
-            "06" => "hugging",
-            "07" => "exchanging-object",
-            "08" => "punching",
-            _ => return None,
-        })
+        crate::vocabulary::sbu_class(code).map(|c| c.0)
     }
 
     /// Reads one `skeleton_pos.txt`. Person A becomes agent 1 and person B
     /// agent 2 (the file does not say who initiates; see
     /// [`Sequence::swap_agents`]). The category comes from the class folder
     /// (`<set>/<class>/<seq>/skeleton_pos.txt`) when it has one of the
-    /// dataset's codes, else it is `unknown`. Joints whose three values are
+    /// dataset's codes (in our vocabulary, [`category`]; the dataset's own
+    /// class is kept in `source`), else it is `unknown`. Joints whose three values are
     /// all exactly 0 are marked missing; all others are tracked (the files
     /// carry no confidence).
     pub fn read_file(path: &Path) -> Result<Sequence, SkeletonError> {
@@ -124,11 +117,22 @@ pub mod sbu {
             parts.get(1).cloned().unwrap_or_default(),
             parts.get(2).cloned().unwrap_or_default(),
         );
-        let category = category(&class).unwrap_or("unknown");
+        let (category, source) = match crate::vocabulary::sbu_class(&class) {
+            Some((ours, theirs)) => (
+                ours,
+                format!(
+                    "SBU Kinect Interaction v2.0 (Yun et al. 2012), class {class} {theirs}, skeleton_pos.txt"
+                ),
+            ),
+            None => (
+                "unknown",
+                "SBU Kinect Interaction v2.0 (Yun et al. 2012), skeleton_pos.txt".to_owned(),
+            ),
+        };
         let meta = Meta {
             name: format!("{set}/{class}/{seq_id}"),
             category: category.to_owned(),
-            source: "SBU Kinect Interaction v2.0 (Yun et al. 2012), skeleton_pos.txt".to_owned(),
+            source,
         };
         from_str(&text, path, meta)
     }
@@ -240,24 +244,12 @@ pub mod ntu {
     /// Frames per second.
     pub const FPS: f64 = 30.0;
 
-    /// Category of an action code (`A001`..`A120`): the mutual actions by
-    /// name, the rest as `ntu-aNNN`.
+    /// Category of an action code (`A001`..`A120`) in our vocabulary
+    /// ([`crate::vocabulary::ntu_class`]): `A058` is `shake-hands`, `A056`
+    /// `hand-over`, the other mutual actions keep their names, the rest are
+    /// `ntu-aNNN`.
     pub fn category(action: u32) -> String {
-        let name = match action {
-            50 => "punching",
-            51 => "kicking",
-            52 => "pushing",
-            53 => "patting-back",
-            54 => "pointing-finger",
-            55 => "hugging",
-            56 => "giving-object",
-            57 => "touching-pocket",
-            58 => "handshaking",
-            59 => "walking-towards",
-            60 => "walking-apart",
-            _ => return format!("ntu-a{action:03}"),
-        };
-        name.to_owned()
+        crate::vocabulary::ntu_class(action).0
     }
 
     /// The action number in a file name like `S001C001P001R001A058.skeleton`.
@@ -307,12 +299,23 @@ pub mod ntu {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let (category, source) = match action_of(path) {
+            Some(a) => {
+                let (ours, theirs) = crate::vocabulary::ntu_class(a);
+                (
+                    ours,
+                    format!("NTU RGB+D (Shahroudy et al. 2016), A{a:03} {theirs}, .skeleton"),
+                )
+            }
+            None => (
+                "unknown".to_owned(),
+                "NTU RGB+D (Shahroudy et al. 2016), .skeleton".to_owned(),
+            ),
+        };
         let meta = Meta {
             name: stem,
-            category: action_of(path)
-                .map(category)
-                .unwrap_or_else(|| "unknown".to_owned()),
-            source: "NTU RGB+D (Shahroudy et al. 2016), .skeleton".to_owned(),
+            category,
+            source,
         };
         from_str(&text, path, meta)
     }

@@ -5,7 +5,8 @@
 //! object track and optional ground-truth labels); our canonical text format
 //! ([`format`], specified in `docs/formats.md`); readers for the SBU Kinect
 //! Interaction and NTU RGB+D datasets ([`datasets`]); gap filling and
-//! smoothing ([`clean`]); and the motion grounding of Sec. IV
+//! smoothing ([`clean`]); the one vocabulary of interaction names
+//! ([`vocabulary`]); and the motion grounding of Sec. IV
 //! ([`grounding`]): Baxter-mapped arm angles, hands, facing, base positions
 //! and hand distances. The world convention (right-handed, z up, metres) is
 //! in `docs/conventions.md`.
@@ -23,6 +24,7 @@ pub mod format;
 pub mod grounding;
 mod joint;
 mod sequence;
+pub mod vocabulary;
 
 pub use error::SkeletonError;
 pub use joint::{JOINT_COUNT, Joint, Tracking};

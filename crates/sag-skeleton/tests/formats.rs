@@ -296,7 +296,7 @@ fn ntu_reader_keeps_the_two_people_and_their_tracking() {
     let path = fixtures().join("ntu/S001C001P001R001A058.skeleton");
     let seq = ntu::read_file(&path).unwrap();
     assert_eq!(seq.len(), 4);
-    assert_eq!(seq.meta.category, "handshaking");
+    assert_eq!(seq.meta.category, "shake-hands");
     assert_eq!(seq.fps, 30.0);
     // The passer-by of frame 3 is dropped; agent 2 is absent in frame 4.
     assert!(

@@ -29,13 +29,13 @@ fn bones_are_plausible_and_constant() {
     assert_eq!(seqs.len(), 28);
     assert_eq!(
         seqs.iter()
-            .filter(|s| s.meta.category == "shaking-hands")
+            .filter(|s| s.meta.category == "shake-hands")
             .count(),
         9
     );
     assert_eq!(
         seqs.iter()
-            .filter(|s| s.meta.category == "exchanging-object")
+            .filter(|s| s.meta.category == "hand-over")
             .count(),
         19
     );
@@ -149,7 +149,7 @@ fn hands_meet_in_the_interactions() {
             s.meta.name, s.meta.category, rr, any
         );
         match s.meta.category.as_str() {
-            "shaking-hands" => {
+            "shake-hands" => {
                 shake += 1;
                 shake_close += usize::from(rr < 0.15);
             }

@@ -31,7 +31,7 @@ mod scene;
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use sag_skeleton::{Labels, Meta, Sequence};
+use sag_skeleton::{Labels, Meta, Sequence, vocabulary};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -88,11 +88,11 @@ impl Category {
     /// The name used in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
-            Category::ShakeHands => "shake-hands",
-            Category::HighFive => "high-five",
-            Category::PullUp => "pull-up",
-            Category::WaveHands => "wave-hands",
-            Category::HandOver => "hand-over",
+            Category::ShakeHands => vocabulary::SHAKE_HANDS,
+            Category::HighFive => vocabulary::HIGH_FIVE,
+            Category::PullUp => vocabulary::PULL_UP,
+            Category::WaveHands => vocabulary::WAVE_HANDS,
+            Category::HandOver => vocabulary::HAND_OVER,
         }
     }
 
