@@ -241,10 +241,8 @@ pub struct Chain<S: Stage> {
     pub stage: S,
     /// Number of labels.
     pub k: usize,
-    /// `feats[n][i]`: interval `i` of sequence `n`.
-    pub feats: Vec<Vec<S::Feat>>,
-    /// `labels[n][i]`.
-    pub labels: Vec<Vec<usize>>,
+    feats: Vec<Vec<S::Feat>>,
+    labels: Vec<Vec<usize>>,
     stats: Vec<S::Stats>,
     models: Vec<S::Model>,
     pooled: S::Model,
@@ -343,6 +341,18 @@ impl<S: Stage> Chain<S> {
             })
             .collect();
         Chain::with_labels(stage, k, feats, labels, alpha)
+    }
+
+    /// `feats()[n][i]`: the features of interval `i` of sequence `n`.
+    /// Read-only: the chain's statistics follow its features and labels, so
+    /// they change only through [`Chain::step`] and [`Chain::sweep`].
+    pub fn feats(&self) -> &[Vec<S::Feat>] {
+        &self.feats
+    }
+
+    /// `labels()[n][i]`: the label of interval `i` of sequence `n`.
+    pub fn labels(&self) -> &[Vec<usize>] {
+        &self.labels
     }
 
     /// The fitted model of every label.

@@ -543,7 +543,7 @@ pub fn learn(
     let per_frame = |i: usize, n: usize| -> Vec<usize> {
         let ivs: Vec<Interval> = action_intervals[i][n]
             .iter()
-            .zip(&action_chains[i].labels[n])
+            .zip(&action_chains[i].labels()[n])
             .map(|(r, &l)| Interval {
                 range: r.clone(),
                 label: l,
@@ -600,7 +600,7 @@ pub fn learn(
         .map(|n| {
             let ivs: Vec<Interval> = joint_intervals[n]
                 .iter()
-                .zip(&joint_chain.labels[n])
+                .zip(&joint_chain.labels()[n])
                 .map(|(r, &l)| Interval {
                     range: r.clone(),
                     label: l,
