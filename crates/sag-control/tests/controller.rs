@@ -2,6 +2,8 @@
 //! and a human nearby.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+
 use glam::DVec3;
 use proptest::prelude::*;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, Status, Weights};
@@ -38,7 +40,9 @@ fn scene(b: &Baxter, distance: f64) -> Scene {
     )
 }
 
-/// Exact clearance of the right arm at `q`, computed independently of the controller.
+/// Clearance of the right arm at `q`, computed independently of the
+/// controller (parry3d's distance query; 0 for touching or overlapping
+/// capsules, so a start inside the human counts as 0).
 fn clearance(b: &Baxter, s: &Scene, q: &[f64]) -> f64 {
     let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
     let caps = b.capsules(&rest, q).unwrap();
@@ -48,7 +52,7 @@ fn clearance(b: &Baxter, s: &Scene, q: &[f64]) -> f64 {
             if s.skip.iter().any(|(a, x)| a == &c.name && x == &o.name) {
                 continue;
             }
-            m = m.min(c.distance(o).0);
+            m = m.min(common::parry_distance(c, o));
         }
     }
     m

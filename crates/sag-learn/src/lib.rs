@@ -36,6 +36,7 @@
 //! `rand_xoshiro`, `rayon`. Must never depend on: kinematics, control or
 //! hardware.
 
+pub mod attributes;
 pub mod gibbs;
 pub mod metrics;
 
@@ -43,8 +44,8 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use sag_aog::{
-    Edge, Edges, FitLimits, Grammar, Interval, Motion, ParseGraphs, Provenance, Relation,
-    RelationAttr, Target, action_features, labels_of, subtask_features,
+    Edge, Edges, FitLimits, Grammar, Interval, ParseGraphs, Provenance, action_features, labels_of,
+    subtask_features,
 };
 use sag_segment::SegmentConfig;
 use sag_skeleton::clean::{CleanConfig, clean};
@@ -676,20 +677,14 @@ fn build(
         [actions[0].models().to_vec(), actions[1].models().to_vec()];
     for models in &mut action_models {
         for m in models.iter_mut() {
-            for l in 0..2 {
-                m.motion[l] = if m.limbs[l].hand_move.mean_length() < cfg.static_hand_movement {
-                    Motion::Static
-                } else {
-                    Motion::Moving
-                };
-            }
+            m.motion = attributes::motion_attributes(m, cfg);
         }
     }
     let mut subtasks = Vec::with_capacity(joint.k);
     let mut concurrency = Vec::with_capacity(joint.k);
     for sm in joint.models() {
         let mut m = sm.model.clone();
-        m.relations = relation_attributes(&m, cfg);
+        m.relations = attributes::relation_attributes(&m, cfg);
         subtasks.push(m);
         concurrency.push([
             sm.ln_concurrency[0]
@@ -735,43 +730,4 @@ fn build(
         edges,
         provenance: Provenance::default(),
     }
-}
-
-/// Relation attributes of a joint sub-task: for each hand of agent 2, the
-/// nearest qualifying target (agent 1's hands, or the object).
-fn relation_attributes(m: &sag_aog::SubtaskModel, cfg: &LearnConfig) -> Vec<RelationAttr> {
-    let mut out = Vec::new();
-    for lp in 0..2 {
-        let mut cands: Vec<(Target, f64, f64)> = (0..2)
-            .map(|l| {
-                (
-                    Target::Hand(l),
-                    m.final_distance[l][lp].mean_length(),
-                    m.distance_change[l][lp].mean_length(),
-                )
-            })
-            .collect();
-        if let Some((fin, chg)) = &m.object {
-            cands.push((Target::Object, fin[lp].mean_length(), chg[lp].mean_length()));
-        }
-        let best = cands
-            .into_iter()
-            .filter(|c| c.1 < cfg.near_distance)
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((target, d, c)) = best {
-            let relation = if c < cfg.holding_change {
-                Relation::Holding
-            } else {
-                Relation::Approaching
-            };
-            out.push(RelationAttr {
-                hand: lp,
-                target,
-                relation,
-                mean_distance: d,
-                mean_change: c,
-            });
-        }
-    }
-    out
 }
