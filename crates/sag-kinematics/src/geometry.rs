@@ -124,7 +124,7 @@ pub fn arm_capsules(
     use baxter_radii as r;
     let f = chain.forward(q)?;
     if f.len() != 8 {
-        return Err(KinematicsError::BadJoints {
+        return Err(KinematicsError::WrongJointCount {
             expected: 7,
             got: f.len().saturating_sub(1),
         });

@@ -72,13 +72,30 @@ pub enum KinematicsError {
         /// Its type.
         kind: String,
     },
-    /// A joint vector of the wrong length, or with non-finite values.
-    #[error("expected {expected} finite joint values, got {got}")]
-    BadJoints {
+    /// A joint vector of the wrong length.
+    #[error("expected {expected} joint values, got {got}")]
+    WrongJointCount {
         /// Degrees of freedom of the chain.
         expected: usize,
-        /// Length given (or the index of a non-finite value, reported as the length).
+        /// Length given.
         got: usize,
+    },
+    /// A joint vector with a NaN or infinite value.
+    #[error("joint value {index} is not finite")]
+    NonFiniteJoint {
+        /// Its index in the vector.
+        index: usize,
+    },
+    /// A moving joint whose URDF `<limit>` is missing or unusable: lower
+    /// above upper, a non-finite bound, or a velocity that is not positive.
+    #[error("{origin}: joint {joint:?}: {message}")]
+    BadLimits {
+        /// File or `<string>`.
+        origin: String,
+        /// The joint.
+        joint: String,
+        /// What is wrong.
+        message: String,
     },
 }
 
@@ -121,6 +138,49 @@ impl Pose {
             translation: DVec3::from_array(xyz),
         }
     }
+}
+
+/// Refuses a moving joint without usable limits. urdf-rs reads a missing
+/// `<limit>` as all zeros, which would silently freeze the joint at 0.
+fn check_limits(j: &UrdfJoint, origin: &str) -> Result<(), KinematicsError> {
+    use urdf_rs::JointType as T;
+    let bad = |message: String| {
+        Err(KinematicsError::BadLimits {
+            origin: origin.to_owned(),
+            joint: j.name.clone(),
+            message,
+        })
+    };
+    let l = &j.limits;
+    match j.kind {
+        T::Fixed | T::Floating | T::Planar | T::Spherical => return Ok(()),
+        T::Revolute | T::Prismatic => {
+            if l.lower.is_nan()
+                || l.upper.is_nan()
+                || l.lower.is_infinite()
+                || l.upper.is_infinite()
+            {
+                return bad(format!("limits [{}, {}] must be finite", l.lower, l.upper));
+            }
+            if l.lower > l.upper {
+                return bad(format!(
+                    "lower limit {} is above upper limit {}",
+                    l.lower, l.upper
+                ));
+            }
+            if l.lower == 0.0 && l.upper == 0.0 && l.velocity == 0.0 {
+                return bad("has no <limit> (lower, upper and velocity are all 0)".into());
+            }
+        }
+        T::Continuous => {}
+    }
+    if !(l.velocity > 0.0) || !l.velocity.is_finite() {
+        return bad(format!(
+            "velocity limit {} must be positive and finite",
+            l.velocity
+        ));
+    }
+    Ok(())
 }
 
 /// Position and velocity limits of a joint.
@@ -200,6 +260,9 @@ impl Robot {
                 }
             })
             .collect();
+        for j in &joints {
+            check_limits(j, origin)?;
+        }
         let parent_joint = joints
             .iter()
             .enumerate()
@@ -357,16 +420,13 @@ impl Chain {
 
     fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.dof() {
-            return Err(KinematicsError::BadJoints {
+            return Err(KinematicsError::WrongJointCount {
                 expected: self.dof(),
                 got: q.len(),
             });
         }
-        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-            return Err(KinematicsError::BadJoints {
-                expected: self.dof(),
-                got: i,
-            });
+        if let Some(index) = q.iter().position(|x| !x.is_finite()) {
+            return Err(KinematicsError::NonFiniteJoint { index });
         }
         Ok(())
     }

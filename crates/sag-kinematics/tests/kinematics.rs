@@ -179,12 +179,15 @@ fn bad_models_and_requests_give_clear_errors() {
     assert!((p - DVec3::new(0.0, 1.0, 1.0)).length() < 1e-12, "{p}");
     assert!(matches!(
         c.tip_position(&[0.0]),
-        Err(KinematicsError::BadJoints {
+        Err(KinematicsError::WrongJointCount {
             expected: 2,
             got: 1
         })
     ));
-    assert!(c.tip_position(&[0.0, f64::NAN]).is_err());
+    assert!(matches!(
+        c.tip_position(&[0.0, f64::NAN]),
+        Err(KinematicsError::NonFiniteJoint { index: 1 })
+    ));
     let mut q = [5.0, -5.0];
     c.clamp(&mut q);
     assert_eq!(q, [1.0, -1.0]);
@@ -245,4 +248,51 @@ fn every_link_of_the_chain_has_a_pose() {
     assert!(hand.rotation.dot(frames[7].rotation).abs() > 1.0 - 1e-12);
     // The moving links are the joint frames.
     assert!((poses[3].1.translation - frames[0].translation).length() < 1e-12);
+}
+
+#[test]
+fn unusable_joint_limits_are_refused_with_the_joint_named() {
+    let j1 = r#"<limit lower="-1" upper="1" effort="1" velocity="2"/>"#;
+    for (limit, says) in [
+        (
+            r#"<limit lower="1" upper="-1" effort="1" velocity="2"/>"#,
+            "above upper",
+        ),
+        (
+            r#"<limit lower="NaN" upper="1" effort="1" velocity="2"/>"#,
+            "finite",
+        ),
+        (
+            r#"<limit lower="-1" upper="inf" effort="1" velocity="2"/>"#,
+            "finite",
+        ),
+        (
+            r#"<limit lower="-1" upper="1" effort="1" velocity="0"/>"#,
+            "velocity",
+        ),
+        (
+            r#"<limit lower="-1" upper="1" effort="1" velocity="-3"/>"#,
+            "velocity",
+        ),
+        ("", "no <limit>"),
+    ] {
+        let text = TINY.replacen(j1, limit, 1);
+        assert_ne!(text, TINY, "the test must change j1's limit");
+        match Robot::from_urdf_str(&text, "bad.urdf") {
+            Err(e @ KinematicsError::BadLimits { .. }) => {
+                let m = e.to_string();
+                assert!(
+                    m.contains("bad.urdf") && m.contains("\"j1\"") && m.contains(says),
+                    "{m}"
+                );
+            }
+            other => panic!("{limit}: {other:?}"),
+        }
+    }
+    // Clamping with the limits of a model that loads never panics.
+    let r = Robot::from_urdf_str(TINY, "tiny.urdf").unwrap();
+    let c = r.chain("base", "c").unwrap();
+    let mut q = [f64::NAN, 7.0];
+    c.clamp(&mut q);
+    assert!(q[1] == 1.0);
 }

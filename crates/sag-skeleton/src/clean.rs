@@ -68,6 +68,7 @@ pub struct CleanReport {
 /// Fills short gaps and smooths every track of `seq` in place. On error
 /// `seq` is unchanged.
 pub fn clean(seq: &mut Sequence, cfg: &CleanConfig) -> Result<CleanReport, SkeletonError> {
+    seq.validate()?;
     if !(cfg.sigma >= 0.0) || !cfg.sigma.is_finite() {
         return Err(SkeletonError::Invalid {
             name: seq.meta.name.clone(),
@@ -190,7 +191,10 @@ fn smooth(track: &mut [Option<DVec3>], sigma: f64) {
     if sigma <= 0.0 {
         return;
     }
-    let radius = (3.0 * sigma).ceil() as usize;
+    // A kernel wider than the track adds nothing: every frame already sees
+    // the whole track. Capping the radius keeps a huge sigma from
+    // allocating without bound.
+    let radius = ((3.0 * sigma).ceil().min(track.len() as f64)) as usize;
     let weights: Vec<f64> = (0..=radius)
         .map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp())
         .collect();

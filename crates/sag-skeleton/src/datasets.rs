@@ -202,7 +202,7 @@ pub mod sbu {
         if seq.is_empty() {
             return Err(SkeletonError::parse(path, 0, "file", "no frames"));
         }
-        seq.validate()
+        seq.check()
             .map_err(|m| SkeletonError::parse(path, 0, "sequence", m))?;
         level_to_floor(&mut seq);
         Ok(seq)

@@ -25,7 +25,7 @@ pub fn to_string(seq: &Sequence) -> Result<String, SkeletonError> {
         name: seq.meta.name.clone(),
         message,
     };
-    seq.validate().map_err(invalid)?;
+    seq.validate()?;
     for (what, text) in [("name", &seq.meta.name), ("source", &seq.meta.source)] {
         if text.contains('\n') || text.trim() != text {
             return Err(invalid(format!(
@@ -313,6 +313,6 @@ pub fn from_str(text: &str, path: &Path) -> Result<Sequence, SkeletonError> {
             ),
         ));
     }
-    seq.validate().map_err(|m| err(0, "sequence", m))?;
+    seq.check().map_err(|m| err(0, "sequence", m))?;
     Ok(seq)
 }

@@ -376,10 +376,7 @@ fn ground_agent(
 /// and a pelvis (spine base, hips or torso). Clean the sequence first
 /// ([`crate::clean::clean`]) to fill short gaps.
 pub fn ground(seq: &Sequence, cfg: &GroundingConfig) -> Result<Grounding, SkeletonError> {
-    seq.validate().map_err(|message| SkeletonError::Invalid {
-        name: seq.meta.name.clone(),
-        message,
-    })?;
+    seq.validate()?;
     let agent1 = ground_agent(seq, &seq.agent1, 1, cfg)?;
     let agent2 = ground_agent(seq, &seq.agent2, 2, cfg)?;
     let mut relations = Vec::with_capacity(seq.len());

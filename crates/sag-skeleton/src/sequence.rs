@@ -3,6 +3,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::SkeletonError;
 use crate::joint::{JOINT_COUNT, Joint, Tracking};
 
 /// One joint observation: a position in metres (world frame, see
@@ -168,8 +169,19 @@ impl Sequence {
             .collect()
     }
 
-    /// Checks the structural invariants; the message says what is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the structural invariants: one timestamp, skeleton pair,
+    /// object position and label per frame, finite increasing time, finite
+    /// joints, a positive frame rate. The error names the sequence and says
+    /// what is wrong.
+    pub fn validate(&self) -> Result<(), SkeletonError> {
+        self.check().map_err(|message| SkeletonError::Invalid {
+            name: self.meta.name.clone(),
+            message,
+        })
+    }
+
+    /// What [`Sequence::validate`] finds wrong, as a message.
+    pub(crate) fn check(&self) -> Result<(), String> {
         let n = self.len();
         if !(self.fps > 0.0) || !self.fps.is_finite() {
             return Err(format!("frame rate {} is not a positive number", self.fps));

@@ -121,3 +121,24 @@ fn smoothing_reduces_noise_and_keeps_lines() {
         assert!((seq.agent2[f].joint(Joint::HandRight).position.x - f as f64 * 0.01).abs() < 1e-12);
     }
 }
+
+#[test]
+fn a_broken_sequence_is_refused_not_indexed() {
+    let mut seq = line(40);
+    // Fewer timestamps than frames: the cleaner used to index past them.
+    seq.timestamps.truncate(seq.len() / 2);
+    let before = seq.clone();
+    let e = clean(&mut seq, &CleanConfig::default()).unwrap_err();
+    assert!(matches!(e, SkeletonError::Invalid { .. }), "{e}");
+    assert_eq!(seq, before, "nothing changed on error");
+    // A huge but finite sigma is bounded by the track, not allocated.
+    let mut seq = line(40);
+    clean(
+        &mut seq,
+        &CleanConfig {
+            sigma: 1e300,
+            ..CleanConfig::default()
+        },
+    )
+    .unwrap();
+}
