@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use crate::grammar::Grammar;
+use crate::grammar::{AogError, Grammar};
 
 const COLOURS: [&str; 8] = [
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf",
@@ -108,7 +108,7 @@ pub fn dot_available() -> bool {
 /// Renders DOT text to `out` with Graphviz; the format comes from the
 /// extension (`svg`, `png`, `pdf`). Errors say what went wrong, including
 /// when `dot` is not installed.
-pub fn render(dot: &str, out: &Path) -> Result<(), String> {
+pub fn render(dot: &str, out: &Path) -> Result<(), AogError> {
     let fmt = out
         .extension()
         .and_then(|e| e.to_str())
@@ -121,20 +121,22 @@ pub fn render(dot: &str, out: &Path) -> Result<(), String> {
         .stdin(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .map_err(|e| format!("cannot run Graphviz `dot` ({e}); install Graphviz, or render the .dot file elsewhere"))?;
+        .map_err(|e| AogError::Render(format!("cannot run Graphviz `dot` ({e}); install Graphviz, or render the .dot file elsewhere")))?;
     if let Some(mut stdin) = child.stdin.take() {
         use std::io::Write;
         stdin
             .write_all(dot.as_bytes())
-            .map_err(|e| format!("dot: {e}"))?;
+            .map_err(|e| AogError::Render(format!("dot: {e}")))?;
     }
-    let output = child.wait_with_output().map_err(|e| format!("dot: {e}"))?;
+    let output = child
+        .wait_with_output()
+        .map_err(|e| AogError::Render(format!("dot: {e}")))?;
     if output.status.success() {
         Ok(())
     } else {
-        Err(format!(
+        Err(AogError::Render(format!(
             "dot failed: {}",
             String::from_utf8_lossy(&output.stderr).trim()
-        ))
+        )))
     }
 }

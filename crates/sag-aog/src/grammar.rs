@@ -19,6 +19,7 @@ pub const VERSION: u32 = 1;
 
 /// Errors of this crate.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum AogError {
     /// A grammar file could not be read or written.
     #[error("{}: {source}", path.display())]
@@ -48,9 +49,28 @@ pub enum AogError {
         /// What was found.
         what: String,
     },
+    /// A grammar file whose content does not hold together (tables of the
+    /// wrong size, attributes naming hands that do not exist).
+    #[error("{}: invalid grammar: {what}", path.display())]
+    Content {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+    /// A grammar that does not hold together (see [`Grammar::validate`]).
+    #[error("invalid grammar: {0}")]
+    Invalid(String),
+    /// A grammar with a number JSON cannot carry (NaN or infinite): it would
+    /// be written as `null` and could not be read back.
+    #[error("cannot write the grammar: {0}")]
+    NotWritable(String),
     /// A parse or grounding does not fit the grammar.
     #[error("{0}")]
     Mismatch(String),
+    /// Graphviz could not render a drawing.
+    #[error("{0}")]
+    Render(String),
 }
 
 /// A temporal parsing interval: frames `range` carry `label`.
@@ -219,6 +239,16 @@ impl LogPosterior {
     }
 }
 
+/// An interval must be non-empty and lie within the grounding's frames.
+fn check_range(range: &Range<usize>, frames: usize) -> Result<(), AogError> {
+    if range.is_empty() || range.end > frames {
+        return Err(AogError::Mismatch(format!(
+            "interval {range:?} is empty or not within the {frames} frames"
+        )));
+    }
+    Ok(())
+}
+
 fn ln(p: f64) -> f64 {
     if p > 0.0 { p.ln() } else { f64::NEG_INFINITY }
 }
@@ -236,23 +266,46 @@ impl Grammar {
 
     /// ln of the likelihood and duration prior of one atomic-action interval
     /// (the per-interval factor of eq. 5 and of eq. 8's action durations).
-    pub fn action_interval(&self, g: &Grounding, a: Agent, iv: &Interval) -> (f64, f64) {
-        let m = &self.actions[a.index()][iv.label];
+    /// Errors: a label the grammar does not have, or an empty interval or one
+    /// past the grounding's end.
+    pub fn action_interval(
+        &self,
+        g: &Grounding,
+        a: Agent,
+        iv: &Interval,
+    ) -> Result<(f64, f64), AogError> {
+        let k = self.actions[a.index()].len();
+        let m = self.actions[a.index()].get(iv.label).ok_or_else(|| {
+            AogError::Mismatch(format!(
+                "agent {} action label {} of {k}",
+                a.index() + 1,
+                iv.label
+            ))
+        })?;
+        check_range(&iv.range, g.len())?;
         let f = action_features(g, a, iv.range.clone());
-        (
+        Ok((
             m.ln_likelihood(&f),
             m.duration.ln_pdf(iv.range.len() as f64),
-        )
+        ))
     }
 
-    /// ln of the likelihood and duration prior of one joint sub-task interval.
-    pub fn subtask_interval(&self, g: &Grounding, iv: &Interval) -> (f64, f64) {
-        let m = &self.subtasks[iv.label];
+    /// ln of the likelihood and duration prior of one joint sub-task
+    /// interval; errors as [`Grammar::action_interval`].
+    pub fn subtask_interval(&self, g: &Grounding, iv: &Interval) -> Result<(f64, f64), AogError> {
+        let m = self.subtasks.get(iv.label).ok_or_else(|| {
+            AogError::Mismatch(format!(
+                "joint sub-task label {} of {}",
+                iv.label,
+                self.subtasks.len()
+            ))
+        })?;
+        check_range(&iv.range, g.len())?;
         let f = subtask_features(g, iv.range.clone());
-        (
+        Ok((
             m.ln_likelihood(&f),
             m.duration.ln_pdf(iv.range.len() as f64),
-        )
+        ))
     }
 
     /// Checks that a parse fits the grammar and the grounding.
@@ -292,7 +345,7 @@ impl Grammar {
             let ivs = intervals_of(pg.actions(a));
             let i = a.index();
             for (k, iv) in ivs.iter().enumerate() {
-                let (ll, dur) = self.action_interval(g, a, iv);
+                let (ll, dur) = self.action_interval(g, a, iv)?;
                 out.motion[i] += ll;
                 out.action_durations[i] += dur;
                 if k > 0 {
@@ -303,7 +356,7 @@ impl Grammar {
         }
         let jivs = intervals_of(&pg.j);
         for (k, iv) in jivs.iter().enumerate() {
-            let (ll, dur) = self.subtask_interval(g, iv);
+            let (ll, dur) = self.subtask_interval(g, iv)?;
             out.relation += ll;
             out.subtask_durations += dur;
             if k > 0 {
@@ -318,11 +371,18 @@ impl Grammar {
         Ok(out)
     }
 
-    /// The grammar as JSON (pretty-printed, stable field order).
-    pub fn to_json(&self) -> String {
-        // Serialising plain data with finite numbers cannot fail; infinite
-        // numbers (none are produced by fitting) would become null.
-        serde_json::to_string_pretty(self).unwrap_or_default()
+    /// The grammar as JSON (pretty-printed, stable field order). Refused
+    /// when the grammar does not hold together, or holds a number JSON
+    /// cannot carry (serde_json would write NaN and infinities as `null`,
+    /// which no reader takes back): the text is read back before it is
+    /// returned, so what is returned is always a readable grammar.
+    pub fn to_json(&self) -> Result<String, AogError> {
+        self.validate()?;
+        let text =
+            serde_json::to_string_pretty(self).map_err(|e| AogError::NotWritable(e.to_string()))?;
+        Grammar::from_json(&text, Path::new("<grammar>"))
+            .map_err(|e| AogError::NotWritable(format!("it would not read back: {e}")))?;
+        Ok(text)
     }
 
     /// Reads a grammar from JSON; `path` is used in errors.
@@ -355,15 +415,21 @@ impl Grammar {
             });
         }
         let g: Grammar = serde_json::from_str(text).map_err(err)?;
-        g.validate().map_err(|m| AogError::Version {
+        g.check_tables().map_err(|what| AogError::Content {
             path: path.to_path_buf(),
-            what: m,
+            what,
         })?;
         Ok(g)
     }
 
-    /// Structural checks of a loaded grammar: sizes of the tables agree.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Structural checks: the sizes of the tables agree with the
+    /// dictionaries, probabilities are finite and non-negative, attributes
+    /// name hands that exist.
+    pub fn validate(&self) -> Result<(), AogError> {
+        self.check_tables().map_err(AogError::Invalid)
+    }
+
+    fn check_tables(&self) -> Result<(), String> {
         let j = self.subtasks.len();
         let s = [self.actions[0].len(), self.actions[1].len()];
         let square = |m: &Vec<Vec<f64>>, k: usize| {
@@ -390,15 +456,37 @@ impl Grammar {
         {
             return Err("concurrency tables do not match the dictionaries".into());
         }
+        let prob = |p: &f64| p.is_finite() && *p >= 0.0;
+        if self
+            .concurrency
+            .iter()
+            .any(|c| !c[0].iter().all(prob) || !c[1].iter().all(prob))
+        {
+            return Err("concurrency probabilities must be finite and non-negative".into());
+        }
+        for (j, m) in self.subtasks.iter().enumerate() {
+            for r in &m.relations {
+                if r.hand > 1 || matches!(r.target, crate::Target::Hand(l) if l > 1) {
+                    return Err(format!(
+                        "joint sub-task {j}: a relation names hand {} or {:?}; hands are 0 and 1",
+                        r.hand, r.target
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 
     /// Writes the grammar file atomically.
     pub fn write_file(&self, path: &Path) -> Result<(), AogError> {
+        let text = self.to_json()?;
         let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-        std::fs::write(&tmp, self.to_json()).map_err(|e| AogError::Io {
-            path: tmp.clone(),
-            source: e,
+        std::fs::write(&tmp, text).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            AogError::Io {
+                path: tmp.clone(),
+                source: e,
+            }
         })?;
         std::fs::rename(&tmp, path).map_err(|e| {
             let _ = std::fs::remove_file(&tmp);

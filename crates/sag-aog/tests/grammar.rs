@@ -26,10 +26,10 @@ fn learned() -> Learned {
 #[test]
 fn grammar_files_round_trip_exactly_and_refuse_other_versions() {
     let l = learned();
-    let text = l.grammar.to_json();
+    let text = l.grammar.to_json().unwrap();
     let back = Grammar::from_json(&text, Path::new("g.json")).unwrap();
     assert_eq!(back, l.grammar);
-    assert_eq!(back.to_json(), text);
+    assert_eq!(back.to_json().unwrap(), text);
     // On disk, atomically.
     let dir = std::env::temp_dir().join(format!("sag-aog-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -59,9 +59,42 @@ fn grammar_files_round_trip_exactly_and_refuse_other_versions() {
         Grammar::from_json(&bad, &path).is_err(),
         "a negative concentration must be refused"
     );
+    // Tables that do not fit: not written, and not read.
     let mut wrong = l.grammar.clone();
     wrong.subtask_transitions.pop();
-    assert!(Grammar::from_json(&wrong.to_json(), &path).is_err());
+    assert!(matches!(wrong.to_json(), Err(AogError::Invalid(_))));
+    let e = Grammar::from_json(&serde_json::to_string(&wrong).unwrap(), &path).unwrap_err();
+    assert!(matches!(e, AogError::Content { .. }), "{e}");
+    // A number JSON cannot carry is refused, not written as null; and
+    // nothing is left behind by the failed write.
+    let mut nan = l.grammar.clone();
+    nan.subtasks[0].relations.push(sag_aog::RelationAttr {
+        hand: 1,
+        target: sag_aog::Target::Hand(1),
+        relation: sag_aog::Relation::Holding,
+        mean_distance: f64::NAN,
+        mean_change: 0.0,
+    });
+    assert!(matches!(nan.to_json(), Err(AogError::NotWritable(_))));
+    let out = dir.join("nan.json");
+    assert!(nan.write_file(&out).is_err());
+    assert!(
+        std::fs::read_dir(&dir).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with("nan"))
+    );
+    // An attribute naming a third hand is refused.
+    let mut hand = l.grammar.clone();
+    hand.subtasks[0].relations.push(sag_aog::RelationAttr {
+        hand: 2,
+        target: sag_aog::Target::Hand(0),
+        relation: sag_aog::Relation::Holding,
+        mean_distance: 0.1,
+        mean_change: 0.0,
+    });
+    assert!(matches!(hand.validate(), Err(AogError::Invalid(_))));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -92,6 +125,7 @@ fn dot_drawing_names_every_node_and_edge() {
         assert!(
             sag_aog::dot::render(&dot, Path::new("/tmp/x.svg"))
                 .unwrap_err()
+                .to_string()
                 .contains("Graphviz")
         );
     }
@@ -103,22 +137,86 @@ fn posterior_terms_add_up_and_change_where_the_parse_changes() {
     let (g, p) = (&l.groundings[0], &l.parses[0]);
     let lp = l.grammar.log_posterior(g, p).unwrap();
     assert!(lp.total().is_finite());
-    let sum = lp.motion[0]
-        + lp.motion[1]
-        + lp.relation
-        + lp.subtask_durations
-        + lp.action_durations[0]
-        + lp.action_durations[1]
-        + lp.action_transitions[0]
-        + lp.action_transitions[1]
-        + lp.concurrency
-        + lp.subtask_transitions;
-    assert!((sum - lp.total()).abs() < 1e-9 * sum.abs());
+    // The prior terms, recomputed here from the grammar's tables and the
+    // parse's intervals (eq. 8): transitions between consecutive intervals,
+    // log-normal durations, and the per-frame concurrency.
+    let gr = &l.grammar;
+    let trans = |table: &[Vec<f64>], labels: &[usize]| -> f64 {
+        let ivs = intervals_of(labels);
+        ivs.windows(2)
+            .map(|w| table[w[0].label][w[1].label].ln())
+            .sum()
+    };
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+    assert!(close(
+        lp.subtask_transitions,
+        trans(&gr.subtask_transitions, &p.j)
+    ));
+    assert!(close(
+        lp.action_transitions[0],
+        trans(&gr.action_transitions[0], &p.s1)
+    ));
+    assert!(close(
+        lp.action_transitions[1],
+        trans(&gr.action_transitions[1], &p.s2)
+    ));
+    let durations = |labels: &[usize], d: &dyn Fn(usize) -> sag_dist::LogNormal| -> f64 {
+        intervals_of(labels)
+            .iter()
+            .map(|iv| d(iv.label).ln_pdf(iv.range.len() as f64))
+            .sum()
+    };
+    assert!(close(
+        lp.subtask_durations,
+        durations(&p.j, &|j| gr.subtasks[j].duration)
+    ));
+    assert!(close(
+        lp.action_durations[0],
+        durations(&p.s1, &|s| gr.actions[0][s].duration)
+    ));
+    assert!(close(
+        lp.action_durations[1],
+        durations(&p.s2, &|s| gr.actions[1][s].duration)
+    ));
+    let concurrency: f64 = (0..p.len())
+        .map(|t| gr.concurrency[p.j[t]][0][p.s1[t]].ln() + gr.concurrency[p.j[t]][1][p.s2[t]].ln())
+        .sum();
+    assert!(close(lp.concurrency, concurrency));
+    // The relation term is the sum of the joint sub-task intervals' terms.
+    let relation: f64 = intervals_of(&p.j)
+        .iter()
+        .map(|iv| gr.subtask_interval(g, iv).unwrap().0)
+        .sum();
+    assert!(close(lp.relation, relation));
+    // Labels and intervals the grammar or the grounding do not have are
+    // errors, not panics.
+    let bad_label = Interval {
+        range: 0..2,
+        label: 99,
+    };
+    assert!(
+        gr.action_interval(g, sag_skeleton::Agent::One, &bad_label)
+            .is_err()
+    );
+    assert!(gr.subtask_interval(g, &bad_label).is_err());
+    for range in [0..0, 0..g.len() + 1, g.len()..g.len() + 3] {
+        let iv = Interval { range, label: 0 };
+        assert!(
+            gr.action_interval(g, sag_skeleton::Agent::Two, &iv)
+                .is_err()
+        );
+        assert!(gr.subtask_interval(g, &iv).is_err());
+    }
     // The motion term of agent 1 is the sum of its intervals' terms.
     let ivs = intervals_of(&p.s1);
     let by_interval: f64 = ivs
         .iter()
-        .map(|iv| l.grammar.action_interval(g, sag_skeleton::Agent::One, iv).0)
+        .map(|iv| {
+            l.grammar
+                .action_interval(g, sag_skeleton::Agent::One, iv)
+                .unwrap()
+                .0
+        })
         .sum();
     assert!((by_interval - lp.motion[0]).abs() < 1e-9 * by_interval.abs());
     // Relabelling one agent-2 interval changes agent 2's terms and the

@@ -274,7 +274,7 @@ pub(crate) fn show(
         println!("DOT written to {}", p.display());
     }
     for p in [svg, png].into_iter().flatten() {
-        sag_aog::dot::render(&text, p)?;
+        sag_aog::dot::render(&text, p).map_err(|e| e.to_string())?;
         println!("drawing written to {}", p.display());
     }
     Ok(())

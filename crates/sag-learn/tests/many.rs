@@ -47,7 +47,11 @@ fn learn_many_equals_learning_each_alone() {
         let alone = learn(category, s, &cfg, &Silent).unwrap();
         assert_eq!(got.grammar.category, *category);
         assert_eq!(got.grammar, alone.grammar, "{category}");
-        assert_eq!(got.grammar.to_json(), alone.grammar.to_json(), "{category}");
+        assert_eq!(
+            got.grammar.to_json().unwrap(),
+            alone.grammar.to_json().unwrap(),
+            "{category}"
+        );
         assert_eq!(got.log_posterior.to_bits(), alone.log_posterior.to_bits());
         assert_eq!(got.parses, alone.parses);
     }
@@ -72,6 +76,9 @@ fn the_grammar_does_not_depend_on_the_number_of_threads() {
         .unwrap();
     let one = pool.install(|| learn("shake-hands", &shake, &cfg, &Silent).unwrap());
     let many = learn("shake-hands", &shake, &cfg, &Silent).unwrap();
-    assert_eq!(one.grammar.to_json(), many.grammar.to_json());
+    assert_eq!(
+        one.grammar.to_json().unwrap(),
+        many.grammar.to_json().unwrap()
+    );
     assert_eq!(one.log_posterior.to_bits(), many.log_posterior.to_bits());
 }

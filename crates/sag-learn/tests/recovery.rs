@@ -231,7 +231,7 @@ fn same_seed_same_grammar_bit_for_bit() {
     };
     let a = learn("high-five", &seqs, &cfg, &Silent).unwrap();
     let b = learn("high-five", &seqs, &cfg, &Silent).unwrap();
-    assert_eq!(a.grammar.to_json(), b.grammar.to_json());
+    assert_eq!(a.grammar.to_json().unwrap(), b.grammar.to_json().unwrap());
     assert_eq!(a.parses, b.parses);
     let c = learn(
         "high-five",
@@ -240,7 +240,7 @@ fn same_seed_same_grammar_bit_for_bit() {
         &Silent,
     )
     .unwrap();
-    assert_ne!(a.grammar.to_json(), c.grammar.to_json());
+    assert_ne!(a.grammar.to_json().unwrap(), c.grammar.to_json().unwrap());
 }
 
 /// The real SBU handshakes (9 recordings of 1 to 3 s at 15 fps). Their
