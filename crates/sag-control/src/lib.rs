@@ -183,11 +183,45 @@ impl Default for Settings {
     }
 }
 
+/// Why a request cannot be solved: the controller's error type. A solve
+/// never fails outright (a robot needs a command every step); it returns a
+/// safe command with [`Status::InvalidInput`] holding one of these.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// The joint vectors do not match the chain.
+    #[error("expected {expected} joint values, got {previous} previous and {desired} desired")]
+    WrongLength {
+        /// Degrees of freedom of the chain.
+        expected: usize,
+        /// Length of `previous`.
+        previous: usize,
+        /// Length of `desired`.
+        desired: usize,
+    },
+    /// A joint value or the hand target is NaN or infinite.
+    #[error("non-finite input: {0}")]
+    NonFinite(&'static str),
+    /// Weights negative, infinite or all zero, or a time step that is not
+    /// positive and finite.
+    #[error("weights must be finite, non-negative and not all zero, dt positive and finite")]
+    BadWeights,
+    /// The arm's collision capsules cannot be built for this chain, so no
+    /// clearance could be checked: the controller will not run unconstrained.
+    #[error("cannot build the arm's collision capsules: {0}")]
+    NoCapsules(String),
+}
+
 /// How a solve ended.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Status {
     /// Converged (the last step changed the cost by less than the tolerance).
     Converged,
+    /// No step from the start lowers the cost within the limits and the
+    /// clearances (a constrained stationary point, or one the linearised
+    /// model cannot leave): the command is the start.
+    NoDescent,
     /// Stopped at the iteration limit; the command is the best safe one found.
     IterationLimit,
     /// The hand target is farther than the arm reaches; the command goes towards it.
@@ -196,9 +230,10 @@ pub enum Status {
     /// does not bring it closer.
     StartTooClose,
     /// The input was not usable (NaN, wrong lengths, a chain whose arm capsules
-    /// cannot be built, so that no clearance could be checked); the command is the
-    /// previous one clamped into the limits (NaN entries replaced by the middle of their range).
-    InvalidInput(String),
+    /// cannot be built, so that no clearance could be checked); the command
+    /// is the previous one moved into the limits at most one speed-limited
+    /// step (NaN entries replaced by the middle of their range).
+    InvalidInput(ControlError),
 }
 
 /// The controller's answer.
@@ -316,28 +351,40 @@ impl ClarabelSqp {
     }
 }
 
+/// The joint values reachable in one step from `p`: the limits intersected
+/// with `p +- v dt`. A `p` outside the limits by more than one step gets the
+/// single point one step towards them, never a jump onto them.
+fn reach(l: &sag_kinematics::JointLimits, p: f64, dt: f64) -> (f64, f64) {
+    let v = l.velocity * dt;
+    let lo = l.lower.max(p - v);
+    let hi = l.upper.min(p + v);
+    if lo <= hi {
+        (lo, hi)
+    } else if p > l.upper {
+        (p - v, p - v)
+    } else {
+        (p + v, p + v)
+    }
+}
+
 fn box_of(req: &Request<'_>) -> (Vec<f64>, Vec<f64>) {
     req.chain
         .limits()
         .iter()
         .zip(req.previous)
-        .map(|(l, &p)| {
-            let v = l.velocity * req.dt;
-            let lo = l.lower.max(p - v);
-            let hi = l.upper.min(p + v);
-            if lo <= hi {
-                (lo, hi)
-            } else {
-                (l.lower.max(l.upper.min(p)), l.lower.max(l.upper.min(p)))
-            }
-        })
+        .map(|(l, &p)| reach(l, p, req.dt))
         .unzip()
 }
 
 impl ArmSolver for ClarabelSqp {
     fn solve(&mut self, req: &Request<'_>, scene: &Scene) -> Command {
         let n = req.chain.dof();
-        let fallback = |why: String| {
+        let fallback = |why: ControlError| {
+            let dt = if req.dt > 0.0 && req.dt.is_finite() {
+                req.dt
+            } else {
+                0.0
+            };
             let q: Vec<f64> = req
                 .chain
                 .limits()
@@ -346,7 +393,8 @@ impl ArmSolver for ClarabelSqp {
                 .map(|(i, l)| {
                     let p = req.previous.get(i).copied().unwrap_or(f64::NAN);
                     if p.is_finite() {
-                        p.clamp(l.lower, l.upper)
+                        let (lo, hi) = reach(l, p, dt);
+                        p.max(lo).min(hi)
                     } else if l.lower.is_finite() && l.upper.is_finite() {
                         0.5 * (l.lower + l.upper)
                     } else {
@@ -363,29 +411,31 @@ impl ArmSolver for ClarabelSqp {
             }
         };
         if req.previous.len() != n || req.desired.len() != n {
-            return fallback(format!(
-                "expected {n} joint values, got {} and {}",
-                req.previous.len(),
-                req.desired.len()
-            ));
+            return fallback(ControlError::WrongLength {
+                expected: n,
+                previous: req.previous.len(),
+                desired: req.desired.len(),
+            });
         }
-        if req
-            .previous
-            .iter()
-            .chain(req.desired)
-            .any(|x| !x.is_finite())
-            || req.hand_target.is_some_and(|h| !h.is_finite())
-        {
-            return fallback("non-finite input".into());
+        if req.previous.iter().any(|x| !x.is_finite()) {
+            return fallback(ControlError::NonFinite("previous joint values"));
+        }
+        if req.desired.iter().any(|x| !x.is_finite()) {
+            return fallback(ControlError::NonFinite("desired joint values"));
+        }
+        if req.hand_target.is_some_and(|h| !h.is_finite()) {
+            return fallback(ControlError::NonFinite("hand target"));
         }
         let w = req.weights;
         if !(w.hand >= 0.0
             && w.angles >= 0.0
             && w.smooth >= 0.0
             && req.dt > 0.0
+            && req.dt.is_finite()
+            && (w.hand + w.angles + w.smooth).is_finite()
             && w.hand + w.angles + w.smooth > 0.0)
         {
-            return fallback("weights must be non-negative and not all zero, dt positive".into());
+            return fallback(ControlError::BadWeights);
         }
         let settings = self.settings;
         let side = req.arm_prefix.trim_end_matches('_').to_owned();
@@ -406,7 +456,7 @@ impl ArmSolver for ClarabelSqp {
         // request rather than run without collision constraints.
         let start_caps = match sag_kinematics::geometry::arm_capsules(req.chain, &q, &side) {
             Ok(c) => c,
-            Err(e) => return fallback(format!("cannot build the arm's collision capsules: {e}")),
+            Err(e) => return fallback(ControlError::NoCapsules(e.to_string())),
         };
         let start = clearances(req, scene, &q, &settings, &start_caps, false).min;
         let start_ok = start >= settings.d_safe;
@@ -541,7 +591,12 @@ impl ArmSolver for ClarabelSqp {
                 alpha *= 0.5;
             }
             if !accepted {
-                status = Status::Converged;
+                // Nothing accepted at all: say so rather than claim convergence.
+                status = if iterations == 1 {
+                    Status::NoDescent
+                } else {
+                    Status::Converged
+                };
                 break;
             }
             if status == Status::Converged {

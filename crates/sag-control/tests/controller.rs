@@ -149,6 +149,78 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20170530), ..ProptestConfig::default() })]
+
+    /// A previous command outside the limits (a measured state past a limit,
+    /// a bad start) is brought back at most one speed-limited step: no jump.
+    #[test]
+    fn a_start_outside_the_limits_moves_back_at_the_speed_limit(u in proptest::collection::vec(-0.5f64..1.5, 7), m in mode(), nan in any::<bool>()) {
+        let b = baxter();
+        let s = scene(&b, 1.5);
+        let prev = within(&b, &u);
+        let desired = within(&b, &[0.5; 7]);
+        let mut hand = b.right.tip_position(&desired).unwrap();
+        if nan {
+            // Invalid input takes the fallback path, which must not jump either.
+            hand = DVec3::NAN;
+        }
+        let req = Request { chain: &b.right, arm_prefix: "right_", previous: &prev, desired: &desired, hand_target: Some(hand), weights: m.weights(), dt: DT };
+        let cmd = ClarabelSqp::default().solve(&req, &s);
+        for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
+            prop_assert!((q - p).abs() <= l.velocity * DT + 1e-9, "jump {} > {}", (q - p).abs(), l.velocity * DT);
+            if *p >= l.lower && *p <= l.upper {
+                prop_assert!(*q >= l.lower - 1e-12 && *q <= l.upper + 1e-12);
+            } else {
+                // Outside: one step back towards the range, or into it.
+                let inside = p.clamp(l.lower, l.upper);
+                let into = *q >= l.lower - 1e-12 && *q <= l.upper + 1e-12;
+                prop_assert!(into || (q - inside).abs() < (p - inside).abs(), "did not move back: {p} -> {q}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_start_that_is_already_best_is_not_called_converged() {
+    let b = baxter();
+    let prev = [0.0, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let req = Request {
+        chain: &b.right,
+        arm_prefix: "right_",
+        previous: &prev,
+        desired: &prev,
+        hand_target: None,
+        weights: Mode::MotionMimicking.weights(),
+        dt: DT,
+    };
+    let cmd = ClarabelSqp::default().solve(&req, &Scene::default());
+    assert_eq!(cmd.status, Status::NoDescent);
+    assert_eq!(cmd.q, prev);
+    // A step that does go somewhere is not NoDescent.
+    let desired = [0.1, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let cmd = ClarabelSqp::default().solve(
+        &Request {
+            desired: &desired,
+            ..req
+        },
+        &Scene::default(),
+    );
+    assert_ne!(cmd.status, Status::NoDescent);
+    // An infinite time step is refused, not taken as "no speed limit".
+    let cmd = ClarabelSqp::default().solve(
+        &Request {
+            dt: f64::INFINITY,
+            ..req
+        },
+        &Scene::default(),
+    );
+    assert!(matches!(
+        cmd.status,
+        Status::InvalidInput(sag_control::ControlError::BadWeights)
+    ));
+}
+
 #[test]
 fn bad_requests_get_a_status_and_a_safe_command() {
     let b = baxter();
@@ -312,7 +384,7 @@ fn a_chain_without_baxter_arm_capsules_is_refused() {
     };
     let cmd = ClarabelSqp::default().solve(&req, &s);
     assert!(
-        matches!(cmd.status, Status::InvalidInput(ref why) if why.contains("capsules")),
+        matches!(cmd.status, Status::InvalidInput(ref why) if why.to_string().contains("capsules")),
         "{:?}",
         cmd.status
     );

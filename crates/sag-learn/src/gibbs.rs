@@ -462,7 +462,10 @@ impl<S: Stage> Chain<S> {
 
 /// Samples an index of `cands` with probability proportional to
 /// `exp(score / temp)` (log-sum-exp safe); `None` when there is no candidate.
-/// Scores of `-inf` have probability 0; if all are `-inf`, the draw is uniform.
+/// Scores of `-inf` and NaN have probability 0; if some score is `+inf`, the
+/// draw is uniform over the `+inf` ones; if none is finite or `+inf`, it is
+/// uniform over all. A temperature that is not positive acts as 1e-12 (the
+/// draw is then the argmax, ties uniform).
 pub fn sample_tempered<R: Rng + ?Sized>(
     cands: &[(usize, f64)],
     temp: f64,
@@ -472,9 +475,27 @@ pub fn sample_tempered<R: Rng + ?Sized>(
         return None;
     }
     let t = temp.max(1e-12);
-    let max = cands.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max);
-    let weights: Vec<f64> = if max.is_finite() {
-        cands.iter().map(|c| ((c.1 - max) / t).exp()).collect()
+    let max = cands
+        .iter()
+        .map(|c| c.1)
+        .filter(|s| !s.is_nan())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let weights: Vec<f64> = if max == f64::INFINITY {
+        cands
+            .iter()
+            .map(|c| if c.1 == f64::INFINITY { 1.0 } else { 0.0 })
+            .collect()
+    } else if max.is_finite() {
+        cands
+            .iter()
+            .map(|c| {
+                if c.1.is_nan() {
+                    0.0
+                } else {
+                    ((c.1 - max) / t).exp()
+                }
+            })
+            .collect()
     } else {
         vec![1.0; cands.len()]
     };

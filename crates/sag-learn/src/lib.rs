@@ -58,6 +58,7 @@ use gibbs::{ActionStage, Chain, ChainError, Stage, SubtaskFeat, SubtaskStage};
 
 /// Why learning failed.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum LearnError {
     /// No training sequences.
     #[error("no training sequences")]
@@ -65,13 +66,31 @@ pub enum LearnError {
     /// A configuration value is unusable.
     #[error("invalid learning config: {0}")]
     Config(String),
-    /// A sequence could not be cleaned or grounded.
-    #[error("{name}: {message}")]
-    Sequence {
+    /// No sequence could be cleaned and grounded; the first one's error.
+    #[error("{name}: {source} (and no other sequence could be grounded)")]
+    NothingGrounded {
+        /// The first sequence.
+        name: String,
+        /// Why it could not be grounded.
+        source: sag_skeleton::SkeletonError,
+    },
+    /// A sequence's channels could not be segmented.
+    #[error("{name}: {source}")]
+    Segment {
         /// The sequence.
         name: String,
-        /// What went wrong.
-        message: String,
+        /// What the segmentation said.
+        source: sag_segment::SegmentError,
+    },
+    /// Two inputs that must have the same length do not.
+    #[error("{what}: lengths {left} and {right} differ")]
+    LengthMismatch {
+        /// What was compared.
+        what: &'static str,
+        /// Length of the first.
+        left: usize,
+        /// Length of the second.
+        right: usize,
     },
     /// The sampler failed.
     #[error("{stage}: {source}")]
@@ -279,13 +298,6 @@ pub struct Learned {
     pub log_posterior: f64,
 }
 
-fn seq_err(name: &str, message: impl ToString) -> LearnError {
-    LearnError::Sequence {
-        name: name.to_owned(),
-        message: message.to_string(),
-    }
-}
-
 fn unwrap_angles(x: &mut [f64]) {
     for t in 1..x.len() {
         x[t] = x[t - 1] + sag_dist::angle_diff(x[t], x[t - 1]);
@@ -308,7 +320,10 @@ fn proposals(
         ..seg.clone()
     };
     let refs: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
-    sag_segment::intervals(&refs, &seg).map_err(|e| seq_err(&seq.meta.name, e))
+    sag_segment::intervals(&refs, &seg).map_err(|source| LearnError::Segment {
+        name: seq.meta.name.clone(),
+        source,
+    })
 }
 
 fn action_channels(g: &Grounding, a: Agent) -> Vec<Vec<f64>> {
@@ -479,12 +494,12 @@ pub fn learn(
     }
     // Ground every sequence; one that cannot be grounded (a tracking gap
     // longer than cleaning fills) is skipped and reported, not fatal.
-    let grounded: Vec<Result<Grounding, String>> = seqs
+    let grounded: Vec<Result<Grounding, sag_skeleton::SkeletonError>> = seqs
         .par_iter()
         .map(|s| {
             let mut s2 = s.clone();
-            clean(&mut s2, &cfg.clean).map_err(|e| e.to_string())?;
-            ground(&s2, &cfg.grounding).map_err(|e| e.to_string())
+            clean(&mut s2, &cfg.clean)?;
+            ground(&s2, &cfg.grounding)
         })
         .collect();
     let mut skipped = Vec::new();
@@ -500,12 +515,13 @@ pub fn learn(
         }
     }
     if kept.is_empty() {
-        let (name, message) = skipped.swap_remove(0);
-        return Err(LearnError::Sequence {
-            name,
-            message: format!("{message} (and no other sequence could be grounded)"),
-        });
+        let (name, source) = skipped.swap_remove(0);
+        return Err(LearnError::NothingGrounded { name, source });
     }
+    let skipped: Vec<(String, String)> = skipped
+        .into_iter()
+        .map(|(n, e)| (n, e.to_string()))
+        .collect();
     let seqs: Vec<&Sequence> = kept;
     // 1. Atomic actions, per agent.
     let mut action_intervals: [Vec<Vec<std::ops::Range<usize>>>; 2] = [Vec::new(), Vec::new()];

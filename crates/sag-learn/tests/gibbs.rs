@@ -651,3 +651,30 @@ fn sweeps_never_give_neighbours_the_same_label() {
         }
     }
 }
+
+#[test]
+fn infinite_and_nan_scores_are_handled_as_stated() {
+    use sag_learn::gibbs::sample_tempered;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let mut seen = [0usize; 4];
+    for _ in 0..2000 {
+        // +inf wins outright (uniform among the +inf ones); NaN never.
+        let c = [
+            (0, 1.0),
+            (1, f64::INFINITY),
+            (2, f64::NAN),
+            (3, f64::INFINITY),
+        ];
+        seen[sample_tempered(&c, 1.0, &mut rng).unwrap()] += 1;
+        let c = [(0, f64::NAN), (1, -3.0), (2, f64::NEG_INFINITY)];
+        assert_eq!(sample_tempered(&c, 1.0, &mut rng), Some(1));
+    }
+    assert_eq!(seen[0] + seen[2], 0, "{seen:?}");
+    assert!(seen[1] > 900 && seen[3] > 900, "{seen:?}");
+    assert_eq!(sample_tempered(&[], 1.0, &mut rng), None);
+    // A non-positive temperature is the argmax.
+    let c = [(0, 1.0), (1, 2.0), (2, 1.5)];
+    for t in [0.0, -1.0, f64::NAN] {
+        assert_eq!(sample_tempered(&c, t, &mut rng), Some(1));
+    }
+}

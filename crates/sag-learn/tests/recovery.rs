@@ -51,7 +51,7 @@ fn scores(seqs: &[Sequence], learned: &Learned) -> [f64; 3] {
         got[1].extend(&p.s2);
         got[2].extend(&p.j);
     }
-    std::array::from_fn(|k| adjusted_rand_index(&truth[k], &got[k]))
+    std::array::from_fn(|k| adjusted_rand_index(&truth[k], &got[k]).unwrap())
 }
 
 /// The same intervals with random labels (adjacent ones distinct).
