@@ -294,3 +294,35 @@ fn sweep() {
         }
     }
 }
+
+/// Non-maximum suppression: no two turning points closer than the
+/// suppression spacing, on the generated piecewise-linear cases; and two
+/// corners closer than the radius give one turning point, not two.
+#[test]
+fn suppression_keeps_one_turning_point_per_neighbourhood() {
+    let cfg = SegmentConfig::default();
+    let spacing = (cfg.nms_radius + 1).max(cfg.min_interval);
+    let mut runner = runner(200);
+    runner
+        .run(&case(), |c| {
+            let refs: Vec<&[f64]> = c.channels.iter().map(Vec::as_slice).collect();
+            let tp = turning_points(&refs, &cfg).unwrap();
+            for w in tp.windows(2) {
+                prop_assert!(w[1] - w[0] >= spacing, "{tp:?} closer than {spacing}");
+            }
+            Ok(())
+        })
+        .unwrap();
+    // Rest, a short steeper stretch of 3 frames, then a steady slope: two
+    // corners 3 frames apart are one event at this scale.
+    let x: Vec<f64> = (0..80)
+        .map(|t| match t {
+            0..30 => 0.0,
+            30..33 => (t - 30) as f64 * 0.03,
+            _ => 0.09 + (t - 33) as f64 * 0.02,
+        })
+        .collect();
+    let tp = turning_points(&[&x], &cfg).unwrap();
+    assert_eq!(tp.len(), 1, "{tp:?}");
+    assert!(tp[0].abs_diff(31) <= 2, "{tp:?}");
+}
