@@ -1,7 +1,6 @@
 //! The log-normal distribution of interval durations (the duration priors of eq. 8).
 
 use rand::{Rng, RngExt};
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{DistError, check_finite, check_param};
@@ -95,10 +94,11 @@ impl LogNormal {
         -ln_x - self.ln_sigma - LN_SQRT_2PI - 0.5 * z * z
     }
 
-    /// `exp(mu + sigma Z)` with `Z` standard normal.
+    /// `exp(mu + sigma Z)` with `Z` standard normal, drawn by rand_distr's
+    /// log-normal (the parameters are valid by construction, so it cannot
+    /// refuse them).
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        let z: f64 = rng.sample(StandardNormal);
-        (self.mu + self.sigma * z).exp()
+        rand_distr::LogNormal::new(self.mu, self.sigma).map_or(f64::NAN, |d| rng.sample(d))
     }
 
     /// Maximum-likelihood fit (location 0): `mu` the mean of `ln x`, `sigma`

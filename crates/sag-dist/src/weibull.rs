@@ -117,10 +117,11 @@ impl Weibull {
         -(-(x / self.scale).powf(self.shape)).exp_m1()
     }
 
-    /// Draws by inversion: `lambda (-ln U)^(1/k)` with `U` in `(0, 1]`.
+    /// Draws by inversion, `lambda (-ln U)^(1/k)`, with rand_distr's
+    /// Weibull (the parameters are valid by construction, so it cannot
+    /// refuse them).
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        let u = 1.0 - rng.random::<f64>();
-        self.scale * (-u.ln()).powf(1.0 / self.shape)
+        rand_distr::Weibull::new(self.scale, self.shape).map_or(f64::NAN, |d| rng.sample(d))
     }
 
     /// Maximum-likelihood fit. The shape is the root of the profile-likelihood

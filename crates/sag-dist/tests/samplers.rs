@@ -96,8 +96,48 @@ fn von_mises_product_draws_each_factor() {
         .unwrap();
 }
 
+/// The distribution of `u = ln max(x, FLOOR)` under a Weibull, by
+/// quadrature of its own `exp(ln_pdf)` (density of `u`: `p(e^u) e^u`): a
+/// reference that shares nothing with the sampler or the closed-form cdf.
+/// `ln_pdf` reads values below [`Weibull::FLOOR`] as the floor, so the
+/// quadrature runs from the floor up and the mass it leaves (what lies below
+/// the floor) is an atom at `ln FLOOR`.
+struct WeibullLogCdf {
+    cdf: NumericCdf,
+    atom: f64,
+    lo: f64,
+}
+
+impl WeibullLogCdf {
+    fn new(d: Weibull) -> Self {
+        let (k, c) = (d.shape(), d.scale().ln());
+        let lo = (c - 30.0 / k).max(Weibull::FLOOR.ln());
+        let cdf = NumericCdf::new(
+            move |u| (d.ln_pdf(u.exp()) + u).exp(),
+            lo,
+            c + 4.0 / k,
+            4_000,
+        );
+        let atom = 1.0 - cdf.total();
+        WeibullLogCdf { cdf, atom, lo }
+    }
+
+    fn eval(&self, u: f64) -> f64 {
+        if u < self.lo {
+            0.0
+        } else {
+            self.atom + self.cdf.eval(u)
+        }
+    }
+
+    /// `ln` of a sample, floored as `ln_pdf` floors it.
+    fn key(x: f64) -> f64 {
+        x.max(Weibull::FLOOR).ln()
+    }
+}
+
 #[test]
-fn weibull_sampler_matches_its_cdf() {
+fn weibull_sampler_matches_its_density() {
     runner(64)
         .run(
             &(0.3f64..20.0, 0.01f64..10.0, any::<u64>()),
@@ -106,8 +146,32 @@ fn weibull_sampler_matches_its_cdf() {
                 let mut r = rng(seed);
                 let xs: Vec<f64> = (0..N).map(|_| d.sample(&mut r)).collect();
                 prop_assert!(xs.iter().all(|x| x.is_finite() && *x >= 0.0));
-                let p = ks_test(xs, |x| d.cdf(x));
+                let cdf = WeibullLogCdf::new(d);
+                // Normalised: where the floor holds no mass, the quadrature
+                // alone integrates to 1.
+                prop_assert!(cdf.atom > -1e-8, "density integrates to {}", 1.0 - cdf.atom);
+                if (Weibull::FLOOR / scale).powf(shape) < 1e-12 {
+                    prop_assert!(
+                        cdf.atom.abs() < 1e-8,
+                        "density integrates to {}",
+                        1.0 - cdf.atom
+                    );
+                }
+                let us: Vec<f64> = xs.iter().map(|&x| WeibullLogCdf::key(x)).collect();
+                let p = ks_test(us, |u| cdf.eval(u));
                 prop_assert!(p > ALPHA, "shape {shape} scale {scale}: KS p = {p}");
+                // The closed-form cdf agrees with the quadrature above the floor.
+                for q in [0.01, 0.3, 0.5, 0.9, 0.999] {
+                    let x = scale * (-(1.0f64 - q).ln()).powf(1.0 / shape);
+                    if x > Weibull::FLOOR {
+                        prop_assert!(
+                            (d.cdf(x) - cdf.eval(x.ln())).abs() < 1e-7,
+                            "cdf at {x}: {} vs {}",
+                            d.cdf(x),
+                            cdf.eval(x.ln())
+                        );
+                    }
+                }
                 Ok(())
             },
         )
@@ -210,7 +274,11 @@ fn spherical3_sampler_draws_its_factors() {
                 let mut r = rng(seed);
                 let coords: Vec<(f64, f64, f64)> =
                     (0..N).map(|_| d.sample_coords(&mut r)).collect();
-                let p = ks_test(coords.iter().map(|c| c.0).collect(), |x| d.radial.cdf(x));
+                let radial = WeibullLogCdf::new(d.radial);
+                let p = ks_test(
+                    coords.iter().map(|c| WeibullLogCdf::key(c.0)).collect(),
+                    |u| radial.eval(u),
+                );
                 prop_assert!(p > ALPHA, "radius KS p = {p}");
                 for (f, col) in [(d.polar, 1), (d.azimuth, 2)] {
                     let cdf = von_mises_cdf(f);
