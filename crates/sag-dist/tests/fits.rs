@@ -36,10 +36,26 @@ fn von_mises_fit_recovers_parameters() {
             // Fisher information per observation: kappa A(kappa) for mu, A'(kappa) for kappa.
             let se_mu = 1.0 / (n * kappa * bessel_ratio(kappa)).sqrt();
             let se_kappa = 1.0 / (n * bessel_ratio_derivative(kappa)).sqrt();
+            // The direction is only determined where its standard error is
+            // small; everywhere, the fitted mean resultant vector A(k) e^(i mu)
+            // must be within Z standard errors (each component's variance is
+            // at most 1/n) of the true one.
+            if Z * se_mu < PI / 2.0 {
+                prop_assert!(
+                    angle_diff(f.mu(), mu).abs() <= Z * se_mu,
+                    "mu {mu} -> {} (se {se_mu})",
+                    f.mu()
+                );
+            }
+            let resultant = |m: f64, k: f64| {
+                let a = bessel_ratio(k);
+                (a * m.cos(), a * m.sin())
+            };
+            let (fx, fy) = resultant(f.mu(), f.kappa());
+            let (tx, ty) = resultant(mu, kappa);
             prop_assert!(
-                angle_diff(f.mu(), mu).abs() <= (Z * se_mu).min(PI),
-                "mu {mu} -> {} (se {se_mu})",
-                f.mu()
+                (fx - tx).hypot(fy - ty) <= Z * (2.0 / n).sqrt(),
+                "resultant ({fx}, {fy}) vs ({tx}, {ty})"
             );
             prop_assert!(
                 (f.kappa() - kappa).abs() <= Z * se_kappa,

@@ -50,9 +50,10 @@ fn von_mises_add_remove_restores_the_fit() {
                 before.kappa(),
                 after.kappa()
             );
-            // Incremental equals batch.
+            // Incremental equals batch, in both parameters.
             let batch = VonMises::fit(&xs).unwrap();
             prop_assert!(rel(batch.kappa(), before.kappa()) <= TOL);
+            prop_assert!(angle_diff(batch.mu(), before.mu()).abs() <= TOL);
             Ok(())
         })
         .unwrap();
@@ -80,7 +81,10 @@ fn product_add_remove_restores_the_fit() {
                     prop_assert!(rel(a.kappa(), b.kappa()) <= 1e-11);
                 }
                 let batch = VonMisesProduct::fit(&xs).unwrap();
-                prop_assert!(rel(batch.factors()[2].kappa(), before.factors()[2].kappa()) <= TOL);
+                for (a, b) in batch.factors().iter().zip(before.factors()) {
+                    prop_assert!(rel(a.kappa(), b.kappa()) <= TOL);
+                    prop_assert!(angle_diff(a.mu(), b.mu()).abs() <= TOL);
+                }
                 Ok(())
             },
         )
@@ -177,6 +181,9 @@ fn weibull_and_spherical_add_remove_restore_the_fit() {
                 let after = s.fit().unwrap();
                 prop_assert!(rel(before.shape(), after.shape()) <= TOL);
                 prop_assert!(rel(before.scale(), after.scale()) <= TOL);
+                let batch = Weibull::fit(&xs).unwrap();
+                prop_assert!(rel(batch.shape(), before.shape()) <= TOL);
+                prop_assert!(rel(batch.scale(), before.scale()) <= TOL);
 
                 let vs: Vec<DVec3> = xs
                     .chunks(3)
@@ -198,6 +205,11 @@ fn weibull_and_spherical_add_remove_restore_the_fit() {
                 prop_assert!(rel(before.azimuth.kappa(), after.azimuth.kappa()) <= 1e-11);
                 let batch = Spherical3::fit(&vs).unwrap();
                 prop_assert!(rel(batch.radial.scale(), before.radial.scale()) <= TOL);
+                prop_assert!(rel(batch.radial.shape(), before.radial.shape()) <= TOL);
+                for (a, b) in [(batch.polar, before.polar), (batch.azimuth, before.azimuth)] {
+                    prop_assert!(rel(a.kappa(), b.kappa()) <= TOL);
+                    prop_assert!(angle_diff(a.mu(), b.mu()).abs() <= TOL);
+                }
                 Ok(())
             },
         )
@@ -559,16 +571,38 @@ fn prepared_observations_score_and_count_like_plain_ones() {
                 prop_assert!((plain - by_parts).abs() <= tol * (1.0 + plain.abs()));
                 let ln = LogNormal::new(m, sigma).unwrap();
                 prop_assert!((ln.ln_pdf_log(y.ln()) - ln.ln_pdf(y)).abs() <= 1e-12);
-                // Counting: prepared adds, plain removes restore the sums.
+                // Counting: prepared adds, plain removes restore the sums:
+                // what is left fits exactly as if only it had been added.
+                let w = v * 0.5 + DVec3::new(0.1, -0.2, 0.3);
+                let w2 = w * 1.5 + DVec3::new(-0.05, 0.0, 0.1);
                 let mut st = Spherical3Stats::new();
                 st.add_point(&p).unwrap();
-                st.add(&(v * 0.5)).unwrap();
+                st.add(&w).unwrap();
+                st.add(&w2).unwrap();
                 st.remove(&v).unwrap();
-                prop_assert_eq!(st.count(), 1);
+                prop_assert_eq!(st.count(), 2);
+                let mut only = Spherical3Stats::new();
+                only.add(&w).unwrap();
+                only.add(&w2).unwrap();
+                let (a, b) = (st.fit().unwrap(), only.fit().unwrap());
+                prop_assert!(rel(a.radial.shape(), b.radial.shape()) <= 1e-9);
+                prop_assert!(rel(a.radial.scale(), b.radial.scale()) <= 1e-9);
+                for (fa, fb) in [(a.polar, b.polar), (a.azimuth, b.azimuth)] {
+                    prop_assert!(angle_diff(fa.mu(), fb.mu()).abs() <= 1e-9);
+                    prop_assert!(rel(fa.kappa(), fb.kappa()) <= 1e-9);
+                }
                 let mut vs = VonMisesStats::new();
                 vs.add_unit(&u).unwrap();
+                vs.add(&(x + 0.3)).unwrap();
+                vs.add(&(x - 0.7)).unwrap();
                 vs.remove(&x).unwrap();
-                prop_assert_eq!(vs.count(), 0);
+                prop_assert_eq!(vs.count(), 2);
+                let (a, b) = (
+                    vs.fit().unwrap(),
+                    VonMises::fit(&[x + 0.3, x - 0.7]).unwrap(),
+                );
+                prop_assert!(angle_diff(a.mu(), b.mu()).abs() <= 1e-9);
+                prop_assert!(rel(a.kappa(), b.kappa()) <= 1e-9);
                 Ok(())
             },
         )
