@@ -11,7 +11,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene};
 use sag_kinematics::Baxter;
-use sag_kinematics::geometry::{BAXTER_SRDF, DisabledPairs, HumanPoints};
+use sag_kinematics::geometry::{DisabledPairs, HumanPoints};
 
 fn bench(c: &mut Criterion) {
     let b = Baxter::load().unwrap();
@@ -39,12 +39,7 @@ fn bench(c: &mut Criterion) {
     }
     .capsules();
     let all = b.capsules(&rest, &rest).unwrap();
-    let with_human = Scene::for_arm(
-        &all,
-        "right_",
-        &DisabledPairs::from_srdf(BAXTER_SRDF),
-        human,
-    );
+    let with_human = Scene::for_arm(&all, "right_", &DisabledPairs::baxter().unwrap(), human);
     let empty = Scene::default();
     let mut solver = ClarabelSqp::default();
     let mut g = c.benchmark_group("eq13_right_arm");

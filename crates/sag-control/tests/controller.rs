@@ -8,7 +8,7 @@ use glam::DVec3;
 use proptest::prelude::*;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, Status, Weights};
 use sag_kinematics::Baxter;
-use sag_kinematics::geometry::{BAXTER_SRDF, DisabledPairs, HumanPoints};
+use sag_kinematics::geometry::{DisabledPairs, HumanPoints};
 
 const DT: f64 = 0.05;
 
@@ -32,12 +32,7 @@ fn scene(b: &Baxter, distance: f64) -> Scene {
     }
     .capsules();
     let all = b.capsules(&rest, &rest).unwrap();
-    Scene::for_arm(
-        &all,
-        "right_",
-        &DisabledPairs::from_srdf(BAXTER_SRDF),
-        human,
-    )
+    Scene::for_arm(&all, "right_", &DisabledPairs::baxter().unwrap(), human)
 }
 
 /// Clearance of the right arm at `q`, computed independently of the

@@ -341,31 +341,9 @@ fn solve_shape(
     (k, eval(k).mean.ln())
 }
 
-/// The gamma function for positive arguments (Lanczos, g = 7, 9 terms;
-/// relative error below 1e-15 on `[1, 2]`, used only for the Weibull mean).
+/// The gamma function, from libm (`tgamma`).
 pub(crate) fn gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        return std::f64::consts::PI / ((std::f64::consts::PI * x).sin() * gamma(1.0 - x));
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    (2.0 * std::f64::consts::PI).sqrt() * t.powf(x + 0.5) * (-t).exp() * a
+    libm::tgamma(x)
 }
 
 impl LogDensity<f64> for Weibull {

@@ -166,23 +166,57 @@ pub const BAXTER_SRDF: &str = include_str!("../robots/baxter/baxter_manipulation
 
 impl DisabledPairs {
     /// Reads every `<disable_collisions link1=".." link2=".."/>` of an SRDF
-    /// (a `robot_name/` prefix on link names is dropped).
-    pub fn from_srdf(text: &str) -> DisabledPairs {
-        let attr = |tag: &str, key: &str| -> Option<String> {
-            let start = tag.find(&format!("{key}=\""))? + key.len() + 2;
-            let end = tag[start..].find('"')? + start;
-            let v = &tag[start..end];
-            Some(v.rsplit('/').next().unwrap_or(v).to_owned())
+    /// with an XML parser (quick-xml); a `robot_name/` prefix on link names
+    /// is dropped. `origin` names the text in errors, which give the line.
+    pub fn from_srdf(text: &str, origin: &str) -> Result<DisabledPairs, KinematicsError> {
+        use quick_xml::events::Event;
+        let line_of = |pos: u64| {
+            1 + text.as_bytes()[..(pos as usize).min(text.len())]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
         };
-        let pairs = text
-            .split("<disable_collisions")
-            .skip(1)
-            .filter_map(|rest| {
-                let tag = &rest[..rest.find('>').unwrap_or(rest.len())];
-                Some((attr(tag, "link1")?, attr(tag, "link2")?))
-            })
-            .collect();
-        DisabledPairs { pairs }
+        let mut reader = quick_xml::Reader::from_str(text);
+        let mut pairs = Vec::new();
+        loop {
+            let at = reader.buffer_position();
+            let err = |message: String| KinematicsError::Srdf {
+                origin: origin.to_owned(),
+                line: line_of(at),
+                message,
+            };
+            match reader.read_event() {
+                Ok(Event::Eof) => break,
+                Ok(Event::Empty(e) | Event::Start(e))
+                    if e.local_name().as_ref() == b"disable_collisions" =>
+                {
+                    let link = |key: &str| -> Result<String, KinematicsError> {
+                        let a = e
+                            .try_get_attribute(key)
+                            .map_err(|x| err(x.to_string()))?
+                            .ok_or_else(|| err(format!("<disable_collisions> without {key}")))?;
+                        let v = a.unescape_value().map_err(|x| err(x.to_string()))?;
+                        Ok(v.rsplit('/').next().unwrap_or(&v).to_owned())
+                    };
+                    let pair = (link("link1")?, link("link2")?);
+                    pairs.push(pair);
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    return Err(KinematicsError::Srdf {
+                        origin: origin.to_owned(),
+                        line: line_of(reader.error_position()),
+                        message: e.to_string(),
+                    });
+                }
+            }
+        }
+        Ok(DisabledPairs { pairs })
+    }
+
+    /// The pairs of Baxter's embedded SRDF ([`BAXTER_SRDF`]).
+    pub fn baxter() -> Result<DisabledPairs, KinematicsError> {
+        DisabledPairs::from_srdf(BAXTER_SRDF, "baxter_manipulation.srdf")
     }
 
     /// Number of pairs.

@@ -86,6 +86,16 @@ pub enum KinematicsError {
         /// Its index in the vector.
         index: usize,
     },
+    /// The SRDF is not valid XML, or a `<disable_collisions>` lacks a link.
+    #[error("{origin}:{line}: invalid SRDF: {message}")]
+    Srdf {
+        /// File or `<string>`.
+        origin: String,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// A moving joint whose URDF `<limit>` is missing or unusable: lower
     /// above upper, a non-finite bound, or a velocity that is not positive.
     #[error("{origin}: joint {joint:?}: {message}")]

@@ -6,7 +6,7 @@ use glam::DVec3;
 use proptest::prelude::*;
 use sag_kinematics::Baxter;
 use sag_kinematics::geometry::{
-    BAXTER_SRDF, Capsule, DisabledPairs, HumanPoints, closest_on_segments, self_collision_pairs,
+    Capsule, DisabledPairs, HumanPoints, closest_on_segments, self_collision_pairs,
 };
 
 fn cap(a: [f64; 3], b: [f64; 3], radius: f64) -> Capsule {
@@ -62,7 +62,7 @@ fn capsule_distances_are_signed() {
 
 #[test]
 fn srdf_pairs_are_read_and_respected() {
-    let d = DisabledPairs::from_srdf(BAXTER_SRDF);
+    let d = DisabledPairs::baxter().unwrap();
     assert_eq!(d.len(), 398);
     assert!(
         d.contains("torso", "left_upper_shoulder") && d.contains("left_upper_shoulder", "torso")
@@ -130,4 +130,27 @@ fn human_capsules_follow_the_joints() {
     let robot = b.capsules(&[0.0; 7], &[0.0; 7]).unwrap();
     let torso = &robot[0];
     assert!(caps.iter().all(|c| c.distance(torso).0 > 0.2));
+}
+
+#[test]
+fn srdf_is_read_as_xml_with_errors_that_name_the_line() {
+    // A commented-out pair is not a pair (string splitting counted it).
+    let text = "<robot name=\"r\">\n<!-- <disable_collisions link1=\"a\" link2=\"b\"/> -->\n<disable_collisions link1=\"r/c\" link2=\"d\" reason=\"Adjacent\"/>\n</robot>\n";
+    let d = DisabledPairs::from_srdf(text, "r.srdf").unwrap();
+    assert_eq!(d.len(), 1);
+    assert!(d.contains("c", "d") && !d.contains("a", "b"));
+    // A pair without its second link, and broken XML: errors with the line.
+    let missing = "<robot>\n\n<disable_collisions link1=\"a\"/>\n</robot>";
+    let e = DisabledPairs::from_srdf(missing, "m.srdf")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("m.srdf:3:") && e.contains("link2"), "{e}");
+    let broken = "<robot>\n<disable_collisions link1=\"a\" link2=\"b\">\n</wrong>";
+    let e = DisabledPairs::from_srdf(broken, "b.srdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("b.srdf:") && e.contains("invalid SRDF"),
+        "{e}"
+    );
 }

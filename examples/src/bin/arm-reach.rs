@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use glam::DVec3;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings};
 use sag_kinematics::Baxter;
-use sag_kinematics::geometry::{BAXTER_SRDF, Capsule, DisabledPairs, HumanPoints, arm_capsules};
+use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints, arm_capsules};
 
 const DT: f64 = 0.05;
 const REST: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
@@ -46,7 +46,7 @@ fn run(out: &PathBuf) -> Result<(), String> {
     let scene = Scene::for_arm(
         &all,
         "right_",
-        &DisabledPairs::from_srdf(BAXTER_SRDF),
+        &DisabledPairs::baxter().map_err(|e| e.to_string())?,
         human.capsules(),
     );
     // Targets around the person: in front of the chest, at the person's
