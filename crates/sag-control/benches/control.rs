@@ -20,7 +20,7 @@ fn bench(c: &mut Criterion) {
     let target = b.right.tip_position(&prev).unwrap() + DVec3::new(0.05, 0.03, 0.04);
     let req = Request {
         chain: &b.right,
-        arm_prefix: "right_",
+        arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
         hand_target: Some(target),
@@ -39,7 +39,12 @@ fn bench(c: &mut Criterion) {
     }
     .capsules();
     let all = b.capsules(&rest, &rest).unwrap();
-    let with_human = Scene::for_arm(&all, "right_", &DisabledPairs::baxter().unwrap(), human);
+    let with_human = Scene::for_arm(
+        &all,
+        &b.right_capsules,
+        &DisabledPairs::baxter().unwrap(),
+        human,
+    );
     let empty = Scene::default();
     let mut solver = ClarabelSqp::default();
     let mut g = c.benchmark_group("eq13_right_arm");

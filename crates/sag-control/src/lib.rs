@@ -35,8 +35,9 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 use glam::DVec3;
-use sag_kinematics::Chain;
+use sag_kinematics::collision::PlacedCapsule;
 use sag_kinematics::geometry::{Capsule, DisabledPairs};
+use sag_kinematics::{ArmCapsules, Chain};
 
 /// The weights of eq. 13.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,8 +97,10 @@ pub fn desired_from_arm_angles(angles: [f64; 4]) -> [f64; 7] {
 pub struct Request<'a> {
     /// The arm.
     pub chain: &'a Chain,
-    /// Which arm this is, as the capsule names say: `left_` or `right_`.
-    pub arm_prefix: &'a str,
+    /// The arm's collision capsules, resolved against `chain`
+    /// ([`sag_kinematics::CollisionModel::arm`]; Baxter's are
+    /// `Baxter::left_capsules` and `right_capsules`).
+    pub arm: &'a ArmCapsules,
     /// The previous command `theta_prev` (the current joint positions).
     pub previous: &'a [f64],
     /// Desired joint angles `theta_hat`; [`desired_from_arm_angles`] builds
@@ -125,19 +128,19 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// The scene for the arm whose capsules are named `arm_prefix...`
-    /// (`left_` or `right_`): every other capsule of `robot` (all of the
-    /// robot's capsules, at their current positions) is an obstacle, the
-    /// pairs of this arm's capsules and obstacles whose links `disabled`
-    /// lists are skipped, and `human` is the person's capsules.
+    /// The scene for one arm: every capsule of `robot` (all of the robot's
+    /// capsules, at their current positions) that is not one of `arm`'s is
+    /// an obstacle, the pairs of this arm's capsules and obstacles whose
+    /// links `disabled` lists are skipped, and `human` is the person's
+    /// capsules.
     pub fn for_arm(
         robot: &[Capsule],
-        arm_prefix: &str,
+        arm: &ArmCapsules,
         disabled: &DisabledPairs,
         human: Vec<Capsule>,
     ) -> Scene {
         let (arm, others): (Vec<&Capsule>, Vec<&Capsule>) =
-            robot.iter().partition(|c| c.name.starts_with(arm_prefix));
+            robot.iter().partition(|c| arm.contains(&c.name));
         let mut skip = Vec::new();
         for c in &arm {
             for o in &others {
@@ -227,7 +230,8 @@ pub enum Status {
     /// The hand target is farther than the arm reaches; the command goes towards it.
     TargetUnreachable,
     /// Some monitored pair was closer than `d_safe` at the start; the command
-    /// does not bring it closer.
+    /// brings no such pair closer, and every other pair stays at least
+    /// `d_safe` apart.
     StartTooClose,
     /// The input was not usable (NaN, wrong lengths, a chain whose arm capsules
     /// cannot be built, so that no clearance could be checked); the command
@@ -277,27 +281,14 @@ fn cost(req: &Request<'_>, q: &[f64]) -> f64 {
     c
 }
 
-/// Indices of the arm joints that move each of the arm's capsules: the
-/// capsule of a link moves with every joint up to the one that carries its
-/// far end. Arm capsules are, in order, upper shoulder, upper arm, forearm,
-/// hand (sag-kinematics' order), moved by joints up to 0, 2, 4, 6.
-fn last_joint(name: &str) -> usize {
-    if name.ends_with("upper_shoulder") {
-        0
-    } else if name.ends_with("upper_arm") {
-        2
-    } else if name.ends_with("forearm") {
-        4
-    } else {
-        6
-    }
-}
-
 /// Distances of the monitored pairs at `q` and, for those within
 /// `activation`, the gradient of the distance with respect to `q`.
 struct Clearances {
     min: f64,
-    rows: Vec<(f64, Vec<f64>)>,
+    /// The distance of every monitored pair, in a fixed order.
+    pairs: Vec<f64>,
+    /// `(pair, distance, gradient)` of the pairs within `activation`.
+    rows: Vec<(usize, f64, Vec<f64>)>,
 }
 
 fn clearances(
@@ -305,7 +296,7 @@ fn clearances(
     scene: &Scene,
     q: &[f64],
     settings: &Settings,
-    caps: &[Capsule],
+    caps: &[PlacedCapsule],
     with_gradients: bool,
 ) -> Clearances {
     let mut axes = Vec::new();
@@ -314,7 +305,9 @@ fn clearances(
     }
     let mut min = f64::INFINITY;
     let mut rows = Vec::new();
-    for c in caps {
+    let mut pairs = Vec::new();
+    for placed in caps {
+        let c = &placed.capsule;
         for o in scene.robot.iter().chain(&scene.human) {
             if scene
                 .skip
@@ -325,23 +318,36 @@ fn clearances(
             }
             let (d, p, other) = c.distance(o);
             min = min.min(d);
+            pairs.push(d);
             if with_gradients && d < settings.activation && !axes.is_empty() {
                 let n = (p - other).normalize_or(DVec3::Z);
-                let k = last_joint(&c.name);
+                // The closest point p = a + s (b - a) moves as its two ends
+                // do, each with the joints up to the last one that moves it.
+                let ab = c.b - c.a;
+                let s = if ab.length_squared() > 0.0 {
+                    ((p - c.a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let moves = |end: Option<usize>, i: usize| end.is_some_and(|k| i <= k);
                 let grad: Vec<f64> = (0..q.len())
                     .map(|i| {
-                        if i <= k {
-                            n.dot(axes[i].0.cross(p - axes[i].1))
-                        } else {
-                            0.0
+                        let (axis, origin) = axes[i];
+                        let mut v = DVec3::ZERO;
+                        if moves(placed.moved_by[0], i) {
+                            v += (1.0 - s) * axis.cross(c.a - origin);
                         }
+                        if moves(placed.moved_by[1], i) {
+                            v += s * axis.cross(c.b - origin);
+                        }
+                        n.dot(v)
                     })
                     .collect();
-                rows.push((d, grad));
+                rows.push((pairs.len() - 1, d, grad));
             }
         }
     }
-    Clearances { min, rows }
+    Clearances { min, pairs, rows }
 }
 
 impl ClarabelSqp {
@@ -438,11 +444,11 @@ impl ArmSolver for ClarabelSqp {
             return fallback(ControlError::BadWeights);
         }
         let settings = self.settings;
-        let side = req.arm_prefix.trim_end_matches('_').to_owned();
-        // The chain's structure and the joint count are checked on the start
-        // below, so this cannot fail for the later iterates.
-        let robot_arm = |q: &[f64]| -> Vec<Capsule> {
-            sag_kinematics::geometry::arm_capsules(req.chain, q, &side).unwrap_or_default()
+        // The capsules fit the chain (checked on the start below), so this
+        // cannot fail for the later iterates.
+        let mut poses = Vec::new();
+        let mut robot_arm = |q: &[f64]| -> Vec<PlacedCapsule> {
+            req.arm.place(req.chain, q, &mut poses).unwrap_or_default()
         };
         let (lo, hi) = box_of(req);
         // Start from the previous command, clamped into the box.
@@ -454,12 +460,25 @@ impl ArmSolver for ClarabelSqp {
             .collect();
         // Without the arm's capsules no clearance can be checked: refuse the
         // request rather than run without collision constraints.
-        let start_caps = match sag_kinematics::geometry::arm_capsules(req.chain, &q, &side) {
-            Ok(c) => c,
+        let start_caps = match req.arm.place(req.chain, &q, &mut Vec::new()) {
+            Ok(c) if !c.is_empty() => c,
+            Ok(_) => {
+                return fallback(ControlError::NoCapsules(
+                    "the arm has no capsules".to_owned(),
+                ));
+            }
             Err(e) => return fallback(ControlError::NoCapsules(e.to_string())),
         };
-        let start = clearances(req, scene, &q, &settings, &start_caps, false).min;
-        let start_ok = start >= settings.d_safe;
+        let start_cl = clearances(req, scene, &q, &settings, &start_caps, false);
+        let start_ok = start_cl.min >= settings.d_safe;
+        // Each pair must stay at least d_safe apart, or, if it started
+        // closer, get no closer: a pair that starts too close does not
+        // lower the floor of the others.
+        let floors: Vec<f64> = start_cl
+            .pairs
+            .iter()
+            .map(|d| d.min(settings.d_safe))
+            .collect();
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
@@ -502,12 +521,8 @@ impl ArmSolver for ClarabelSqp {
                 a_rows.push(e);
                 b.push(q[i] - lo[i]);
             }
-            for (d, grad) in &cl.rows {
-                let target = if start_ok {
-                    settings.d_safe
-                } else {
-                    settings.d_safe.min(*d)
-                };
+            for (pair, d, grad) in &cl.rows {
+                let target = floors.get(*pair).copied().unwrap_or(settings.d_safe);
                 a_rows.push(grad.iter().map(|x| -x).collect());
                 b.push(d - target);
             }
@@ -572,12 +587,9 @@ impl ArmSolver for ClarabelSqp {
                     .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
                     .collect();
                 let c = cost(req, &cand);
-                let m = clearances(req, scene, &cand, &settings, &robot_arm(&cand), false).min;
-                let safe = if start_ok {
-                    m >= settings.d_safe
-                } else {
-                    m >= start.min(settings.d_safe)
-                };
+                let m = clearances(req, scene, &cand, &settings, &robot_arm(&cand), false);
+                let safe = m.pairs.len() == floors.len()
+                    && m.pairs.iter().zip(&floors).all(|(d, f)| d >= f);
                 if c < current && safe {
                     let change = current - c;
                     q = cand;

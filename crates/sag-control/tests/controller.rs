@@ -32,25 +32,37 @@ fn scene(b: &Baxter, distance: f64) -> Scene {
     }
     .capsules();
     let all = b.capsules(&rest, &rest).unwrap();
-    Scene::for_arm(&all, "right_", &DisabledPairs::baxter().unwrap(), human)
+    Scene::for_arm(
+        &all,
+        &b.right_capsules,
+        &DisabledPairs::baxter().unwrap(),
+        human,
+    )
 }
 
-/// Clearance of the right arm at `q`, computed independently of the
-/// controller (parry3d's distance query; 0 for touching or overlapping
-/// capsules, so a start inside the human counts as 0).
-fn clearance(b: &Baxter, s: &Scene, q: &[f64]) -> f64 {
+/// Distances of every monitored pair of the right arm at `q`, computed
+/// independently of the controller (parry3d's distance query; 0 for
+/// touching or overlapping capsules).
+fn pair_clearances(b: &Baxter, s: &Scene, q: &[f64]) -> Vec<f64> {
     let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
     let caps = b.capsules(&rest, q).unwrap();
-    let mut m = f64::INFINITY;
-    for c in caps.iter().filter(|c| c.name.starts_with("right_")) {
+    let mut out = Vec::new();
+    for c in caps.iter().filter(|c| b.right_capsules.contains(&c.name)) {
         for o in s.robot.iter().chain(&s.human) {
             if s.skip.iter().any(|(a, x)| a == &c.name && x == &o.name) {
                 continue;
             }
-            m = m.min(common::parry_distance(c, o));
+            out.push(common::parry_distance(c, o));
         }
     }
-    m
+    out
+}
+
+/// The smallest of [`pair_clearances`].
+fn clearance(b: &Baxter, s: &Scene, q: &[f64]) -> f64 {
+    pair_clearances(b, s, q)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn within(b: &Baxter, u: &[f64]) -> Vec<f64> {
@@ -87,14 +99,14 @@ proptest! {
 
     /// Limits, speed limits, clearance and cost, for any request.
     #[test]
-    fn commands_are_safe_and_never_worse(u in proptest::collection::vec(0.05f64..0.95, 7), v in proptest::collection::vec(0.0f64..1.0, 7), target in proptest::array::uniform3(-0.3f64..0.3), m in mode(), distance in 0.5f64..1.2) {
+    fn commands_are_safe_and_never_worse(u in proptest::collection::vec(0.05f64..0.95, 7), v in proptest::collection::vec(0.0f64..1.0, 7), target in proptest::array::uniform3(-0.3f64..0.3), m in mode(), distance in 0.3f64..1.2) {
         let b = baxter();
         let s = scene(&b, distance);
         let prev = within(&b, &u);
         let desired = within(&b, &v);
         let start = clearance(&b, &s, &prev);
         let h = b.right.tip_position(&prev).unwrap() + DVec3::from_array(target);
-        let req = Request { chain: &b.right, arm_prefix: "right_", previous: &prev, desired: &desired, hand_target: Some(h), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, hand_target: Some(h), weights: m.weights(), dt: DT };
         let settings = Settings::default();
         let cmd = ClarabelSqp::new(settings).solve(&req, &s);
         for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
@@ -106,7 +118,13 @@ proptest! {
             prop_assert!(end >= settings.d_safe - 1e-9, "clearance {end} < d_safe (start {start})");
         } else {
             prop_assert_eq!(&cmd.status, &Status::StartTooClose);
-            prop_assert!(end >= start.min(settings.d_safe) - 1e-9);
+        }
+        // Pair by pair: at least d_safe, or no closer than at the start
+        // (to 1 um: parry's general capsule distance is iterative and agrees
+        // with the exact segment solution to a few 1e-7 m).
+        let (before, after) = (pair_clearances(&b, &s, &prev), pair_clearances(&b, &s, &cmd.q));
+        for (k, (p0, p1)) in before.iter().zip(&after).enumerate() {
+            prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-6, "pair {k}: {p0} -> {p1}");
         }
         prop_assert!(eq13(&b, &req, &cmd.q) <= eq13(&b, &req, &prev) + 1e-12);
         prop_assert!((cmd.cost - eq13(&b, &req, &cmd.q)).abs() <= 1e-9 * cmd.cost.max(1.0));
@@ -133,7 +151,7 @@ proptest! {
         let mut solver = ClarabelSqp::new(Settings { max_iterations: 10, ..Settings::default() });
         let mut err = f64::INFINITY;
         for _ in 0..60 {
-            let req = Request { chain: &b.right, arm_prefix: "right_", previous: &q, desired: &desired, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
+            let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &q, desired: &desired, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
             q = solver.solve(&req, &empty).q;
             err = (b.right.tip_position(&q).unwrap() - target).length();
             if err < 1e-3 {
@@ -160,7 +178,7 @@ proptest! {
             // Invalid input takes the fallback path, which must not jump either.
             hand = DVec3::NAN;
         }
-        let req = Request { chain: &b.right, arm_prefix: "right_", previous: &prev, desired: &desired, hand_target: Some(hand), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, hand_target: Some(hand), weights: m.weights(), dt: DT };
         let cmd = ClarabelSqp::default().solve(&req, &s);
         for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
             prop_assert!((q - p).abs() <= l.velocity * DT + 1e-9, "jump {} > {}", (q - p).abs(), l.velocity * DT);
@@ -182,7 +200,7 @@ fn a_start_that_is_already_best_is_not_called_converged() {
     let prev = [0.0, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
     let req = Request {
         chain: &b.right,
-        arm_prefix: "right_",
+        arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
         hand_target: None,
@@ -225,7 +243,7 @@ fn bad_requests_get_a_status_and_a_safe_command() {
     let nan = [f64::NAN, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
     let req = Request {
         chain: &b.right,
-        arm_prefix: "right_",
+        arm: &b.right_capsules,
         previous: &nan,
         desired: &prev,
         hand_target: None,
@@ -249,7 +267,7 @@ fn bad_requests_get_a_status_and_a_safe_command() {
     // A target far out of reach: a safe command towards it, and the status says so.
     let req = Request {
         chain: &b.right,
-        arm_prefix: "right_",
+        arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
         hand_target: Some(DVec3::new(3.0, -2.0, 0.3)),
@@ -297,7 +315,7 @@ fn reach_failure_rate() {
             for _ in 0..60 {
                 let req = Request {
                     chain: &b.right,
-                    arm_prefix: "right_",
+                    arm: &b.right_capsules,
                     previous: &q,
                     desired: &desired,
                     hand_target: Some(target),
@@ -335,7 +353,7 @@ fn iterations_used() {
     let target = b.right.tip_position(&prev).unwrap() + DVec3::new(0.05, 0.03, 0.04);
     let req = Request {
         chain: &b.right,
-        arm_prefix: "right_",
+        arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
         hand_target: Some(target),
@@ -370,7 +388,7 @@ fn a_chain_without_baxter_arm_capsules_is_refused() {
     let prev = vec![0.0; short.dof()];
     let req = Request {
         chain: &short,
-        arm_prefix: "right_",
+        arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
         hand_target: Some(DVec3::new(0.6, -0.4, 0.2)),

@@ -101,7 +101,7 @@ fn every_step_closes_a_fifth_of_the_distance_to_a_reachable_target() {
             }
             let req = Request {
                 chain: &b.right,
-                arm_prefix: "right_",
+                arm: &b.right_capsules,
                 previous: &q,
                 desired: &desired,
                 hand_target: Some(target),
@@ -165,7 +165,7 @@ fn targets_behind_an_obstacle_are_reached_without_violating_d_safe() {
             link: None,
             a: hand,
             b: target,
-            radius: sag_kinematics::geometry::baxter_radii::HAND,
+            radius: 0.065, // the hand capsule of baxter.collision.json
         };
         assert!(parry_distance(&hand_capsule, &obstacles[0]) < settings.d_safe);
         runs += 1;
@@ -180,7 +180,7 @@ fn targets_behind_an_obstacle_are_reached_without_violating_d_safe() {
         for step in 0..200 {
             let req = Request {
                 chain: &b.right,
-                arm_prefix: "right_",
+                arm: &b.right_capsules,
                 previous: &q,
                 desired: &desired,
                 hand_target: Some(target),

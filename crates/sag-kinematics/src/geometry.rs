@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::{Baxter, KinematicsError};
+use crate::KinematicsError;
 
 /// A capsule: the points within `radius` of the segment `a`-`b`.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,106 +53,6 @@ impl Capsule {
         let q = other.a + (other.b - other.a) * t;
         ((p - q).length() - self.radius - other.radius, p, q)
     }
-}
-
-/// Radii of Baxter's capsules, metres: conservative estimates of the link
-/// cross-sections (the collision meshes are not shipped with the URDF, so
-/// they could not be measured here), chosen to err on the large side; the
-/// controller's safety distance comes on top.
-pub mod baxter_radii {
-    /// s0 to s1 (upper shoulder).
-    pub const UPPER_SHOULDER: f64 = 0.09;
-    /// s1 to e1 (lower shoulder and upper elbow).
-    pub const UPPER_ARM: f64 = 0.08;
-    /// e1 to w1 (lower elbow and upper forearm).
-    pub const FOREARM: f64 = 0.07;
-    /// w1 to 0.12 m past the hand frame (wrist, hand, a parallel gripper).
-    pub const HAND: f64 = 0.065;
-    /// Torso column.
-    pub const TORSO: f64 = 0.2;
-    /// Head and screen.
-    pub const HEAD: f64 = 0.16;
-    /// Pedestal.
-    pub const PEDESTAL: f64 = 0.3;
-}
-
-impl Baxter {
-    /// Every capsule of the robot for the given arm configurations, in the
-    /// base frame: torso, head and pedestal, then per arm (left, right) the
-    /// upper shoulder, upper arm, forearm and hand.
-    pub fn capsules(&self, left: &[f64], right: &[f64]) -> Result<Vec<Capsule>, KinematicsError> {
-        use baxter_radii as r;
-        let mut out = vec![
-            Capsule {
-                name: "torso".into(),
-                link: Some("torso".into()),
-                a: DVec3::new(-0.05, 0.0, -0.05),
-                b: DVec3::new(-0.05, 0.0, 0.45),
-                radius: r::TORSO,
-            },
-            Capsule {
-                name: "head".into(),
-                link: Some("head".into()),
-                a: DVec3::new(0.05, 0.0, 0.72),
-                b: DVec3::new(0.12, 0.0, 0.78),
-                radius: r::HEAD,
-            },
-            Capsule {
-                name: "pedestal".into(),
-                link: Some("pedestal".into()),
-                a: DVec3::new(0.0, 0.0, -0.9),
-                b: DVec3::new(0.0, 0.0, -0.2),
-                radius: r::PEDESTAL,
-            },
-        ];
-        out.extend(arm_capsules(&self.left, left, "left")?);
-        out.extend(arm_capsules(&self.right, right, "right")?);
-        Ok(out)
-    }
-}
-
-/// The four capsules of one Baxter arm (`side` is `left` or `right`):
-/// upper shoulder (s0 to s1), upper arm (s1 to e1), forearm (e1 to w1) and
-/// hand (w1 to 0.12 m past the hand frame), named `{side}_upper_shoulder`
-/// and so on, each standing for its URDF link. The chain must have Baxter's
-/// seven joints and end at the hand.
-pub fn arm_capsules(
-    chain: &crate::Chain,
-    q: &[f64],
-    side: &str,
-) -> Result<Vec<Capsule>, KinematicsError> {
-    use baxter_radii as r;
-    let f = chain.forward(q)?;
-    if f.len() != 8 {
-        return Err(KinematicsError::WrongJointCount {
-            expected: 7,
-            got: f.len().saturating_sub(1),
-        });
-    }
-    // Frames: 0 s0, 1 s1, 2 e0, 3 e1, 4 w0, 5 w1, 6 w2, 7 hand.
-    let o = |i: usize| f[i].translation;
-    let tip = f[7].apply(DVec3::new(0.0, 0.0, 0.12));
-    Ok([
-        (
-            "upper_shoulder",
-            "upper_shoulder",
-            o(0),
-            o(1),
-            r::UPPER_SHOULDER,
-        ),
-        ("upper_arm", "upper_elbow", o(1), o(3), r::UPPER_ARM),
-        ("forearm", "upper_forearm", o(3), o(5), r::FOREARM),
-        ("hand", "wrist", o(5), tip, r::HAND),
-    ]
-    .into_iter()
-    .map(|(name, link, a, b, radius)| Capsule {
-        name: format!("{side}_{name}"),
-        link: Some(format!("{side}_{link}")),
-        a,
-        b,
-        radius,
-    })
-    .collect())
 }
 
 /// The link pairs an SRDF disables for self-collision checking.

@@ -21,7 +21,11 @@
 //! grammar crates or skeleton datasets; a human body enters the robot side
 //! only as geometry.
 
+pub mod collision;
 pub mod geometry;
+
+pub use collision::{ArmCapsules, CollisionModel};
+use geometry::Capsule;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -85,6 +89,14 @@ pub enum KinematicsError {
     NonFiniteJoint {
         /// Its index in the vector.
         index: usize,
+    },
+    /// A collision model that cannot be read or does not fit the robot.
+    #[error("{origin}: {message}")]
+    Collision {
+        /// File, or what was being resolved.
+        origin: String,
+        /// What is wrong.
+        message: String,
     },
     /// The SRDF is not valid XML, or a `<disable_collisions>` lacks a link.
     #[error("{origin}:{line}: invalid SRDF: {message}")]
@@ -467,23 +479,51 @@ impl Chain {
     /// the base link, the links of moving joints and the links carried by
     /// fixed joints (arm mounts, hand, gripper), by name.
     pub fn link_poses(&self, q: &[f64]) -> Result<Vec<(String, Pose)>, KinematicsError> {
-        let frames = self.forward(q)?;
-        let mut out = vec![(self.base.clone(), Pose::IDENTITY)];
+        let mut poses = Vec::new();
+        self.link_poses_into(q, &mut poses)?;
+        Ok(self
+            .link_frames()
+            .into_iter()
+            .map(|(name, _)| name)
+            .zip(poses)
+            .collect())
+    }
+
+    /// The links of [`Chain::link_poses`], in the same order, each with the
+    /// last moving joint that moves it (`None` for links fixed to the base).
+    pub fn link_frames(&self) -> Vec<(String, Option<usize>)> {
+        let mut out = vec![(self.base.clone(), None)];
         let mut fixed = self.fixed_links.iter().peekable();
         for k in 0..=self.dof() {
-            let before = if k == 0 {
-                Pose::IDENTITY
-            } else {
-                frames[k - 1]
-            };
             while let Some(f) = fixed.next_if(|f| f.after == k) {
-                out.push((f.link.clone(), before.mul(&f.offset)));
+                out.push((f.link.clone(), k.checked_sub(1)));
             }
             if k < self.dof() {
-                out.push((self.links[k].clone(), frames[k]));
+                out.push((self.links[k].clone(), Some(k)));
             }
         }
-        Ok(out)
+        out
+    }
+
+    /// The poses of [`Chain::link_poses`] without their names, written into
+    /// `out` (no allocation once it has grown): for control loops.
+    pub fn link_poses_into(&self, q: &[f64], out: &mut Vec<Pose>) -> Result<(), KinematicsError> {
+        self.check(q)?;
+        out.clear();
+        out.push(Pose::IDENTITY);
+        let mut fixed = self.fixed_links.iter().peekable();
+        let mut t = Pose::IDENTITY;
+        for k in 0..=self.dof() {
+            while let Some(f) = fixed.next_if(|f| f.after == k) {
+                out.push(t.mul(&f.offset));
+            }
+            if let (Some(step), Some(&qk)) = (self.steps.get(k), q.get(k)) {
+                t = t.mul(&step.origin);
+                t.rotation *= DQuat::from_axis_angle(step.axis, qk);
+                out.push(t);
+            }
+        }
+        Ok(())
     }
 
     /// The tip position in the base frame.
@@ -602,7 +642,8 @@ impl Chain {
 /// The embedded Baxter URDF (Rethink Robotics, BSD; see `robots/baxter/LICENSE`).
 pub const BAXTER_URDF: &str = include_str!("../robots/baxter/baxter.urdf");
 
-/// Baxter's two 7-DOF arms, `base` to `left_hand` and `right_hand`.
+/// Baxter's two 7-DOF arms, `base` to `left_hand` and `right_hand`, with
+/// its collision model.
 #[derive(Debug, Clone)]
 pub struct Baxter {
     /// The whole model.
@@ -611,6 +652,12 @@ pub struct Baxter {
     pub left: Chain,
     /// Right arm.
     pub right: Chain,
+    /// Capsules of the body and both arms ([`CollisionModel::baxter`]).
+    pub collision: CollisionModel,
+    /// The left arm's capsules, resolved against `left`.
+    pub left_capsules: ArmCapsules,
+    /// The right arm's capsules, resolved against `right`.
+    pub right_capsules: ArmCapsules,
 }
 
 impl Baxter {
@@ -624,10 +671,29 @@ impl Baxter {
         Baxter::from_robot(Robot::from_urdf_str(BAXTER_URDF, "baxter.urdf (embedded)")?)
     }
 
-    /// The arms of a Baxter model loaded elsewhere.
+    /// The arms of a Baxter model loaded elsewhere, with the embedded
+    /// collision model.
     pub fn from_robot(robot: Robot) -> Result<Baxter, KinematicsError> {
         let left = robot.chain("base", "left_hand")?;
         let right = robot.chain("base", "right_hand")?;
-        Ok(Baxter { robot, left, right })
+        let collision = CollisionModel::baxter()?;
+        let left_capsules = collision.arm(&left)?;
+        let right_capsules = collision.arm(&right)?;
+        Ok(Baxter {
+            robot,
+            left,
+            right,
+            collision,
+            left_capsules,
+            right_capsules,
+        })
+    }
+
+    /// Every capsule of the robot for the given arm configurations, in the
+    /// base frame: torso, head and pedestal, then per arm (left, right) the
+    /// upper shoulder, upper arm, forearm and hand.
+    pub fn capsules(&self, left: &[f64], right: &[f64]) -> Result<Vec<Capsule>, KinematicsError> {
+        self.collision
+            .capsules(&[(&self.left, left), (&self.right, right)])
     }
 }

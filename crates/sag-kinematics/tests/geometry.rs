@@ -154,3 +154,53 @@ fn srdf_is_read_as_xml_with_errors_that_name_the_line() {
         "{e}"
     );
 }
+
+#[test]
+fn the_collision_file_describes_baxter_and_refuses_what_does_not_fit() {
+    use sag_kinematics::CollisionModel;
+    let b = Baxter::load().unwrap();
+    let names: Vec<&str> = b.right_capsules.names().collect();
+    assert_eq!(
+        names,
+        [
+            "right_upper_shoulder",
+            "right_upper_arm",
+            "right_forearm",
+            "right_hand"
+        ]
+    );
+    // The hand capsule ends 12 cm past the hand frame, on its z axis.
+    let q = [0.3, -0.4, 0.2, 1.1, -0.3, 0.8, 0.5];
+    let mut poses = Vec::new();
+    let arm = b.right_capsules.place(&b.right, &q, &mut poses).unwrap();
+    let hand = b.right.forward(&q).unwrap()[7];
+    let tip = arm.iter().find(|c| c.capsule.name == "right_hand").unwrap();
+    assert!((tip.capsule.b - hand.apply(DVec3::new(0.0, 0.0, 0.12))).length() < 1e-12);
+    assert_eq!(tip.moved_by, [Some(5), Some(6)]);
+    // The whole robot at that configuration: the same arm capsules.
+    let all = b.capsules(&[0.0; 7], &q).unwrap();
+    assert_eq!(all.len(), 11);
+    let same = all.iter().find(|c| c.name == "right_hand").unwrap();
+    assert_eq!(same, &tip.capsule);
+    // Broken files name themselves and what is wrong.
+    let e = CollisionModel::from_json("{", "x.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("x.json: line 1"), "{e}");
+    let text = sag_kinematics::collision::BAXTER_COLLISION;
+    let e = CollisionModel::from_json(&text.replacen("0.09", "-0.09", 1), "r.json")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("right_upper_shoulder") || e.contains("left_upper_shoulder"),
+        "{e}"
+    );
+    assert!(e.contains("radius"), "{e}");
+    // A capsule joining the right arm to a link that chain does not have.
+    let mut m = CollisionModel::baxter().unwrap();
+    m.capsules[3].b.link = "right_hand_camera_missing".into();
+    assert!(m.arm(&b.left).is_err());
+    // A chain no capsule moves with is refused.
+    let head = b.robot.chain("base", "torso").unwrap();
+    assert!(b.collision.arm(&head).is_err());
+}

@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use glam::DVec3;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings};
 use sag_kinematics::Baxter;
-use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints, arm_capsules};
+use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
 
 const DT: f64 = 0.05;
 const REST: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
@@ -45,7 +45,7 @@ fn run(out: &PathBuf) -> Result<(), String> {
     let all = b.capsules(&REST, &REST).map_err(|e| e.to_string())?;
     let scene = Scene::for_arm(
         &all,
-        "right_",
+        &b.right_capsules,
         &DisabledPairs::baxter().map_err(|e| e.to_string())?,
         human.capsules(),
     );
@@ -71,7 +71,7 @@ fn run(out: &PathBuf) -> Result<(), String> {
         for _ in 0..60 {
             let req = Request {
                 chain: &b.right,
-                arm_prefix: "right_",
+                arm: &b.right_capsules,
                 previous: &q,
                 desired: &REST,
                 hand_target: Some(*t),
@@ -83,7 +83,13 @@ fn run(out: &PathBuf) -> Result<(), String> {
             min_clearance = min_clearance.min(cmd.clearance);
             let hand = b.right.tip_position(&q).map_err(|e| e.to_string())?;
             frames.push(Frame {
-                arm: arm_capsules(&b.right, &q, "right").map_err(|e| e.to_string())?,
+                arm: b
+                    .right_capsules
+                    .place(&b.right, &q, &mut Vec::new())
+                    .map_err(|e| e.to_string())?
+                    .into_iter()
+                    .map(|p| p.capsule)
+                    .collect(),
                 hand,
             });
             reached = (hand - *t).length();

@@ -1,0 +1,316 @@
+//! A robot's collision model: capsules attached to the links of its URDF,
+//! read from a small JSON file, so that the controller works for any serial
+//! arm and not only Baxter.
+//!
+//! Each capsule runs between two anchors, each a point fixed in the frame of
+//! a named link (`xyz` in that link's frame, metres). A capsule whose two
+//! anchors are on the base (or on links fixed to it) is part of the body; a
+//! capsule with an anchor on a moving link moves with the arm that carries
+//! it. `link` is the URDF link the capsule stands for in the SRDF's
+//! self-collision pairs. The file:
+//!
+//! ```json
+//! {
+//!   "format": "sag-collision",
+//!   "version": 1,
+//!   "capsules": [
+//!     { "name": "torso", "link": "torso", "radius": 0.2,
+//!       "a": { "link": "base", "xyz": [-0.05, 0, -0.05] },
+//!       "b": { "link": "base", "xyz": [-0.05, 0, 0.45] } },
+//!     { "name": "right_forearm", "link": "right_upper_forearm", "radius": 0.07,
+//!       "a": { "link": "right_lower_elbow" },
+//!       "b": { "link": "right_lower_forearm" } }
+//!   ]
+//! }
+//! ```
+//!
+//! Baxter's ships in `robots/baxter/baxter.collision.json`
+//! ([`CollisionModel::baxter`]).
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Capsule;
+use crate::{Chain, KinematicsError, Pose};
+
+/// The `format` field of a collision file.
+pub const FORMAT: &str = "sag-collision";
+/// The version this crate reads and writes.
+pub const VERSION: u32 = 1;
+
+/// The embedded collision model of Baxter.
+pub const BAXTER_COLLISION: &str = include_str!("../robots/baxter/baxter.collision.json");
+
+/// A point fixed in a link's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Anchor {
+    /// The URDF link.
+    pub link: String,
+    /// The point in the link's frame, metres (default the frame's origin).
+    #[serde(default)]
+    pub xyz: [f64; 3],
+}
+
+/// One capsule of a collision model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CapsuleSpec {
+    /// A name unique in the model, e.g. `right_forearm`.
+    pub name: String,
+    /// The URDF link it stands for in the SRDF's pairs (default: `a`'s link).
+    #[serde(default)]
+    pub link: Option<String>,
+    /// One end of the axis.
+    pub a: Anchor,
+    /// The other end.
+    pub b: Anchor,
+    /// Radius, metres.
+    pub radius: f64,
+}
+
+/// A robot's capsules, attached to its links.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionModel {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Always [`VERSION`].
+    pub version: u32,
+    /// Free text: where the numbers come from.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub note: String,
+    /// The capsules.
+    pub capsules: Vec<CapsuleSpec>,
+}
+
+fn bad(origin: &str, message: String) -> KinematicsError {
+    KinematicsError::Collision {
+        origin: origin.to_owned(),
+        message,
+    }
+}
+
+impl CollisionModel {
+    /// Reads a collision file's text; `origin` names it in errors (which
+    /// give the line and column of JSON errors, and the capsule otherwise).
+    pub fn from_json(text: &str, origin: &str) -> Result<CollisionModel, KinematicsError> {
+        let m: CollisionModel = serde_json::from_str(text).map_err(|e| {
+            bad(
+                origin,
+                format!("line {} column {}: {e}", e.line(), e.column()),
+            )
+        })?;
+        if m.format != FORMAT || m.version != VERSION {
+            return Err(bad(
+                origin,
+                format!(
+                    "format {:?} version {} is not {FORMAT:?} version {VERSION}",
+                    m.format, m.version
+                ),
+            ));
+        }
+        m.validate().map_err(|e| bad(origin, e))?;
+        Ok(m)
+    }
+
+    /// Baxter's embedded model.
+    pub fn baxter() -> Result<CollisionModel, KinematicsError> {
+        CollisionModel::from_json(BAXTER_COLLISION, "baxter.collision.json (embedded)")
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let mut names = std::collections::HashSet::new();
+        for c in &self.capsules {
+            if !names.insert(c.name.as_str()) {
+                return Err(format!("capsule {:?} appears twice", c.name));
+            }
+            if !(c.radius > 0.0) || !c.radius.is_finite() {
+                return Err(format!(
+                    "capsule {:?}: radius {} must be positive and finite",
+                    c.name, c.radius
+                ));
+            }
+            if c.a.xyz.iter().chain(&c.b.xyz).any(|x| !x.is_finite()) {
+                return Err(format!("capsule {:?}: an anchor is not finite", c.name));
+            }
+        }
+        Ok(())
+    }
+
+    /// The capsules that move with `chain`: those with an anchor on a
+    /// moving link of the chain and both anchors on links of the chain.
+    /// Errors: a capsule that mixes this chain's moving links with links the
+    /// chain does not have, or no capsule at all (a controller must not run
+    /// an arm it cannot check).
+    pub fn arm(&self, chain: &Chain) -> Result<ArmCapsules, KinematicsError> {
+        let frames = chain.link_frames();
+        let find = |a: &Anchor| frames.iter().position(|(n, _)| *n == a.link);
+        let mut entries = Vec::new();
+        for c in &self.capsules {
+            let (ia, ib) = (find(&c.a), find(&c.b));
+            let moving = |i: Option<usize>| i.and_then(|i| frames[i].1).is_some();
+            if !moving(ia) && !moving(ib) {
+                continue;
+            }
+            let (Some(ia), Some(ib)) = (ia, ib) else {
+                return Err(bad(
+                    "collision model",
+                    format!(
+                        "capsule {:?} joins links {:?} and {:?}, not both on the chain {} -> {}",
+                        c.name, c.a.link, c.b.link, chain.base, chain.tip
+                    ),
+                ));
+            };
+            entries.push(Resolved {
+                capsule: c.clone(),
+                a: (ia, DVec3::from_array(c.a.xyz), frames[ia].1),
+                b: (ib, DVec3::from_array(c.b.xyz), frames[ib].1),
+            });
+        }
+        if entries.is_empty() {
+            return Err(bad(
+                "collision model",
+                format!(
+                    "no capsule moves with the chain {} -> {}: its clearance could not be checked",
+                    chain.base, chain.tip
+                ),
+            ));
+        }
+        Ok(ArmCapsules {
+            chain: (chain.base.clone(), chain.tip.clone(), chain.dof()),
+            entries,
+        })
+    }
+
+    /// Every capsule of the robot, in the chains' common base frame, with
+    /// each chain at its configuration. Each anchor is placed by the first
+    /// chain that has its link; an anchor on a link none of them has is an
+    /// error.
+    pub fn capsules(&self, chains: &[(&Chain, &[f64])]) -> Result<Vec<Capsule>, KinematicsError> {
+        // Per chain: its links (with the joint that moves each) and their poses.
+        type Placed = (Vec<(String, Option<usize>)>, Vec<Pose>);
+        let mut placed: Vec<Placed> = Vec::new();
+        for (chain, q) in chains {
+            let mut poses = Vec::new();
+            chain.link_poses_into(q, &mut poses)?;
+            placed.push((chain.link_frames(), poses));
+        }
+        let at = |a: &Anchor| -> Result<DVec3, KinematicsError> {
+            for (frames, poses) in &placed {
+                if let Some(i) = frames.iter().position(|(n, _)| *n == a.link) {
+                    return Ok(poses[i].apply(DVec3::from_array(a.xyz)));
+                }
+            }
+            Err(bad(
+                "collision model",
+                format!("link {:?} is on none of the chains given", a.link),
+            ))
+        };
+        self.capsules
+            .iter()
+            .map(|c| {
+                Ok(Capsule {
+                    name: c.name.clone(),
+                    link: Some(c.link.clone().unwrap_or_else(|| c.a.link.clone())),
+                    a: at(&c.a)?,
+                    b: at(&c.b)?,
+                    radius: c.radius,
+                })
+            })
+            .collect()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Resolved {
+    capsule: CapsuleSpec,
+    /// Index into the chain's link poses, the point in that frame, and the
+    /// last moving joint that moves it.
+    a: (usize, DVec3, Option<usize>),
+    b: (usize, DVec3, Option<usize>),
+}
+
+/// The capsules of one arm, resolved against its chain: what the controller
+/// recomputes at every candidate configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmCapsules {
+    /// Base, tip and degrees of freedom of the chain they were resolved on.
+    chain: (String, String, usize),
+    entries: Vec<Resolved>,
+}
+
+/// One arm capsule at a configuration, with what a clearance gradient needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedCapsule {
+    /// The capsule.
+    pub capsule: Capsule,
+    /// The last moving joint that moves each end (`None`: fixed to the base).
+    pub moved_by: [Option<usize>; 2],
+}
+
+impl ArmCapsules {
+    /// Number of capsules.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether there are none (never, for a value built by
+    /// [`CollisionModel::arm`]).
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The capsules' names.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|e| e.capsule.name.as_str())
+    }
+
+    /// Whether a capsule of this arm has this name.
+    pub fn contains(&self, name: &str) -> bool {
+        self.names().any(|n| n == name)
+    }
+
+    /// The capsules at `q` (the chain this was resolved against), in the
+    /// chain's base frame. `poses` is scratch space, kept by the caller so
+    /// that a control loop does not allocate.
+    pub fn place(
+        &self,
+        chain: &Chain,
+        q: &[f64],
+        poses: &mut Vec<Pose>,
+    ) -> Result<Vec<PlacedCapsule>, KinematicsError> {
+        let (base, tip, dof) = &self.chain;
+        if chain.base != *base || chain.tip != *tip || chain.dof() != *dof {
+            return Err(bad(
+                "collision model",
+                format!(
+                    "capsules resolved on the chain {base} -> {tip} ({dof} joints) used with {} -> {} ({} joints)",
+                    chain.base,
+                    chain.tip,
+                    chain.dof()
+                ),
+            ));
+        }
+        chain.link_poses_into(q, poses)?;
+        let point = |(i, p, _): &(usize, DVec3, Option<usize>)| {
+            poses.get(*i).map_or(DVec3::NAN, |pose| pose.apply(*p))
+        };
+        Ok(self
+            .entries
+            .iter()
+            .map(|e| PlacedCapsule {
+                capsule: Capsule {
+                    name: e.capsule.name.clone(),
+                    link: Some(
+                        e.capsule
+                            .link
+                            .clone()
+                            .unwrap_or_else(|| e.capsule.a.link.clone()),
+                    ),
+                    a: point(&e.a),
+                    b: point(&e.b),
+                    radius: e.capsule.radius,
+                },
+                moved_by: [e.a.2, e.b.2],
+            })
+            .collect())
+    }
+}
