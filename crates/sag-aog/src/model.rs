@@ -201,6 +201,7 @@ impl SubtaskModel {
 /// label with fewer than `min_count` intervals uses the pooled model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct FitLimits {
     /// Largest von Mises concentration (default 200: a circular sd of 4 deg).
     pub max_kappa: f64,

@@ -14,9 +14,10 @@ fn learned() -> Learned {
     learn(
         "shake-hands",
         &seqs,
-        &LearnConfig {
-            restarts: 1,
-            ..LearnConfig::default()
+        &{
+            let mut value = LearnConfig::default();
+            value.restarts = 1;
+            value
         },
         &Silent,
     )

@@ -223,13 +223,14 @@ fn synth(
     sample: bool,
     out: &Path,
 ) -> Result<()> {
-    let cfg = SynthConfig {
-        kinect: if clean {
+    let cfg = {
+        let mut value = SynthConfig::default();
+        value.kinect = if clean {
             None
         } else {
             SynthConfig::default().kinect
-        },
-        ..SynthConfig::default()
+        };
+        value
     };
     let seqs = if sample {
         sag_synth::sample(&cfg).map_err(|e| e.to_string())?
@@ -332,14 +333,15 @@ fn main() -> ExitCode {
             seed,
             subtask_seconds,
         } => {
-            let cfg = sag_learn::LearnConfig {
-                joint_subtasks,
-                actions: [actions, actions],
-                sweeps,
-                restarts,
-                seed,
-                subtask_seconds: (subtask_seconds, subtask_seconds * 5.0 / 6.0),
-                ..sag_learn::LearnConfig::default()
+            let cfg = {
+                let mut value = sag_learn::LearnConfig::default();
+                value.joint_subtasks = joint_subtasks;
+                value.actions = [actions, actions];
+                value.sweeps = sweeps;
+                value.restarts = restarts;
+                value.seed = seed;
+                value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
+                value
             };
             grammar::learn(&category, &data, &out, &cfg)
         }

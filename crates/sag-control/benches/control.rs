@@ -68,9 +68,10 @@ fn bench(c: &mut Criterion) {
         dt: 100.0,
         ..req.clone()
     };
-    let mut ik = ClarabelSqp::new(sag_control::Settings {
-        max_iterations: 30,
-        ..sag_control::Settings::default()
+    let mut ik = ClarabelSqp::new({
+        let mut value = sag_control::Settings::default();
+        value.max_iterations = 30;
+        value
     });
     let ours = ik.solve(&ik_req, &empty);
     let ours_err = (b.right.tip_position(&ours.q).unwrap() - far).length();

@@ -161,6 +161,7 @@ impl Scene {
 
 /// Controller settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Settings {
     /// Required clearance between monitored capsules, metres.
     pub d_safe: f64,

@@ -148,7 +148,7 @@ proptest! {
         let target = b.right.tip_position(&goal).unwrap();
         let desired = q.clone();
         let empty = Scene::default();
-        let mut solver = ClarabelSqp::new(Settings { max_iterations: 10, ..Settings::default() });
+        let mut solver = ClarabelSqp::new({ let mut value = Settings::default(); value.max_iterations = 10; value });
         let mut err = f64::INFINITY;
         for _ in 0..60 {
             let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &q, desired: &desired, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
@@ -307,9 +307,10 @@ fn reach_failure_rate() {
             let mut q = within(&b, &u);
             let target = b.right.tip_position(&within(&b, &g)).unwrap();
             let desired = q.clone();
-            let mut solver = ClarabelSqp::new(Settings {
-                max_iterations: 10,
-                ..Settings::default()
+            let mut solver = ClarabelSqp::new({
+                let mut value = Settings::default();
+                value.max_iterations = 10;
+                value
             });
             let mut err = 0.0;
             for _ in 0..60 {

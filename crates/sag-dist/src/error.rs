@@ -9,6 +9,7 @@ use thiserror::Error;
 /// observations held when it arrived), so that a caller can point at the file
 /// and line it came from.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum DistError {
     /// A fit was asked for with no observations.
     #[error("no observations to fit")]

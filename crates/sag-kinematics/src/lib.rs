@@ -35,6 +35,7 @@ use thiserror::Error;
 
 /// Errors of this crate.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum KinematicsError {
     /// The URDF file could not be read.
     #[error("{}: {source}", path.display())]

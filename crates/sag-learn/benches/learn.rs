@@ -43,10 +43,11 @@ fn chain(seqs: &[sag_skeleton::Sequence], cfg: &LearnConfig) -> Chain<ActionStag
                 }
             }
             let refs: Vec<&[f64]> = chans.iter().map(Vec::as_slice).collect();
-            let seg = sag_segment::SegmentConfig {
-                min_interval: 9,
-                nms_radius: 8,
-                ..cfg.action_segments.clone()
+            let seg = {
+                let mut value = cfg.action_segments.clone();
+                value.min_interval = 9;
+                value.nms_radius = 8;
+                value
             };
             Some(
                 sag_segment::intervals(&refs, &seg)

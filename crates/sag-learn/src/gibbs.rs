@@ -251,6 +251,7 @@ pub struct Chain<S: Stage> {
 
 /// Why a chain cannot run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ChainError {
     /// Fewer than two labels, or no intervals.
     #[error("{0}")]

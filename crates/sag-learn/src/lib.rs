@@ -106,6 +106,7 @@ pub enum LearnError {
 /// `T_k = max(t_min, t0 * decay^k)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct Anneal {
     /// Starting temperature.
     pub t0: f64,
@@ -136,6 +137,7 @@ impl Anneal {
 /// gives them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct LearnConfig {
     /// Size of the joint sub-task dictionary `|J|`.
     pub joint_subtasks: usize,
@@ -184,6 +186,14 @@ pub struct LearnConfig {
     pub grounding: GroundingConfig,
 }
 
+/// Segmentation with bins of 10 estimated noise deviations (see
+/// [`LearnConfig::default`]).
+fn segments() -> SegmentConfig {
+    let mut c = SegmentConfig::default();
+    c.noise_bins = 10.0;
+    c
+}
+
 impl Default for LearnConfig {
     fn default() -> Self {
         LearnConfig {
@@ -198,14 +208,8 @@ impl Default for LearnConfig {
             // estimate from second differences then falls short by a factor
             // of about 1.8 (variance 6 - 8 rho + 2 rho^2 instead of 6): bins of
             // 6 x 1.8 ~ 10 estimated standard deviations restore the intended width.
-            action_segments: SegmentConfig {
-                noise_bins: 10.0,
-                ..SegmentConfig::default()
-            },
-            subtask_segments: SegmentConfig {
-                noise_bins: 10.0,
-                ..SegmentConfig::default()
-            },
+            action_segments: segments(),
+            subtask_segments: segments(),
             action_seconds: (0.3, 0.25),
             subtask_seconds: (0.6, 0.5),
             limits: FitLimits::default(),
@@ -217,9 +221,10 @@ impl Default for LearnConfig {
             holding_change: 0.1,
             // Kinect jitter of 1-3 cm is correlated over a few frames: smooth
             // a little more than the cleaning default before grounding.
-            clean: CleanConfig {
-                sigma: 2.0,
-                ..CleanConfig::default()
+            clean: {
+                let mut c = CleanConfig::default();
+                c.sigma = 2.0;
+                c
             },
             grounding: GroundingConfig::default(),
         }
@@ -314,10 +319,11 @@ fn proposals(
     seconds: (f64, f64),
 ) -> Result<Vec<std::ops::Range<usize>>, LearnError> {
     let frames = |s: f64| (s * seq.fps).round().max(0.0) as usize;
-    let seg = SegmentConfig {
-        min_interval: seg.min_interval.max(frames(seconds.0)),
-        nms_radius: seg.nms_radius.max(frames(seconds.1)),
-        ..seg.clone()
+    let seg = {
+        let mut value = seg.clone();
+        value.min_interval = seg.min_interval.max(frames(seconds.0));
+        value.nms_radius = seg.nms_radius.max(frames(seconds.1));
+        value
     };
     let refs: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
     sag_segment::intervals(&refs, &seg).map_err(|source| LearnError::Segment {

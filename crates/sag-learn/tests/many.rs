@@ -30,9 +30,10 @@ fn learn_many_equals_learning_each_alone() {
     let shake = seqs(Category::ShakeHands, 1, 5);
     let five = seqs(Category::HighFive, 1, 5);
     let wave = seqs(Category::WaveHands, 2, 4);
-    let cfg = LearnConfig {
-        restarts: 2,
-        ..LearnConfig::default()
+    let cfg = {
+        let mut value = LearnConfig::default();
+        value.restarts = 2;
+        value
     };
     let jobs: Vec<(&str, &[Sequence])> = vec![
         ("shake-hands", &shake),
@@ -66,9 +67,10 @@ fn learn_many_equals_learning_each_alone() {
 #[test]
 fn the_grammar_does_not_depend_on_the_number_of_threads() {
     let shake = seqs(Category::ShakeHands, 1, 5);
-    let cfg = LearnConfig {
-        restarts: 3,
-        ..LearnConfig::default()
+    let cfg = {
+        let mut value = LearnConfig::default();
+        value.restarts = 3;
+        value
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -196,9 +196,10 @@ fn reported_posterior_equals_the_posterior_from_scratch() {
     let learned = learn(
         "hand-over",
         &seqs,
-        &LearnConfig {
-            restarts: 2,
-            ..LearnConfig::default()
+        &{
+            let mut value = LearnConfig::default();
+            value.restarts = 2;
+            value
         },
         &Silent,
     )
@@ -225,9 +226,10 @@ fn reported_posterior_equals_the_posterior_from_scratch() {
 #[test]
 fn same_seed_same_grammar_bit_for_bit() {
     let seqs = corpus(Category::HighFive, 8);
-    let cfg = LearnConfig {
-        restarts: 3,
-        ..LearnConfig::default()
+    let cfg = {
+        let mut value = LearnConfig::default();
+        value.restarts = 3;
+        value
     };
     let a = learn("high-five", &seqs, &cfg, &Silent).unwrap();
     let b = learn("high-five", &seqs, &cfg, &Silent).unwrap();
@@ -236,7 +238,11 @@ fn same_seed_same_grammar_bit_for_bit() {
     let c = learn(
         "high-five",
         &seqs,
-        &LearnConfig { seed: 99, ..cfg },
+        &{
+            let mut value = cfg;
+            value.seed = 99;
+            value
+        },
         &Silent,
     )
     .unwrap();
@@ -256,9 +262,10 @@ fn sbu_handshakes_hold_right_hands() {
         .filter(|s| s.meta.category == "shake-hands")
         .collect();
     assert_eq!(seqs.len(), 9);
-    let cfg = LearnConfig {
-        subtask_seconds: (0.3, 0.25),
-        ..LearnConfig::default()
+    let cfg = {
+        let mut value = LearnConfig::default();
+        value.subtask_seconds = (0.3, 0.25);
+        value
     };
     let learned = learn("shake-hands", &seqs, &cfg, &Silent).unwrap();
     let g = &learned.grammar;

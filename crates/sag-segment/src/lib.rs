@@ -81,6 +81,7 @@ use thiserror::Error;
 
 /// Why a segmentation was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SegmentError {
     /// The channels do not all have the same number of frames.
     #[error("channel {channel} has {got} frames, channel 0 has {expected}")]
@@ -116,6 +117,7 @@ pub enum SegmentError {
 /// why each default is what it is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct SegmentConfig {
     /// Half-widths `w` of the entropy windows `[t - w, t + w]`, in frames.
     pub windows: Vec<usize>,

@@ -243,9 +243,10 @@ fn bad_input_is_refused_not_panicked_on() {
             ..
         })
     ));
-    let bad = SegmentConfig {
-        windows: vec![],
-        ..SegmentConfig::default()
+    let bad = {
+        let mut value = SegmentConfig::default();
+        value.windows = vec![];
+        value
     };
     assert!(turning_points(&[&a], &bad).is_err());
     // No channels, empty and very short sequences.
@@ -280,10 +281,11 @@ fn a_single_clean_corner_is_found_exactly() {
 fn sweep() {
     for prom in [0.0, 0.1, 0.2, 0.3] {
         for nms in [3, 5, 7] {
-            let cfg = SegmentConfig {
-                min_prominence: prom,
-                nms_radius: nms,
-                ..SegmentConfig::default()
+            let cfg = {
+                let mut value = SegmentConfig::default();
+                value.min_prominence = prom;
+                value.nms_radius = nms;
+                value
             };
             let (truth, found, hits) = score(&cfg, 300);
             eprintln!(

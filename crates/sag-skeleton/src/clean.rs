@@ -24,6 +24,7 @@ use crate::sequence::Sequence;
 
 /// What to do with a gap longer than [`CleanConfig::max_gap`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub enum LongGaps {
     /// Fail with [`SkeletonError::GapTooLong`].
     Error,
@@ -34,6 +35,7 @@ pub enum LongGaps {
 /// Parameters of [`clean`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct CleanConfig {
     /// Longest gap filled, in frames (default 10: a third of a second at 30 fps).
     pub max_gap: usize,

@@ -6,6 +6,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong reading, writing, cleaning or grounding sequences.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum SkeletonError {
     /// The file could not be read or written.
     #[error("{}: {source}", path.display())]

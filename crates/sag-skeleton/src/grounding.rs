@@ -152,6 +152,7 @@ impl BaseFrame {
 
 /// How an agent's facing direction was obtained at a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub enum FacingSource {
     /// The moving direction (the agent walks).
     Moving,
@@ -166,6 +167,7 @@ pub enum FacingSource {
 /// Parameters of [`ground`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct GroundingConfig {
     /// Above this horizontal speed of the base (m/s) the agent walks and the
     /// facing direction is the moving direction (default 0.3 m/s; slow

@@ -34,9 +34,10 @@ fn short_gaps_are_interpolated_and_marked_inferred() {
         seq.agent1[f].clear(Joint::HandRight);
     }
     seq.agent1[0].clear(Joint::HandRight);
-    let cfg = CleanConfig {
-        sigma: 0.0,
-        ..CleanConfig::default()
+    let cfg = {
+        let mut value = CleanConfig::default();
+        value.sigma = 0.0;
+        value
     };
     let report = clean(&mut seq, &cfg).unwrap();
     assert_eq!(report.filled, 6);
@@ -61,13 +62,11 @@ fn long_gaps_are_masked_or_refused() {
         seq.agent2[f].clear(Joint::HandRight);
     }
     let before = seq.clone();
-    let err = clean(
-        &mut seq,
-        &CleanConfig {
-            long_gaps: LongGaps::Error,
-            ..CleanConfig::default()
-        },
-    )
+    let err = clean(&mut seq, &{
+        let mut value = CleanConfig::default();
+        value.long_gaps = LongGaps::Error;
+        value
+    })
     .unwrap_err();
     assert!(
         matches!(
@@ -107,13 +106,11 @@ fn smoothing_reduces_noise_and_keeps_lines() {
             .sum::<f64>()
     };
     let before = err(&seq);
-    clean(
-        &mut seq,
-        &CleanConfig {
-            sigma: 2.0,
-            ..CleanConfig::default()
-        },
-    )
+    clean(&mut seq, &{
+        let mut value = CleanConfig::default();
+        value.sigma = 2.0;
+        value
+    })
     .unwrap();
     assert!(err(&seq) < 0.3 * before, "{} vs {before}", err(&seq));
     // A straight line (agent 2, noise-free) is unchanged away from the ends.
@@ -133,12 +130,10 @@ fn a_broken_sequence_is_refused_not_indexed() {
     assert_eq!(seq, before, "nothing changed on error");
     // A huge but finite sigma is bounded by the track, not allocated.
     let mut seq = line(40);
-    clean(
-        &mut seq,
-        &CleanConfig {
-            sigma: 1e300,
-            ..CleanConfig::default()
-        },
-    )
+    clean(&mut seq, &{
+        let mut value = CleanConfig::default();
+        value.sigma = 1e300;
+        value
+    })
     .unwrap();
 }

@@ -44,6 +44,7 @@ pub const GENERATOR_VERSION: u32 = 1;
 
 /// Why a sequence could not be generated.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
 pub enum SynthError {
     /// The scenario does not exist for the category.
     #[error("{category} has scenarios 1 to {max}, not {scenario}")]
@@ -127,6 +128,7 @@ impl Category {
 /// Parameters of generation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct SynthConfig {
     /// Frames per second (Kinect v2: 30).
     pub fps: f64,

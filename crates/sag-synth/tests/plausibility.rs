@@ -22,9 +22,10 @@ const BONES: [(Joint, Joint); 12] = [
 ];
 
 fn clean() -> SynthConfig {
-    SynthConfig {
-        kinect: None,
-        ..SynthConfig::default()
+    {
+        let mut value = SynthConfig::default();
+        value.kinect = None;
+        value
     }
 }
 

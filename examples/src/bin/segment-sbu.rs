@@ -65,13 +65,11 @@ fn run(args: &Args) -> Result<(), String> {
     }
     let mut classes: BTreeMap<String, ClassSummary> = BTreeMap::new();
     for seq in &mut seqs {
-        clean(
-            seq,
-            &CleanConfig {
-                sigma: 0.0,
-                ..CleanConfig::default()
-            },
-        )
+        clean(seq, &{
+            let mut value = CleanConfig::default();
+            value.sigma = 0.0;
+            value
+        })
         .map_err(|e| e.to_string())?;
         let summary = classes.entry(seq.meta.category.clone()).or_default();
         summary.sequences += 1;
