@@ -386,6 +386,13 @@ impl Grammar {
     }
 
     /// Reads a grammar from JSON; `path` is used in errors.
+    ///
+    /// ```
+    /// use std::path::Path;
+    /// // A damaged file is refused with its line and column.
+    /// let e = sag_aog::Grammar::from_json("{\n  \"format\": ", Path::new("g.json")).unwrap_err();
+    /// assert!(e.to_string().starts_with("g.json:2:"));
+    /// ```
     pub fn from_json(text: &str, path: &Path) -> Result<Grammar, AogError> {
         #[derive(Deserialize)]
         struct Header {

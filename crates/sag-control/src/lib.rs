@@ -264,6 +264,28 @@ pub trait ArmSolver {
 }
 
 /// Sequential QP with clarabel.
+///
+/// ```
+/// use glam::DVec3;
+/// use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene};
+///
+/// let b = sag_kinematics::Baxter::load()?;
+/// let q = [0.0, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+/// let target = b.right.tip_position(&q)? + DVec3::new(0.0, 0.0, 0.05);
+/// let req = Request {
+///     chain: &b.right,
+///     arm: &b.right_capsules,
+///     previous: &q,
+///     desired: &q,
+///     hand_target: Some(target),
+///     weights: Mode::HandMoving.weights(),
+///     dt: 0.05,
+/// };
+/// let cmd = ClarabelSqp::default().solve(&req, &Scene::default());
+/// let after = (b.right.tip_position(&cmd.q)? - target).length();
+/// assert!(after < 0.05 * 0.5, "one step closes more than half of 5 cm: {after}");
+/// # Ok::<(), sag_kinematics::KinematicsError>(())
+/// ```
 #[derive(Debug, Clone, Default)]
 pub struct ClarabelSqp {
     /// Settings.

@@ -541,6 +541,20 @@ impl Chain {
     /// The tip position and the position Jacobian (`jacobian[i]` is the
     /// tip's velocity per unit speed of joint `i`: `axis_i x (p - o_i)`),
     /// written into `jacobian` (resized to `dof`).
+    ///
+    /// ```
+    /// let baxter = sag_kinematics::Baxter::load()?;
+    /// let q = [0.2, -0.5, 0.1, 1.2, 0.0, 0.9, 0.0];
+    /// let mut jacobian = Vec::new();
+    /// let tip = baxter.right.tip_and_jacobian(&q, &mut jacobian)?;
+    /// assert_eq!(tip, baxter.right.tip_position(&q)?);
+    /// // Column 0: the tip's velocity per unit speed of s0.
+    /// let mut q2 = q;
+    /// q2[0] += 1e-6;
+    /// let moved = (baxter.right.tip_position(&q2)? - tip) / 1e-6;
+    /// assert!((moved - jacobian[0]).length() < 1e-5);
+    /// # Ok::<(), sag_kinematics::KinematicsError>(())
+    /// ```
     pub fn tip_and_jacobian(
         &self,
         q: &[f64],

@@ -481,6 +481,21 @@ pub fn learn_many(
 }
 
 /// Learns the ST-AOG of `category` from its training sequences.
+///
+/// ```
+/// use sag_learn::{LearnConfig, Silent, learn};
+/// use sag_synth::{Category, SynthConfig, generate};
+///
+/// let seqs: Vec<_> = (0..6)
+///     .map(|i| generate(Category::ShakeHands, 1, i, 2017, &SynthConfig::default()))
+///     .collect::<Result<_, _>>()?;
+/// let mut cfg = LearnConfig::default();
+/// cfg.restarts = 1;
+/// let learned = learn("shake-hands", &seqs, &cfg, &Silent)?;
+/// assert_eq!(learned.parses.len(), 6);
+/// assert_eq!(learned.grammar.subtasks.len(), cfg.joint_subtasks);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn learn(
     category: &str,
     seqs: &[Sequence],

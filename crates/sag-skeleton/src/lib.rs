@@ -32,6 +32,17 @@ pub use sequence::{Agent, JointState, Labels, Meta, Sequence, Skeleton};
 
 /// Reads a sequence file of any known format, chosen by name: `*.sagseq`
 /// (ours), `skeleton_pos.txt` (SBU), `*.skeleton` (NTU RGB+D).
+///
+/// ```
+/// let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+///     .join("../../fixtures/sbu/s01s02/05/001/skeleton_pos.txt");
+/// let seq = sag_skeleton::read_any(&file)?;
+/// assert_eq!(seq.meta.category, "shake-hands");
+/// assert_eq!(seq.fps, 15.0);
+/// let g = sag_skeleton::grounding::ground(&seq, &Default::default())?;
+/// assert_eq!(g.len(), seq.len());
+/// # Ok::<(), sag_skeleton::SkeletonError>(())
+/// ```
 pub fn read_any(path: &std::path::Path) -> Result<Sequence, SkeletonError> {
     let name = path
         .file_name()
