@@ -332,10 +332,12 @@ pub mod ntu {
             return Err(SkeletonError::parse(path, 1, "frame count", "no frames"));
         }
         // Per frame: (body id, skeleton) for every body.
-        let mut raw: Vec<Vec<(u64, Skeleton)>> = Vec::with_capacity(frames);
+        // Counts come from the file: never reserve more than its lines can hold.
+        let most = text.lines().count();
+        let mut raw: Vec<Vec<(u64, Skeleton)>> = Vec::with_capacity(frames.min(most));
         for f in 0..frames {
             let bodies = lines.count(&format!("frame {} body count", f + 1))?;
-            let mut list = Vec::with_capacity(bodies);
+            let mut list = Vec::with_capacity(bodies.min(most));
             for b in 0..bodies {
                 let (n, info) = lines.next_line("body info")?;
                 let v: Vec<&str> = info.split_whitespace().collect();

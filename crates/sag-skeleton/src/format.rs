@@ -189,6 +189,8 @@ pub fn from_str(text: &str, path: &Path) -> Result<Sequence, SkeletonError> {
         .trim()
         .parse()
         .map_err(|_| err(n, "frames", format!("{:?} is not a frame count", v.trim())))?;
+    // One line per frame: never reserve more than the text can hold.
+    let frames_cap = frames.min(text.lines().count());
     let mut seq = Sequence {
         meta: Meta {
             name,
@@ -196,10 +198,10 @@ pub fn from_str(text: &str, path: &Path) -> Result<Sequence, SkeletonError> {
             source,
         },
         fps,
-        timestamps: Vec::with_capacity(frames),
-        agent1: Vec::with_capacity(frames),
-        agent2: Vec::with_capacity(frames),
-        object: has_object.then(|| Vec::with_capacity(frames)),
+        timestamps: Vec::with_capacity(frames_cap),
+        agent1: Vec::with_capacity(frames_cap),
+        agent2: Vec::with_capacity(frames_cap),
+        object: has_object.then(|| Vec::with_capacity(frames_cap)),
         labels: has_labels.then(Labels::default),
     };
     let groups_expected = 3 + usize::from(has_object) + usize::from(has_labels);

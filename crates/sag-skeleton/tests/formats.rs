@@ -108,63 +108,49 @@ proptest! {
         prop_assert_eq!(format::to_string(&back).unwrap(), text);
     }
 
-    #[test]
-    fn mutated_canonical_files_never_panic(seq in sequence(), muts in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..6, "[ a-z0-9.|,\\n-]{0,4}"), 1..4)) {
-        let text = format::to_string(&seq).unwrap();
-        let _ = format::from_str(&mutate(&text, &muts), Path::new("<memory>"));
-    }
-
-    #[test]
-    fn mutated_sbu_files_never_panic(muts in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..6, "[ a-z0-9.,\\n-]{0,4}"), 1..4)) {
-        let text = std::fs::read_to_string(fixtures().join("sbu/s01s02/05/001/skeleton_pos.txt")).unwrap();
-        let _ = sbu::from_str(&mutate(&text, &muts), Path::new("<memory>"), Meta::default());
-    }
-
-    #[test]
-    fn mutated_ntu_files_never_panic(muts in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..6, "[ a-z0-9.\\n-]{0,4}"), 1..4)) {
-        let text = std::fs::read_to_string(fixtures().join("ntu/S001C001P001R001A058.skeleton")).unwrap();
-        let _ = ntu::from_str(&mutate(&text, &muts), Path::new("<memory>"), Meta::default());
-    }
 }
 
-/// Applies mutations: delete a character, insert text, truncate, duplicate a
-/// line, delete a line, replace a number-ish token with `NaN`.
-fn mutate(text: &str, muts: &[(prop::sample::Index, u8, String)]) -> String {
-    let mut t = text.to_owned();
-    for (idx, kind, ins) in muts {
-        if t.is_empty() {
-            break;
+/// A reader's answer to a damaged file: a sequence that keeps the
+/// invariants, or a parse error naming the file, a line within it (0: the
+/// file as a whole) and a field.
+fn check_reader(text: &str, got: Result<Sequence, SkeletonError>) -> Result<(), TestCaseError> {
+    match got {
+        Ok(seq) => prop_assert!(seq.validate().is_ok()),
+        Err(SkeletonError::Parse {
+            path, line, field, ..
+        }) => {
+            prop_assert_eq!(path, Path::new("<memory>"));
+            prop_assert!(line <= text.lines().count() + 1, "line {line}");
+            prop_assert!(!field.is_empty());
         }
-        let mut at = idx.index(t.len());
-        while !t.is_char_boundary(at) {
-            at -= 1;
-        }
-        match kind {
-            0 => {
-                let end = t[at..].chars().next().map_or(at, |c| at + c.len_utf8());
-                t.replace_range(at..end, "");
-            }
-            1 => t.insert_str(at, ins),
-            2 => t.truncate(at),
-            3 | 4 => {
-                let lines: Vec<&str> = t.lines().collect();
-                let k = idx.index(lines.len());
-                let mut v: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
-                if *kind == 3 {
-                    v.insert(k, lines[k].to_owned());
-                } else {
-                    v.remove(k);
-                }
-                t = v.join("\n");
-            }
-            _ => {
-                let start = t[..at].rfind([' ', ',']).map_or(0, |i| i + 1);
-                let end = t[at..].find([' ', ',', '\n']).map_or(t.len(), |i| at + i);
-                t.replace_range(start..end, "NaN");
-            }
-        }
+        Err(other) => prop_assert!(false, "not a parse error: {other}"),
     }
-    t
+    Ok(())
+}
+
+proptest! {
+    // Readers: 256 cases here; `cargo xtask fuzz` runs 100 000 each.
+    #![proptest_config(sag_testkit::config(256, 20170529))]
+
+    #[test]
+    fn mutated_canonical_files_never_panic(seq in sequence(), muts in sag_testkit::mutations(" a-z0-9.|,\\n-")) {
+        let text = sag_testkit::mutate(&format::to_string(&seq).unwrap(), &muts);
+        check_reader(&text, format::from_str(&text, Path::new("<memory>")))?;
+    }
+
+    #[test]
+    fn mutated_sbu_files_never_panic(muts in sag_testkit::mutations(" a-z0-9.,\\n-")) {
+        let text = std::fs::read_to_string(fixtures().join("sbu/s01s02/05/001/skeleton_pos.txt")).unwrap();
+        let text = sag_testkit::mutate(&text, &muts);
+        check_reader(&text, sbu::from_str(&text, Path::new("<memory>"), Meta::default()))?;
+    }
+
+    #[test]
+    fn mutated_ntu_files_never_panic(muts in sag_testkit::mutations(" a-z0-9.\\n-")) {
+        let text = std::fs::read_to_string(fixtures().join("ntu/S001C001P001R001A058.skeleton")).unwrap();
+        let text = sag_testkit::mutate(&text, &muts);
+        check_reader(&text, ntu::from_str(&text, Path::new("<memory>"), Meta::default()))?;
+    }
 }
 
 fn parse_err(e: SkeletonError) -> (usize, String, String) {
