@@ -105,8 +105,16 @@ impl Gaussian2 {
         }
         // Solve L z = x - mean.
         let z1 = (x[0] - self.mean[0]) / self.l11;
+        if !z1.is_finite() {
+            // Infinitely many deviations away (0 x inf would make z2 NaN).
+            return f64::NEG_INFINITY;
+        }
         let z2 = (x[1] - self.mean[1] - self.l21 * z1) / self.l22;
-        -self.ln_norm - 0.5 * (z1 * z1 + z2 * z2)
+        let q = z1 * z1 + z2 * z2;
+        if !(q < f64::INFINITY) {
+            return f64::NEG_INFINITY;
+        }
+        -self.ln_norm - 0.5 * q
     }
 
     /// `mean + L z` with `z` two standard normals.

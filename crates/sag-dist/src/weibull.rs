@@ -93,9 +93,7 @@ impl Weibull {
         if !(x >= 0.0) || !x.is_finite() {
             return f64::NEG_INFINITY;
         }
-        let lx = x.max(Self::FLOOR).ln() - self.ln_scale;
-        let t = (self.shape * lx).exp();
-        self.ln_shape_over_scale + (self.shape - 1.0) * lx - t
+        self.ln_pdf_log(x.max(Self::FLOOR).ln())
     }
 
     /// [`Weibull::ln_pdf`] at `x` given `ln max(x, FLOOR)` (see
@@ -106,6 +104,11 @@ impl Weibull {
         }
         let lx = ln_x - self.ln_scale;
         let t = (self.shape * lx).exp();
+        if t == f64::INFINITY {
+            // So far out in the tail that (x / lambda)^k overflows: the
+            // density is 0 (and (k - 1) ln(x / lambda) may be infinite too).
+            return f64::NEG_INFINITY;
+        }
         self.ln_shape_over_scale + (self.shape - 1.0) * lx - t
     }
 

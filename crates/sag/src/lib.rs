@@ -132,7 +132,7 @@ pub mod prelude {
         Weights, desired_from_arm_angles,
     };
     pub use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
-    pub use sag_kinematics::{ArmCapsules, Baxter, BasePose, Chain, CollisionModel, Robot};
+    pub use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel, Robot};
     pub use sag_learn::{LearnConfig, Learned, Observer, Silent, learn, learn_many};
     pub use sag_segment::SegmentConfig;
     pub use sag_skeleton::clean::{CleanConfig, clean};
