@@ -5,6 +5,11 @@
 //!   target with warnings as errors, then the README's test command.
 //! - `cargo xtask bench`: the criterion benches whose figures go into
 //!   `docs/benchmarks.md`.
+//! - `cargo xtask fuzz`: the robustness tests at length, in release:
+//!   100 000 damaged files per reader and loader (the tests named
+//!   `mutated_*`), then 10 000 generated inputs per other entry point
+//!   (`arbitrary_*`). `cargo test` runs the same tests with a few hundred
+//!   cases each.
 #![allow(clippy::print_stdout)]
 
 use std::process::{Command, ExitCode};
@@ -40,10 +45,36 @@ fn ci() -> Result<(), String> {
 }
 
 fn bench() -> Result<(), String> {
-    cargo(&["bench", "-p", "sag-dist"])?;
-    cargo(&["bench", "-p", "sag-segment"])?;
-    cargo(&["bench", "-p", "sag-skeleton"])?;
-    cargo(&["bench", "-p", "sag-synth"])
+    for krate in [
+        "sag-dist",
+        "sag-segment",
+        "sag-skeleton",
+        "sag-synth",
+        "sag-learn",
+        "sag-kinematics",
+        "sag-control",
+    ] {
+        cargo(&["bench", "-p", krate])?;
+    }
+    Ok(())
+}
+
+fn fuzz() -> Result<(), String> {
+    for (cases, filter) in [("100000", "mutated_"), ("10000", "arbitrary_")] {
+        println!("$ SAG_FUZZ_CASES={cases}");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
+        let args = ["test", "--release", "--workspace", "--locked", "--", filter];
+        println!("$ cargo {}", args.join(" "));
+        let status = Command::new(&cargo)
+            .args(args)
+            .env("SAG_FUZZ_CASES", cases)
+            .status()
+            .map_err(|e| format!("could not run {cargo}: {e}"))?;
+        if !status.success() {
+            return Err(format!("`cargo {}` failed ({status})", args.join(" ")));
+        }
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -51,9 +82,10 @@ fn main() -> ExitCode {
     let result = match task.as_deref() {
         Some("ci") => ci(),
         Some("bench") => bench(),
+        Some("fuzz") => fuzz(),
         _ => {
             eprintln!(
-                "usage: cargo xtask <ci|bench>\n  ci     fmt check, clippy -D warnings, tests\n  bench  criterion benches of every crate"
+                "usage: cargo xtask <ci|bench|fuzz>\n  ci     fmt check, clippy -D warnings, tests\n  bench  criterion benches of every crate\n  fuzz   robustness tests at length (100 000 damaged files per reader)"
             );
             return ExitCode::from(2);
         }
