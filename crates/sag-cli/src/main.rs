@@ -130,7 +130,7 @@ enum Command {
         /// Random seed; the same seed and data give the same grammar.
         #[arg(long, default_value_t = 2017)]
         seed: u64,
-        /// Shortest joint sub-task, seconds (0.3 suits clips of 1-3 s such as SBU's).
+        /// Shortest joint sub-task interval proposed from turning points, seconds.
         #[arg(long, default_value_t = 0.6)]
         subtask_seconds: f64,
     },

@@ -212,8 +212,6 @@ fn learn_then_show_a_grammar_from_real_recordings() {
         "shake-hands",
         "--data",
         sbu.to_str().unwrap(),
-        "--subtask-seconds",
-        "0.3",
         "--out",
         g.to_str().unwrap(),
     ]));
@@ -246,8 +244,6 @@ fn learn_then_show_a_grammar_from_real_recordings() {
         "shake-hands",
         "--data",
         sbu.to_str().unwrap(),
-        "--subtask-seconds",
-        "0.3",
         "--out",
         g2.to_str().unwrap(),
     ]));

@@ -14,7 +14,12 @@
 //!    annealing temperature `T_k = max(t_min, t0 * decay^k)`; a chain stops
 //!    when a sweep changes nothing, or after `sweeps` sweeps.
 //! 2. **Joint sub-tasks**: proposals from turning points of `O`, `X`, `D`
-//!    (and the hand-object vectors), Gibbs sweeps with eq. 11-12, including
+//!    (and the hand-object vectors), and cuts where a hand pair (or a hand
+//!    and the object) comes within or leaves the near distance of the
+//!    relation attributes (0.15 m), so that a contact is not one interval
+//!    with the reach before it: turning points alone placed the cut in the
+//!    middle of the reach's deceleration, and every hold then shared an
+//!    interval with its reach; Gibbs sweeps with eq. 11-12, including
 //!    the concurrency `prod_t p(s1_t | j) p(s2_t | j)`.
 //! 3. **Construction** (Sec. VI-C): transition edges below 0.05 and
 //!    concurrency edges below 0.1 removed; motion attributes (a limb of an
@@ -301,6 +306,95 @@ pub struct Learned {
     /// The learner's own log posterior of the final parses (sum over
     /// sequences), computed from its interval tables.
     pub log_posterior: f64,
+}
+
+/// The interval proposals of one sequence, as [`learn`] makes them: for
+/// `Some(agent)` the atomic-action intervals of that agent (turning points
+/// of its eight arm angles), for `None` the joint sub-task intervals
+/// (turning points of the relation channels). `g` is the sequence's
+/// grounding after cleaning.
+pub fn interval_proposals(
+    seq: &Sequence,
+    g: &Grounding,
+    agent: Option<Agent>,
+    cfg: &LearnConfig,
+) -> Result<Vec<std::ops::Range<usize>>, LearnError> {
+    match agent {
+        Some(a) => proposals(
+            seq,
+            &action_channels(g, a),
+            &cfg.action_segments,
+            cfg.action_seconds,
+        ),
+        None => subtask_proposals(seq, g, cfg),
+    }
+}
+
+/// Joint sub-task proposals: turning points of the relation channels, and
+/// the frames where a hand pair (or a hand and the object) comes within or
+/// leaves the near distance of the relation attributes.
+fn subtask_proposals(
+    seq: &Sequence,
+    g: &Grounding,
+    cfg: &LearnConfig,
+) -> Result<Vec<std::ops::Range<usize>>, LearnError> {
+    let base = proposals(
+        seq,
+        &relation_channels(g),
+        &cfg.subtask_segments,
+        cfg.subtask_seconds,
+    )?;
+    let n = g.len();
+    let mut cuts: Vec<usize> = Vec::new();
+    for ch in distance_channels(g) {
+        for t in 1..ch.len() {
+            if (ch[t] < cfg.near_distance) != (ch[t - 1] < cfg.near_distance) {
+                cuts.push(t);
+            }
+        }
+    }
+    if cuts.is_empty() {
+        return Ok(base);
+    }
+    let min = ((cfg.action_seconds.0 * seq.fps).round() as usize).max(1);
+    cuts.sort_unstable();
+    cuts.dedup();
+    // Keep crossings at least `min` apart, then the turning points not too
+    // near any crossing.
+    let mut kept: Vec<usize> = Vec::new();
+    for c in cuts {
+        if c >= min && c + min <= n && kept.last().is_none_or(|&k| c >= k + min) {
+            kept.push(c);
+        }
+    }
+    for r in base.iter().skip(1) {
+        if kept.iter().all(|&k| r.start.abs_diff(k) >= min) {
+            kept.push(r.start);
+        }
+    }
+    kept.sort_unstable();
+    Ok(sag_segment::intervals_from_points(&kept, n))
+}
+
+/// The hand-hand distances and agent 2's hand-object distances.
+fn distance_channels(g: &Grounding) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    for l in 0..2 {
+        for lp in 0..2 {
+            out.push(g.relations.iter().map(|r| r.d[l][lp].length()).collect());
+        }
+    }
+    if g.relations.iter().any(|r| r.object.is_some()) {
+        for lp in 0..2 {
+            out.push(
+                g.relations
+                    .iter()
+                    .map(|r| r.object.map_or(f64::INFINITY, |v| v[1][lp].length()))
+                    .collect(),
+            );
+        }
+    }
+    out
 }
 
 fn unwrap_angles(x: &mut [f64]) {
@@ -595,12 +689,7 @@ pub fn learn(
     let mut joint_intervals = Vec::with_capacity(seqs.len());
     let mut feats = Vec::with_capacity(seqs.len());
     for (n, (s, g)) in seqs.iter().zip(&groundings).enumerate() {
-        let ivs = proposals(
-            s,
-            &relation_channels(g),
-            &cfg.subtask_segments,
-            cfg.subtask_seconds,
-        )?;
+        let ivs = subtask_proposals(s, g, cfg)?;
         feats.push(
             ivs.iter()
                 .map(|r| {

@@ -249,10 +249,10 @@ fn same_seed_same_grammar_bit_for_bit() {
     assert_ne!(a.grammar.to_json().unwrap(), c.grammar.to_json().unwrap());
 }
 
-/// The real SBU handshakes (9 recordings of 1 to 3 s at 15 fps). Their
-/// holds last a few tenths of a second, so the joint sub-tasks may be as
-/// short as the atomic actions here (0.3 s instead of 0.6 s); with the
-/// default 0.6 s the right hands are only *approaching*.
+/// The real SBU handshakes (9 recordings of 1 to 3 s at 15 fps), with the
+/// default settings (the README's main job): holding between the right
+/// hands. Their holds last 0.6 to 1.7 s; the near-distance cuts give them
+/// intervals of their own.
 #[test]
 fn sbu_handshakes_hold_right_hands() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
@@ -262,12 +262,7 @@ fn sbu_handshakes_hold_right_hands() {
         .filter(|s| s.meta.category == "shake-hands")
         .collect();
     assert_eq!(seqs.len(), 9);
-    let cfg = {
-        let mut value = LearnConfig::default();
-        value.subtask_seconds = (0.3, 0.25);
-        value
-    };
-    let learned = learn("shake-hands", &seqs, &cfg, &Silent).unwrap();
+    let learned = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
     let g = &learned.grammar;
     for m in &g.subtasks {
         eprintln!(
@@ -279,11 +274,4 @@ fn sbu_handshakes_hold_right_hands() {
         );
     }
     assert!(has(g, 1, Target::Hand(1), &[Relation::Holding]));
-    let default = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
-    assert!(has(
-        &default.grammar,
-        1,
-        Target::Hand(1),
-        &[Relation::Approaching, Relation::Holding]
-    ));
 }

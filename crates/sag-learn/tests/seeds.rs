@@ -1,0 +1,317 @@
+//! The learned semantics over many seeds (issue 10's table), as a
+//! diagnostic: `cargo test --release -p sag-learn --test seeds -- --ignored --nocapture`.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::print_stdout
+)]
+
+use sag_aog::{Grammar, Relation, Target};
+use sag_learn::{LearnConfig, Silent, learn};
+use sag_skeleton::Sequence;
+use sag_synth::{Category, SynthConfig, generate};
+
+fn synth(c: Category, scenarios: &[u8]) -> Vec<Sequence> {
+    let mut v = Vec::new();
+    for &(s, n) in c.table1() {
+        if scenarios.contains(&s) {
+            for i in 0..n {
+                v.push(generate(c, s, i, 2017, &SynthConfig::default()).unwrap());
+            }
+        }
+    }
+    v
+}
+
+fn sbu(cat: &str) -> Vec<Sequence> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
+    sag_skeleton::datasets::sbu::read(&root)
+        .unwrap()
+        .into_iter()
+        .filter(|s| s.meta.category == cat)
+        .collect()
+}
+
+/// Every `down`-th frame, then `up - 1` linear midpoints between frames.
+fn resample(s: &Sequence, down: usize, up: usize) -> Sequence {
+    let mut out = s.clone();
+    let keep: Vec<usize> = (0..s.len()).step_by(down).collect();
+    out.timestamps = keep.iter().map(|&i| s.timestamps[i]).collect();
+    out.agent1 = keep.iter().map(|&i| s.agent1[i]).collect();
+    out.agent2 = keep.iter().map(|&i| s.agent2[i]).collect();
+    out.fps = s.fps / down as f64;
+    out.object = None;
+    out.labels = None;
+    if up > 1 {
+        let (t, a1, a2) = (
+            out.timestamps.clone(),
+            out.agent1.clone(),
+            out.agent2.clone(),
+        );
+        out.timestamps.clear();
+        out.agent1.clear();
+        out.agent2.clear();
+        for i in 0..t.len() {
+            for k in 0..up {
+                if i + 1 == t.len() && k > 0 {
+                    break;
+                }
+                let j = (i + 1).min(t.len() - 1);
+                let w = k as f64 / up as f64;
+                out.timestamps.push(t[i] + w * (t[j] - t[i]));
+                let mix = |a: &sag_skeleton::Skeleton, b: &sag_skeleton::Skeleton| {
+                    let mut m = *a;
+                    for (x, y) in m.joints.iter_mut().zip(&b.joints) {
+                        x.position = x.position.lerp(y.position, w);
+                    }
+                    m
+                };
+                out.agent1.push(mix(&a1[i], &a1[j]));
+                out.agent2.push(mix(&a2[i], &a2[j]));
+            }
+        }
+        out.fps *= up as f64;
+    }
+    out
+}
+
+fn has(g: &Grammar, hand: usize, target: Target, rel: &[Relation]) -> bool {
+    g.subtasks.iter().any(|m| {
+        m.relations
+            .iter()
+            .any(|r| r.hand == hand && r.target == target && rel.contains(&r.relation))
+    })
+}
+
+fn describe(g: &Grammar) -> String {
+    let mut v: Vec<String> = g
+        .subtasks
+        .iter()
+        .flat_map(|m| {
+            m.relations.iter().map(|r| {
+                format!(
+                    "{} ({:.2}/{:.2}, n={})",
+                    r.describe(),
+                    r.mean_distance,
+                    r.mean_change,
+                    m.count
+                )
+            })
+        })
+        .collect();
+    v.sort();
+    v.join("; ")
+}
+
+#[test]
+#[ignore = "diagnostic: the semantics table over seeds 2017-2026"]
+fn semantics_over_seeds() {
+    let sets: Vec<(&str, &str, Vec<Sequence>)> = vec![
+        ("sbu shake", "shake-hands", sbu("shake-hands")),
+        (
+            "syn shake s1",
+            "shake-hands",
+            synth(Category::ShakeHands, &[1]),
+        ),
+        (
+            "syn shake all",
+            "shake-hands",
+            synth(Category::ShakeHands, &[1, 2, 3, 4]),
+        ),
+        (
+            "syn high five s1",
+            "high-five",
+            synth(Category::HighFive, &[1]),
+        ),
+        (
+            "syn hand over s1",
+            "hand-over",
+            synth(Category::HandOver, &[1]),
+        ),
+        (
+            "syn wave s2",
+            "wave-hands",
+            synth(Category::WaveHands, &[2]),
+        ),
+        ("syn pull up s1", "pull-up", synth(Category::PullUp, &[1])),
+        (
+            "sbu shake 7.5 fps",
+            "shake-hands",
+            sbu("shake-hands")
+                .into_iter()
+                .map(|s| resample(&s, 2, 1))
+                .collect(),
+        ),
+        (
+            "sbu shake 30 fps",
+            "shake-hands",
+            sbu("shake-hands")
+                .into_iter()
+                .map(|s| resample(&s, 1, 2))
+                .collect(),
+        ),
+    ];
+    for (name, cat, seqs) in &sets {
+        let mut hits = 0;
+        let t0 = std::time::Instant::now();
+        for seed in 2017..2027u64 {
+            let mut cfg = LearnConfig::default();
+            cfg.seed = seed;
+            let l = learn(cat, seqs, &cfg, &Silent).unwrap();
+            let g = &l.grammar;
+            let ok = match *cat {
+                "shake-hands" => has(g, 1, Target::Hand(1), &[Relation::Holding]),
+                "high-five" => has(g, 1, Target::Hand(1), &[Relation::Approaching]),
+                "hand-over" => {
+                    has(
+                        g,
+                        1,
+                        Target::Object,
+                        &[Relation::Approaching, Relation::Holding],
+                    ) || has(
+                        g,
+                        1,
+                        Target::Hand(1),
+                        &[Relation::Approaching, Relation::Holding],
+                    )
+                }
+                "wave-hands" => g.subtasks.iter().all(|m| m.relations.is_empty()),
+                _ => {
+                    has(g, 1, Target::Hand(0), &[Relation::Holding])
+                        && has(g, 0, Target::Hand(1), &[Relation::Holding])
+                }
+            };
+            hits += usize::from(ok);
+            println!(
+                "  {name} seed {seed}: {} lp {:.1} | {}",
+                if ok { "yes" } else { "no " },
+                l.log_posterior,
+                describe(g)
+            );
+        }
+        println!(
+            "{name}: {hits}/10 ({:.2} s per run)",
+            t0.elapsed().as_secs_f64() / 10.0
+        );
+    }
+}
+
+#[test]
+#[ignore = "diagnostic: joint sub-task proposals against the planted phases"]
+fn proposals_against_planted_phases() {
+    use sag_skeleton::clean::clean;
+    use sag_skeleton::grounding::ground;
+    let cfg = LearnConfig::default();
+    let mut seqs = synth(Category::ShakeHands, &[1, 2]);
+    seqs.truncate(25);
+    for s in seqs.iter().step_by(4) {
+        let mut c = s.clone();
+        clean(&mut c, &cfg.clean).unwrap();
+        let g = ground(&c, &cfg.grounding).unwrap();
+        let ivs = sag_learn::interval_proposals(&c, &g, None, &cfg).unwrap();
+        let l = s.labels.as_ref().unwrap();
+        let mut planted = Vec::new();
+        for t in 1..l.joint.len() {
+            if l.joint[t] != l.joint[t - 1] {
+                planted.push(format!("{}:{}", t, l.joint[t]));
+            }
+        }
+        let d: Vec<String> = (0..g.len())
+            .step_by(5)
+            .map(|t| format!("{:.2}", g.relations[t].d[1][1].length()))
+            .collect();
+        println!(
+            "{} ({} frames) planted {:?}\n  proposed {:?}\n  d_rr {}",
+            s.meta.name,
+            s.len(),
+            planted,
+            ivs.iter().map(|r| r.start).collect::<Vec<_>>(),
+            d.join(" ")
+        );
+    }
+}
+
+#[test]
+#[ignore = "diagnostic: what each learned joint sub-task holds"]
+fn subtask_composition() {
+    let seqs = synth(Category::ShakeHands, &[1, 2]);
+    let mut cfg = LearnConfig::default();
+    cfg.seed = 2017;
+    let l = learn("shake-hands", &seqs, &cfg, &Silent).unwrap();
+    let mut rows: Vec<(usize, String)> = Vec::new();
+    for ((s, g), p) in seqs.iter().zip(&l.groundings).zip(&l.parses) {
+        let planted = &s.labels.as_ref().unwrap().joint;
+        for iv in sag_aog::intervals_of(&p.j) {
+            let f = sag_aog::subtask_features(g, iv.range.clone());
+            let mut counts = std::collections::BTreeMap::new();
+            for t in iv.range.clone() {
+                *counts.entry(planted[t].clone()).or_insert(0) += 1;
+            }
+            rows.push((
+                iv.label,
+                format!(
+                    "{} len {:3} final {:.2} change {:.2} planted {:?}",
+                    s.meta.name,
+                    iv.range.len(),
+                    f.final_distance[1][1].length(),
+                    f.distance_change[1][1].length(),
+                    counts
+                ),
+            ));
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    for (j, m) in l.grammar.subtasks.iter().enumerate() {
+        println!(
+            "J{j}: final {:.3} change {:.3} n {} {:?}",
+            m.final_distance[1][1].mean_length(),
+            m.distance_change[1][1].mean_length(),
+            m.count,
+            m.relations.iter().map(|r| r.describe()).collect::<Vec<_>>()
+        );
+    }
+    for (j, r) in rows.iter().filter(|r| r.1.contains("s2-")).take(60) {
+        println!("  J{j} {r}");
+    }
+}
+
+#[test]
+#[ignore = "diagnostic: how long hands stay near"]
+fn near_runs() {
+    use sag_skeleton::clean::clean;
+    use sag_skeleton::grounding::ground;
+    let cfg = LearnConfig::default();
+    for (name, seqs) in [
+        ("sbu shake", sbu("shake-hands")),
+        ("sbu exchange", sbu("hand-over")),
+        ("syn shake s1", synth(Category::ShakeHands, &[1])),
+        ("syn shake s2", synth(Category::ShakeHands, &[2])),
+        ("syn high five s1", synth(Category::HighFive, &[1])),
+        ("syn high five s4", synth(Category::HighFive, &[4])),
+    ] {
+        let mut runs = Vec::new();
+        for s in &seqs {
+            let mut c = s.clone();
+            clean(&mut c, &cfg.clean).unwrap();
+            let g = ground(&c, &cfg.grounding).unwrap();
+            let d: Vec<f64> = g.relations.iter().map(|r| r.d[1][1].length()).collect();
+            let mut best = 0usize;
+            let mut cur = 0usize;
+            for x in &d {
+                if *x < cfg.near_distance {
+                    cur += 1;
+                    best = best.max(cur);
+                } else {
+                    cur = 0;
+                }
+            }
+            runs.push(best as f64 / s.fps);
+        }
+        runs.sort_by(f64::total_cmp);
+        println!(
+            "{name}: longest right-right near run per clip (s): {:?}",
+            runs.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>()
+        );
+    }
+}
