@@ -138,56 +138,111 @@ fn learning_recovers_phases_and_meaning() {
             );
         }
         let g = &learned.grammar;
+        let either = [Relation::Approaching, Relation::Holding];
         match c {
             Category::ShakeHands => assert!(
                 has(g, 1, Target::Hand(1), &[Relation::Holding]),
                 "shake hands: no right-right holding"
             ),
             Category::HighFive => assert!(
-                has(
-                    g,
-                    1,
-                    Target::Hand(1),
-                    &[Relation::Approaching, Relation::Holding]
-                ) || has(
-                    g,
-                    0,
-                    Target::Hand(0),
-                    &[Relation::Approaching, Relation::Holding]
-                ),
-                "high five: no hand relation"
+                has(g, 1, Target::Hand(1), &[Relation::Approaching]),
+                "high five: no right-right approaching"
+            ),
+            Category::PullUp => assert!(
+                has(g, 1, Target::Hand(0), &either) && has(g, 0, Target::Hand(1), &either),
+                "pull up: the crossed hand pairs are not related"
             ),
             Category::HandOver => assert!(
-                has(
-                    g,
-                    1,
-                    Target::Object,
-                    &[Relation::Approaching, Relation::Holding]
-                ) || has(
-                    g,
-                    0,
-                    Target::Object,
-                    &[Relation::Approaching, Relation::Holding]
-                ),
-                "hand over: no hand-object relation"
+                has(g, 1, Target::Object, &either),
+                "hand over: agent 2's right hand has no relation to the cup"
             ),
-            Category::WaveHands => assert!(
-                g.subtasks
-                    .iter()
-                    .all(|m| m.relations.iter().all(|r| r.relation != Relation::Holding)),
-                "wave hands: holding"
-            ),
-            Category::PullUp => {}
+            Category::WaveHands => {
+                assert!(
+                    g.subtasks.iter().all(|m| m.relations.is_empty()),
+                    "wave hands: a hand relation"
+                );
+                assert!(
+                    g.actions[1]
+                        .iter()
+                        .any(|a| a.motion[1] == sag_aog::Motion::Moving),
+                    "wave hands: agent 2's right arm never moves"
+                );
+            }
         }
-        // Motion attributes are set for every action and limb, and some limb is static.
-        assert!(
-            g.actions
-                .iter()
-                .flatten()
-                .any(|a| a.motion.contains(&sag_aog::Motion::Static))
-        );
+        check_motion_against_script(c, &seqs, &learned);
     }
     eprint!("{table}");
+}
+
+/// Each learned atomic action whose frames are mostly (60 % or more) one
+/// planted phase must have that phase's motion attributes, wherever the
+/// phase decides them: a limb whose hand moves less than 8 cm over the
+/// phase's runs is static, more than 30 cm moving (between the two the
+/// 0.2 m rule could go either way on the learned intervals).
+fn check_motion_against_script(c: Category, seqs: &[Sequence], learned: &Learned) {
+    use std::collections::BTreeMap;
+    let mut checked = 0;
+    for agent in 0..2 {
+        let mut phase_moves: BTreeMap<String, Vec<[f64; 2]>> = BTreeMap::new();
+        let k = learned.grammar.actions[agent].len();
+        let mut by_action: Vec<BTreeMap<String, usize>> = vec![BTreeMap::new(); k];
+        for ((s, g), p) in seqs.iter().zip(&learned.groundings).zip(&learned.parses) {
+            let lab = s.labels.as_ref().unwrap();
+            let planted = if agent == 0 { &lab.agent1 } else { &lab.agent2 };
+            let frames = if agent == 0 { &g.agent1 } else { &g.agent2 };
+            let labels = if agent == 0 { &p.s1 } else { &p.s2 };
+            let mut start = 0;
+            for t in 1..=planted.len() {
+                if t == planted.len() || planted[t] != planted[start] {
+                    let mv =
+                        [0, 1].map(|l| (frames[t - 1].hands[l] - frames[start].hands[l]).length());
+                    phase_moves
+                        .entry(planted[start].clone())
+                        .or_default()
+                        .push(mv);
+                    start = t;
+                }
+            }
+            for t in 0..planted.len() {
+                *by_action[labels[t]].entry(planted[t].clone()).or_default() += 1;
+            }
+        }
+        for (a, model) in learned.grammar.actions[agent].iter().enumerate() {
+            let total: usize = by_action[a].values().sum();
+            let Some((phase, n)) = by_action[a].iter().max_by_key(|x| x.1) else {
+                continue;
+            };
+            if (*n as f64) < 0.6 * total as f64 {
+                continue;
+            }
+            let runs = &phase_moves[phase];
+            for l in 0..2 {
+                let planted = runs.iter().map(|m| m[l]).sum::<f64>() / runs.len() as f64;
+                let want = if planted < 0.08 {
+                    sag_aog::Motion::Static
+                } else if planted > 0.3 {
+                    sag_aog::Motion::Moving
+                } else {
+                    continue;
+                };
+                assert_eq!(
+                    model.motion[l],
+                    want,
+                    "{}: agent {} action {a} ({phase}, limb {l}): planted movement {planted:.2} m, learned {:.2} m",
+                    c.name(),
+                    agent + 1,
+                    model.limbs[l].hand_move.mean_length()
+                );
+                checked += 1;
+            }
+        }
+    }
+    // Pull Up mixes its phases most (2 decided attributes), the others 8 or more.
+    assert!(
+        checked >= 2,
+        "{}: only {checked} attributes checked",
+        c.name()
+    );
 }
 
 #[test]

@@ -315,3 +315,67 @@ fn near_runs() {
         );
     }
 }
+
+#[test]
+#[ignore = "diagnostic: learned motion attributes against the planted phases"]
+fn motion_against_script() {
+    let cfg = LearnConfig::default();
+    for c in Category::ALL {
+        let scen = if c == Category::WaveHands { 2 } else { 1 };
+        let seqs = synth(c, &[scen]);
+        let l = learn(c.name(), &seqs, &cfg, &Silent).unwrap();
+        for agent in 0..2 {
+            // Planted phase runs and their hand movement per limb.
+            let mut phase_moves: std::collections::BTreeMap<String, Vec<[f64; 2]>> =
+                Default::default();
+            let mut action_phase: Vec<std::collections::BTreeMap<String, usize>> =
+                vec![Default::default(); cfg.actions[agent]];
+            for ((s, g), p) in seqs.iter().zip(&l.groundings).zip(&l.parses) {
+                let lab = s.labels.as_ref().unwrap();
+                let planted = if agent == 0 { &lab.agent1 } else { &lab.agent2 };
+                let frames = if agent == 0 { &g.agent1 } else { &g.agent2 };
+                let learned = if agent == 0 { &p.s1 } else { &p.s2 };
+                let mut start = 0;
+                for t in 1..=planted.len() {
+                    if t == planted.len() || planted[t] != planted[start] {
+                        let mv = [0, 1]
+                            .map(|k| (frames[t - 1].hands[k] - frames[start].hands[k]).length());
+                        phase_moves
+                            .entry(planted[start].clone())
+                            .or_default()
+                            .push(mv);
+                        start = t;
+                    }
+                }
+                for t in 0..planted.len() {
+                    *action_phase[learned[t]]
+                        .entry(planted[t].clone())
+                        .or_default() += 1;
+                }
+            }
+            for (a, m) in l.grammar.actions[agent].iter().enumerate() {
+                let total: usize = action_phase[a].values().sum();
+                let (ph, n) = action_phase[a]
+                    .iter()
+                    .max_by_key(|x| x.1)
+                    .map(|(p, n)| (p.clone(), *n))
+                    .unwrap_or_default();
+                let mv = phase_moves
+                    .get(&ph)
+                    .map(|v| [0, 1].map(|k| v.iter().map(|x| x[k]).sum::<f64>() / v.len() as f64))
+                    .unwrap_or([0.0; 2]);
+                println!(
+                    "{} agent {} action {a}: {:?} learned move [{:.2}, {:.2}] | majority {ph} {:.0}% planted move [{:.2}, {:.2}]",
+                    c.name(),
+                    agent + 1,
+                    m.motion,
+                    m.limbs[0].hand_move.mean_length(),
+                    m.limbs[1].hand_move.mean_length(),
+                    100.0 * n as f64 / total.max(1) as f64,
+                    mv[0],
+                    mv[1]
+                );
+            }
+        }
+    }
+}
