@@ -138,7 +138,7 @@ pub(crate) fn learn(
         } else {
             String::new()
         };
-        println!(
+        say!(
             "learned {category} from {} sequences{timing} (sweeps {:?}, log posterior {:.1}); grammar written to {}",
             seqs.len() - learned.skipped.len(),
             learned.sweeps,
@@ -147,7 +147,7 @@ pub(crate) fn learn(
         );
     }
     if !single {
-        println!(
+        say!(
             "learned {} of {} categories in {elapsed:.2} s",
             jobs.len() - failed.len(),
             jobs.len()
@@ -187,19 +187,19 @@ pub(crate) fn show(
     png: Option<&Path>,
 ) -> Result<(), String> {
     let g = Grammar::read_file(path).map_err(|e| e.to_string())?;
-    println!(
+    say!(
         "grammar of {} ({}), learned from {} sequences, seed {}",
         g.category,
         path.display(),
         g.provenance.sequences,
         g.provenance.seed
     );
-    println!("  {}", g.provenance.notes);
-    println!(
+    say!("  {}", g.provenance.notes);
+    say!(
         "  log posterior of the training parses: {:.1}",
         g.provenance.log_posterior
     );
-    println!("joint sub-tasks:");
+    say!("joint sub-tasks:");
     for (j, m) in g.subtasks.iter().enumerate() {
         let rel: Vec<String> = m
             .relations
@@ -224,7 +224,7 @@ pub(crate) fn show(
             .take(2)
             .map(|(k, p)| format!("J{k} {p:.2}"))
             .collect();
-        println!(
+        say!(
             "  J{j}: {} intervals, median {:.0} frames; {}; followed by {}",
             m.count,
             m.duration.median(),
@@ -241,11 +241,11 @@ pub(crate) fn show(
                 .filter(|e| e.from == j)
                 .map(|e| format!("S{}_{} {:.2}", i + 1, e.to, e.p))
                 .collect();
-            println!("       agent {} does {}", i + 1, c.join(", "));
+            say!("       agent {} does {}", i + 1, c.join(", "));
         }
     }
     for i in 0..2 {
-        println!("atomic actions of agent {}:", i + 1);
+        say!("atomic actions of agent {}:", i + 1);
         for (a, m) in g.actions[i].iter().enumerate() {
             let mut next: Vec<(usize, f64)> = g.action_transitions[i][a]
                 .iter()
@@ -253,7 +253,7 @@ pub(crate) fn show(
                 .enumerate()
                 .collect();
             next.sort_by(|x, y| y.1.total_cmp(&x.1));
-            println!(
+            say!(
                 "  S{}_{a}: {} intervals, median {:.0} frames; left arm {}, right arm {} (mean hand movement {:.2} / {:.2} m); followed by S{}_{} {:.2}",
                 i + 1,
                 m.count,
@@ -271,11 +271,11 @@ pub(crate) fn show(
     let text = g.to_dot();
     if let Some(p) = dot {
         std::fs::write(p, &text).map_err(|e| format!("{}: {e}", p.display()))?;
-        println!("DOT written to {}", p.display());
+        say!("DOT written to {}", p.display());
     }
     for p in [svg, png].into_iter().flatten() {
         sag_aog::dot::render(&text, p).map_err(|e| e.to_string())?;
-        println!("drawing written to {}", p.display());
+        say!("drawing written to {}", p.display());
     }
     Ok(())
 }

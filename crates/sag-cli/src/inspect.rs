@@ -197,9 +197,9 @@ fn grounding(seq: &Sequence) -> Result<Grounding, String> {
 }
 
 fn print_text(s: &Summary) {
-    println!("{} ({}): {}", s.name, s.category, s.file);
-    println!("  source: {}", s.source);
-    println!(
+    say!("{} ({}): {}", s.name, s.category, s.file);
+    say!("  source: {}", s.source);
+    say!(
         "  {} frames at {} fps, {:.2} s; object: {}; labels: {}",
         s.frames,
         s.fps,
@@ -207,8 +207,8 @@ fn print_text(s: &Summary) {
         if s.has_object { "yes" } else { "no" },
         if s.has_labels { "yes" } else { "no" }
     );
-    println!("  {} joints: {}", s.joints.len(), s.joints.join(" "));
-    println!(
+    say!("  {} joints: {}", s.joints.len(), s.joints.join(" "));
+    say!(
         "  untracked (inferred or missing) joint-frames: {:.1} %",
         100.0 * s.untracked_share
     );
@@ -224,7 +224,7 @@ fn print_text(s: &Summary) {
             )
         })
         .collect();
-    println!(
+    say!(
         "  bones (median, half interquartile spread): {}",
         bones.join(", ")
     );
@@ -237,7 +237,7 @@ fn print_text(s: &Summary) {
                     .filter(|a| a.agent == agent)
                     .map(|a| format!("{} {:.0}..{:.0}", a.angle, a.min_deg, a.max_deg))
                     .collect();
-                println!("  agent {agent} arm angles (deg): {}", row.join(", "));
+                say!("  agent {agent} arm angles (deg): {}", row.join(", "));
             }
             let row: Vec<String> = g
                 .hands
@@ -249,8 +249,8 @@ fn print_text(s: &Summary) {
                     )
                 })
                 .collect();
-            println!("  closest hands: {}", row.join("; "));
-            println!(
+            say!("  closest hands: {}", row.join("; "));
+            say!(
                 "  base distance {:.2} m -> {:.2} m; facing (agent 2 relative to agent 1) {:.0} deg -> {:.0} deg",
                 g.base_distance_first_m,
                 g.base_distance_last_m,
@@ -258,7 +258,7 @@ fn print_text(s: &Summary) {
                 g.facing_last_deg
             );
         }
-        Err(e) => println!("  grounding unavailable: {e}"),
+        Err(e) => say!("  grounding unavailable: {e}"),
     }
 }
 
@@ -279,7 +279,7 @@ pub(crate) fn run(paths: &[PathBuf], json: bool) -> Result<(), String> {
         let seq = read_any(f).map_err(|e| e.to_string())?;
         let s = summarise(f, &seq);
         if json {
-            println!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);
+            say!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);
         } else {
             print_text(&s);
         }

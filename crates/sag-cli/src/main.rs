@@ -8,10 +8,31 @@
 //!
 //! Depends on: the data and grammar crates, `clap`, `indicatif`.
 //! It is a front end: the work is in the libraries.
-#![allow(clippy::print_stdout)]
+
+/// `println!` that ends the program quietly, with success, when standard
+/// output has been closed (`sag show g.json | head -3`), as ripgrep does,
+/// instead of panicking with "failed printing to stdout".
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::emit(&format!($($arg)*))
+    };
+}
 
 mod grammar;
 mod inspect;
+
+/// Writes one line to standard output; a closed pipe ends the program.
+pub(crate) fn emit(line: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("sag: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -259,7 +280,7 @@ fn synth(
     };
     let bytes = write_all(&seqs, out)?;
     let frames: usize = seqs.iter().map(Sequence::len).sum();
-    println!(
+    say!(
         "wrote {} sequences ({frames} frames, {:.1} MB) to {}",
         seqs.len(),
         bytes as f64 / 1e6,
@@ -291,7 +312,7 @@ fn convert(from: Source, input: &Path, out: &Path) -> Result<()> {
         return Err(format!("{}: no recordings found", input.display()));
     }
     let bytes = write_all(&seqs, out)?;
-    println!(
+    say!(
         "converted {} sequences ({:.1} MB) into {}",
         seqs.len(),
         bytes as f64 / 1e6,

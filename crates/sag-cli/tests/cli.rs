@@ -339,3 +339,33 @@ fn learn_several_categories_at_once_into_a_folder() {
     assert!(shown.contains("grammar of hand-over"), "{shown}");
     std::fs::remove_dir_all(d).unwrap();
 }
+
+#[test]
+fn a_closed_output_ends_the_program_quietly() {
+    // `sag inspect --json fixtures/ | head -1`: the reader goes away after
+    // the first line. The program must end with success and no panic.
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    for args in [vec!["inspect", "--json"], vec!["inspect"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sag"))
+            .args(&args)
+            .arg(fixtures().join("sbu"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        assert!(!first.is_empty());
+        // The reading end is dropped here; the rest of the output has nowhere to go.
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?} {err}", out.status);
+        assert!(
+            !err.contains("panicked") && !err.contains("Broken pipe"),
+            "{err}"
+        );
+    }
+}

@@ -379,3 +379,33 @@ fn motion_against_script() {
         }
     }
 }
+
+#[test]
+#[ignore = "diagnostic: proposals of SBU at 15 and 30 fps"]
+fn sbu_rates() {
+    use sag_skeleton::clean::clean;
+    use sag_skeleton::grounding::ground;
+    let cfg = LearnConfig::default();
+    for s in sbu("shake-hands").iter().take(4) {
+        for (name, seq) in [("15", s.clone()), ("30", resample(s, 1, 2))] {
+            let mut c = seq.clone();
+            clean(&mut c, &cfg.clean).unwrap();
+            let g = ground(&c, &cfg.grounding).unwrap();
+            let j = sag_learn::interval_proposals(&c, &g, None, &cfg).unwrap();
+            let a2 = sag_learn::interval_proposals(&c, &g, Some(sag_skeleton::Agent::Two), &cfg)
+                .unwrap();
+            let secs = |v: &Vec<std::ops::Range<usize>>| {
+                v.iter()
+                    .map(|r| format!("{:.2}", r.start as f64 / c.fps))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            println!(
+                "{} @{name}: joint [{}] | a2 [{}]",
+                s.meta.name,
+                secs(&j),
+                secs(&a2)
+            );
+        }
+    }
+}
