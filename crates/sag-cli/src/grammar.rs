@@ -47,6 +47,7 @@ pub(crate) fn learn(
     data: &Path,
     out: &Path,
     cfg: &LearnConfig,
+    report: bool,
 ) -> Result<(), String> {
     let files = crate::inspect::find(data)?;
     let mut by_category: BTreeMap<String, Vec<Sequence>> = BTreeMap::new();
@@ -145,6 +146,9 @@ pub(crate) fn learn(
             learned.log_posterior,
             path.display()
         );
+        if report {
+            print_report(category, &learned);
+        }
     }
     if !single {
         say!(
@@ -157,6 +161,34 @@ pub(crate) fn learn(
         Ok(())
     } else {
         Err(format!("learning failed for {}", failed.join(", ")))
+    }
+}
+
+/// How stable the result is: the joint stage's restarts, and how many of
+/// them bundle each relation attribute.
+fn print_report(category: &str, learned: &sag_learn::Learned) {
+    let lps = &learned.restart_log_posteriors;
+    let best = lps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let worst = lps.iter().copied().fold(f64::INFINITY, f64::min);
+    say!(
+        "{category}: {} restarts of the joint sub-task stage, its log posterior {best:.1} (best, kept) to {worst:.1}",
+        lps.len()
+    );
+    if learned.agreement.is_empty() {
+        say!("  no restart bundles a relation attribute");
+    }
+    for a in &learned.agreement {
+        say!(
+            "  {}: {} of {} restarts{}",
+            a.attribute,
+            a.restarts,
+            a.of,
+            if a.in_grammar {
+                " (in the grammar)"
+            } else {
+                ""
+            }
+        );
     }
 }
 

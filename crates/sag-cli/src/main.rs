@@ -151,6 +151,10 @@ enum Command {
         /// Random seed; the same seed and data give the same grammar.
         #[arg(long, default_value_t = 2017)]
         seed: u64,
+        /// After learning, say how stable the result is: how many restarts of the
+        /// joint sub-task stage bundle each relation attribute.
+        #[arg(long)]
+        report: bool,
         /// Shortest joint sub-task interval proposed from turning points, seconds.
         #[arg(long, default_value_t = 0.6)]
         subtask_seconds: f64,
@@ -352,6 +356,7 @@ fn main() -> ExitCode {
             sweeps,
             restarts,
             seed,
+            report,
             subtask_seconds,
         } => {
             let cfg = {
@@ -364,7 +369,7 @@ fn main() -> ExitCode {
                 value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
                 value
             };
-            grammar::learn(&category, &data, &out, &cfg)
+            grammar::learn(&category, &data, &out, &cfg, report)
         }
         Command::Show {
             grammar,

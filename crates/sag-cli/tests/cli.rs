@@ -236,6 +236,26 @@ fn learn_then_show_a_grammar_from_real_recordings() {
             .unwrap()
             .starts_with("digraph")
     );
+    // --report says how many restarts agree on each relation attribute.
+    let report = ok(&sag(&[
+        "learn",
+        "--category",
+        "shake-hands",
+        "--data",
+        sbu.to_str().unwrap(),
+        "--report",
+        "--out",
+        d.join("r.json").to_str().unwrap(),
+    ]));
+    assert!(
+        report.contains("4 restarts of the joint sub-task stage"),
+        "{report}"
+    );
+    assert!(
+        report.contains("holding: agent 2's right hand - agent 1's right hand: ")
+            && report.contains("restarts (in the grammar)"),
+        "{report}"
+    );
     // The same command gives the same grammar.
     let g2 = d.join("again.json");
     ok(&sag(&[

@@ -306,6 +306,26 @@ pub struct Learned {
     /// The learner's own log posterior of the final parses (sum over
     /// sequences), computed from its interval tables.
     pub log_posterior: f64,
+    /// How stable the relation attributes are: every attribute that some
+    /// restart of the joint sub-task stage would bundle, with how many of
+    /// the restarts do and whether the grammar (the best restart) does.
+    pub agreement: Vec<Agreement>,
+    /// The log posterior (joint sub-task terms) of each restart of the joint
+    /// stage, in restart order.
+    pub restart_log_posteriors: Vec<f64>,
+}
+
+/// One relation attribute across the restarts of the joint stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Agreement {
+    /// In words, e.g. `holding: agent 2's right hand - agent 1's right hand`.
+    pub attribute: String,
+    /// Restarts whose sub-tasks have it.
+    pub restarts: usize,
+    /// Restarts in all.
+    pub of: usize,
+    /// Whether the learned grammar has it.
+    pub in_grammar: bool,
 }
 
 /// The interval proposals of one sequence, as [`learn`] makes them: for
@@ -482,8 +502,12 @@ fn relation_channels(g: &Grounding) -> Vec<Vec<f64>> {
 /// A finished chain, the sweeps it ran, and its log posterior.
 type Run<S> = (Chain<S>, usize, f64);
 
+/// The best of the restarts of a stage, with the sweeps it took, and every
+/// restart's chain and log posterior in restart order.
+type Best<S> = (Chain<S>, usize, Vec<(Chain<S>, f64)>);
+
 /// Runs `restarts` chains and returns the best by log posterior (ties: the
-/// lowest restart), with the sweeps it took.
+/// lowest restart), with the sweeps it took, and all of them.
 fn best_chain<S>(
     stage: S,
     stage_name: StageName,
@@ -492,7 +516,7 @@ fn best_chain<S>(
     cfg: &LearnConfig,
     salt: u64,
     observer: &dyn Observer,
-) -> Result<(Chain<S>, usize), LearnError>
+) -> Result<Best<S>, LearnError>
 where
     S: Stage + Clone + Send + Sync,
     S::Feat: Send + Sync,
@@ -536,15 +560,20 @@ where
             Ok((chain, sweeps, lp))
         })
         .collect();
-    let mut best: Option<Run<S>> = None;
-    for run in runs {
-        let run = run?;
-        if best.as_ref().is_none_or(|b| run.2 > b.2) {
-            best = Some(run);
+    let runs: Vec<Run<S>> = runs.into_iter().collect::<Result<_, _>>()?;
+    let mut best: Option<usize> = None;
+    for (i, run) in runs.iter().enumerate() {
+        if best.is_none_or(|b| run.2 > runs[b].2) {
+            best = Some(i);
         }
     }
-    best.map(|(c, s, _)| (c, s))
-        .ok_or_else(|| LearnError::Config("no restarts".into()))
+    let b = best.ok_or_else(|| LearnError::Config("no restarts".into()))?;
+    let (chain, sweeps) = (runs[b].0.clone(), runs[b].1);
+    Ok((
+        chain,
+        sweeps,
+        runs.into_iter().map(|(c, _, lp)| (c, lp)).collect(),
+    ))
 }
 
 /// Learns several categories at once: the jobs `(category, sequences)` run in
@@ -659,7 +688,7 @@ pub fn learn(
             action_intervals[i].push(ivs);
         }
         let stage = ActionStage { limits: cfg.limits };
-        let (chain, n) = best_chain(
+        let (chain, n, _) = best_chain(
             stage,
             StageName::Actions(i as u8 + 1),
             cfg.actions[i],
@@ -712,7 +741,7 @@ pub fn learn(
         actions: cfg.actions,
         alpha: cfg.alpha,
     };
-    let (joint_chain, n) = best_chain(
+    let (joint_chain, n, joint_runs) = best_chain(
         stage,
         StageName::Subtasks,
         cfg.joint_subtasks,
@@ -741,6 +770,8 @@ pub fn learn(
         })
         .collect();
     let mut grammar = build(category, &action_chains, &joint_chain, cfg);
+    let restart_log_posteriors: Vec<f64> = joint_runs.iter().map(|r| r.1).collect();
+    let agreement = agreement(&grammar, &joint_runs, cfg);
     // The learner's own posterior, from its interval tables.
     let mut total = 0.0;
     for chain in &action_chains {
@@ -771,7 +802,58 @@ pub fn learn(
         skipped,
         sweeps,
         log_posterior: total,
+        agreement,
+        restart_log_posteriors,
     })
+}
+
+/// The relation attributes of every restart of the joint stage, counted.
+fn agreement(
+    grammar: &Grammar,
+    runs: &[(Chain<SubtaskStage>, f64)],
+    cfg: &LearnConfig,
+) -> Vec<Agreement> {
+    let words = |relations: &[sag_aog::RelationAttr]| -> Vec<String> {
+        let mut v: Vec<String> = relations.iter().map(|r| r.describe()).collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for (chain, _) in runs {
+        let mut here: Vec<String> = Vec::new();
+        for m in chain.models() {
+            here.extend(words(&attributes::relation_attributes(&m.model, cfg)));
+        }
+        here.sort();
+        here.dedup();
+        for w in here {
+            match seen.iter_mut().find(|(a, _)| *a == w) {
+                Some(e) => e.1 += 1,
+                None => seen.push((w, 1)),
+            }
+        }
+    }
+    let mine: Vec<String> = grammar
+        .subtasks
+        .iter()
+        .flat_map(|m| words(&m.relations))
+        .collect();
+    let mut out: Vec<Agreement> = seen
+        .into_iter()
+        .map(|(attribute, restarts)| Agreement {
+            in_grammar: mine.contains(&attribute),
+            attribute,
+            restarts,
+            of: runs.len(),
+        })
+        .collect();
+    out.sort_by(|a, b| {
+        b.restarts
+            .cmp(&a.restarts)
+            .then(a.attribute.cmp(&b.attribute))
+    });
+    out
 }
 
 fn table(t: &sag_dist::TransitionTable) -> Vec<Vec<f64>> {

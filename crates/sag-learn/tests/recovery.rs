@@ -329,4 +329,29 @@ fn sbu_handshakes_hold_right_hands() {
         );
     }
     assert!(has(g, 1, Target::Hand(1), &[Relation::Holding]));
+    // The agreement report covers exactly the grammar's attributes, and
+    // counts restarts within their number.
+    let cfg = LearnConfig::default();
+    assert_eq!(learned.restart_log_posteriors.len(), cfg.restarts);
+    for m in &g.subtasks {
+        for r in &m.relations {
+            let a = learned
+                .agreement
+                .iter()
+                .find(|a| a.attribute == r.describe())
+                .unwrap();
+            assert!(
+                a.in_grammar && a.restarts >= 1 && a.of == cfg.restarts,
+                "{a:?}"
+            );
+        }
+    }
+    for a in &learned.agreement {
+        assert!(a.restarts <= a.of);
+        let in_grammar = g
+            .subtasks
+            .iter()
+            .any(|m| m.relations.iter().any(|r| r.describe() == a.attribute));
+        assert_eq!(a.in_grammar, in_grammar, "{a:?}");
+    }
 }
