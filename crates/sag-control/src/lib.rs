@@ -316,7 +316,8 @@ struct Clearances {
 
 fn clearances(
     req: &Request<'_>,
-    scene: &Scene,
+    obstacles: &[&Capsule],
+    monitored: &[(usize, usize)],
     q: &[f64],
     settings: &Settings,
     caps: &[PlacedCapsule],
@@ -328,17 +329,14 @@ fn clearances(
     }
     let mut min = f64::INFINITY;
     let mut rows = Vec::new();
-    let mut pairs = Vec::new();
-    for placed in caps {
+    let mut pairs = Vec::with_capacity(monitored.len());
+    for &(ci, oi) in monitored {
+        let (Some(placed), Some(o)) = (caps.get(ci), obstacles.get(oi)) else {
+            pairs.push(f64::NEG_INFINITY);
+            continue;
+        };
         let c = &placed.capsule;
-        for o in scene.robot.iter().chain(&scene.human) {
-            if scene
-                .skip
-                .iter()
-                .any(|(a, b)| (a == &c.name && b == &o.name) || (a == &o.name && b == &c.name))
-            {
-                continue;
-            }
+        {
             let (d, p, other) = c.distance(o);
             min = min.min(d);
             pairs.push(d);
@@ -470,8 +468,10 @@ impl ArmSolver for ClarabelSqp {
         // The capsules fit the chain (checked on the start below), so this
         // cannot fail for the later iterates.
         let mut poses = Vec::new();
-        let mut robot_arm = |q: &[f64]| -> Vec<PlacedCapsule> {
-            req.arm.place(req.chain, q, &mut poses).unwrap_or_default()
+        let mut place = |q: &[f64], out: &mut Vec<PlacedCapsule>| {
+            if req.arm.place_into(req.chain, q, &mut poses, out).is_err() {
+                out.clear();
+            }
         };
         let (lo, hi) = box_of(req);
         // Start from the previous command, clamped into the box.
@@ -492,7 +492,27 @@ impl ArmSolver for ClarabelSqp {
             }
             Err(e) => return fallback(ControlError::NoCapsules(e.to_string())),
         };
-        let start_cl = clearances(req, scene, &q, &settings, &start_caps, false);
+        // The monitored pairs, once: every arm capsule against every
+        // obstacle the scene does not skip.
+        let obstacles: Vec<&Capsule> = scene.robot.iter().chain(&scene.human).collect();
+        let mut monitored = Vec::new();
+        for (ci, pc) in start_caps.iter().enumerate() {
+            let c = &pc.capsule;
+            for (oi, o) in obstacles.iter().enumerate() {
+                let skipped = scene
+                    .skip
+                    .iter()
+                    .any(|(a, b)| (a == &c.name && b == &o.name) || (a == &o.name && b == &c.name));
+                if !skipped {
+                    monitored.push((ci, oi));
+                }
+            }
+        }
+        let clearances = |q: &[f64], caps: &[PlacedCapsule], grad: bool| {
+            clearances(req, &obstacles, &monitored, q, &settings, caps, grad)
+        };
+        let start_cl = clearances(&q, &start_caps, false);
+        let mut buf = start_caps.clone();
         let start_ok = start_cl.min >= settings.d_safe;
         // Each pair must stay at least d_safe apart, or, if it started
         // closer, get no closer: a pair that starts too close does not
@@ -531,7 +551,8 @@ impl ArmSolver for ClarabelSqp {
                 g[i] += 2.0 * w.angles * (q[i] - req.desired[i])
                     + 2.0 * w.smooth * (q[i] - req.previous[i]);
             }
-            let cl = clearances(req, scene, &q, &settings, &robot_arm(&q), true);
+            place(&q, &mut buf);
+            let cl = clearances(&q, &buf, true);
             // Constraints A d <= b: box, then clearance rows -grad.d <= d - target.
             let mut a_rows: Vec<Vec<f64>> = Vec::new();
             let mut b = Vec::new();
@@ -610,7 +631,8 @@ impl ArmSolver for ClarabelSqp {
                     .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
                     .collect();
                 let c = cost(req, &cand);
-                let m = clearances(req, scene, &cand, &settings, &robot_arm(&cand), false);
+                place(&cand, &mut buf);
+                let m = clearances(&cand, &buf, false);
                 let safe = m.pairs.len() == floors.len()
                     && m.pairs.iter().zip(&floors).all(|(d, f)| d >= f);
                 if c < current && safe {
@@ -638,7 +660,8 @@ impl ArmSolver for ClarabelSqp {
                 break;
             }
         }
-        let clearance = clearances(req, scene, &q, &settings, &robot_arm(&q), false).min;
+        place(&q, &mut buf);
+        let clearance = clearances(&q, &buf, false).min;
         if !start_ok {
             status = Status::StartTooClose;
         } else if let Some(h) = req.hand_target {

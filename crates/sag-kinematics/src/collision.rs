@@ -268,6 +268,36 @@ impl ArmCapsules {
         self.names().any(|n| n == name)
     }
 
+    /// [`ArmCapsules::place`] into `out`, reusing its capsules (names and
+    /// all) when it already holds this arm's: nothing is allocated once a
+    /// control loop has placed the arm once.
+    pub fn place_into(
+        &self,
+        chain: &Chain,
+        q: &[f64],
+        poses: &mut Vec<Pose>,
+        out: &mut Vec<PlacedCapsule>,
+    ) -> Result<(), KinematicsError> {
+        let fits = out.len() == self.entries.len()
+            && out
+                .iter()
+                .zip(&self.entries)
+                .all(|(o, e)| o.capsule.name == e.capsule.name);
+        if !fits {
+            *out = self.place(chain, q, poses)?;
+            return Ok(());
+        }
+        chain.link_poses_into(q, poses)?;
+        for (o, e) in out.iter_mut().zip(&self.entries) {
+            let point = |(i, p, _): &(usize, DVec3, Option<usize>)| {
+                poses.get(*i).map_or(DVec3::NAN, |pose| pose.apply(*p))
+            };
+            o.capsule.a = point(&e.a);
+            o.capsule.b = point(&e.b);
+        }
+        Ok(())
+    }
+
     /// The capsules at `q` (the chain this was resolved against), in the
     /// chain's base frame. `poses` is scratch space, kept by the caller so
     /// that a control loop does not allocate.
