@@ -48,6 +48,24 @@ fn clearance(b: &Baxter, q: &[f64], obstacles: &[Capsule]) -> f64 {
     m
 }
 
+/// A start in the given fraction of each joint's range, and a goal within
+/// `spread` radians of it per joint, inside the limits.
+fn start_and_goal(
+    b: &Baxter,
+    r: &mut Xoshiro256PlusPlus,
+    range: (f64, f64),
+    spread: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let u: Vec<f64> = (0..7).map(|_| r.random_range(range.0..range.1)).collect();
+    let q = within(b, &u);
+    let goal = q
+        .iter()
+        .zip(b.right.limits())
+        .map(|(x, l)| (x + r.random_range(-spread..spread)).clamp(l.lower, l.upper))
+        .collect();
+    (q, goal)
+}
+
 fn hand_only() -> Weights {
     Weights {
         hand: 1.0,
@@ -83,15 +101,7 @@ fn every_step_closes_a_fifth_of_the_distance_to_a_reachable_target() {
     let mut solver = ClarabelSqp::new(Settings::default());
     let mut worst: f64 = 1.0;
     for case in 0..300 {
-        let u: Vec<f64> = (0..7).map(|_| r.random_range(0.1..0.9)).collect();
-        let off: Vec<f64> = (0..7).map(|_| r.random_range(-0.4..0.4)).collect();
-        let mut q = within(&b, &u);
-        let goal: Vec<f64> = q
-            .iter()
-            .zip(&off)
-            .zip(b.right.limits())
-            .map(|((x, o), l)| (x + o).clamp(l.lower, l.upper))
-            .collect();
+        let (mut q, goal) = start_and_goal(&b, &mut r, (0.1, 0.9), 0.4);
         let target = b.right.tip_position(&goal).unwrap();
         let desired = q.clone();
         let mut err = (b.right.tip_position(&q).unwrap() - target).length();
@@ -129,15 +139,7 @@ fn targets_behind_an_obstacle_are_reached_without_violating_d_safe() {
     let mut r = Xoshiro256PlusPlus::seed_from_u64(11);
     let (mut runs, mut reached) = (0, 0);
     while runs < 100 {
-        let u: Vec<f64> = (0..7).map(|_| r.random_range(0.2..0.8)).collect();
-        let off: Vec<f64> = (0..7).map(|_| r.random_range(-0.5..0.5)).collect();
-        let mut q = within(&b, &u);
-        let goal: Vec<f64> = q
-            .iter()
-            .zip(&off)
-            .zip(b.right.limits())
-            .map(|((x, o), l)| (x + o).clamp(l.lower, l.upper))
-            .collect();
+        let (mut q, goal) = start_and_goal(&b, &mut r, (0.2, 0.8), 0.5);
         let hand = b.right.tip_position(&q).unwrap();
         let target = b.right.tip_position(&goal).unwrap();
         if (target - hand).length() < 0.25 {

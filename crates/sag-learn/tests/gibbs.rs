@@ -274,7 +274,7 @@ fn subtask_term(
 /// other intervals and all intervals (for the pooled fallback);
 /// transitions are counted without the interval's own two.
 fn exact<F, S: Fn(&F) -> f64>(
-    fit: impl Fn(&[&F], &[&F]) -> S,
+    fit: &impl Fn(&[&F], &[&F]) -> S,
     k: usize,
     feats: &[Vec<F>],
     labels: &[Vec<usize>],
@@ -451,9 +451,20 @@ fn spread(p: &[f64]) -> f64 {
     1.0 - p.iter().copied().fold(0.0, f64::max)
 }
 
-#[test]
-fn action_step_samples_the_exact_tempered_conditional() {
-    let lim = FitLimits::default();
+/// 40 cases of one stage: a random problem and site, the conditional
+/// enumerated from `fit`, and a chi-square test of 4000 draws of the
+/// chain's step against it; at least 15 cases must be informative (a
+/// conditional that is nearly a point mass cannot tell a sampler from an
+/// argmax).
+fn step_matches_the_exact_conditional<F, S, T>(
+    feature: fn(&mut Xoshiro256PlusPlus) -> F,
+    fit: impl Fn(&[&F], &[&F]) -> T,
+    chain: impl Fn(usize, Vec<Vec<F>>, Vec<Vec<usize>>) -> Chain<S>,
+) where
+    F: Clone,
+    S: sag_learn::gibbs::Stage + Clone,
+    T: Fn(&F) -> f64,
+{
     let informative = std::cell::Cell::new(0usize);
     runner(40)
         .run(
@@ -464,25 +475,11 @@ fn action_step_samples_the_exact_tempered_conditional() {
                 any::<prop::sample::Index>(),
             ),
             |(seed, k, temp, pick)| {
-                let (feats, labels) = problem(seed, k, action_feature);
+                let (feats, labels) = problem(seed, k, feature);
                 let (n, i) = site(&feats.iter().map(Vec::len).collect::<Vec<_>>(), pick);
-                let want = exact(
-                    |d: &[&ActionFeatures], all: &[&ActionFeatures]| action_term(d, all, &lim),
-                    k,
-                    &feats,
-                    &labels,
-                    n,
-                    i,
-                    temp,
-                );
+                let want = exact(&fit, k, &feats, &labels, n, i, temp);
                 informative.set(informative.get() + usize::from(spread(&want) > 0.05));
-                let prepared = feats
-                    .iter()
-                    .map(|fs| fs.iter().map(ActionFeatures::prepare).collect())
-                    .collect();
-                let chain =
-                    Chain::with_labels(action_stage(), k, prepared, labels, SMOOTHING).unwrap();
-                let counts = draws(&chain, n, i, temp, seed ^ 0x5eed);
+                let counts = draws(&chain(k, feats, labels), n, i, temp, seed ^ 0x5eed);
                 let p = chi_square(&counts, &want, DRAWS);
                 prop_assert!(
                     p > ALPHA,
@@ -493,8 +490,6 @@ fn action_step_samples_the_exact_tempered_conditional() {
             },
         )
         .unwrap();
-    // The cases must test something: a conditional that is nearly a point
-    // mass cannot tell a sampler from an argmax.
     let informative = informative.get();
     assert!(
         informative >= 15,
@@ -502,48 +497,34 @@ fn action_step_samples_the_exact_tempered_conditional() {
     );
 }
 
+fn prepared(feats: Vec<Vec<ActionFeatures>>) -> Vec<Vec<sag_aog::PreparedAction>> {
+    feats
+        .iter()
+        .map(|fs| fs.iter().map(ActionFeatures::prepare).collect())
+        .collect()
+}
+
+#[test]
+fn action_step_samples_the_exact_tempered_conditional() {
+    let lim = FitLimits::default();
+    step_matches_the_exact_conditional(
+        action_feature,
+        |d: &[&ActionFeatures], all: &[&ActionFeatures]| action_term(d, all, &lim),
+        |k, feats, labels| {
+            Chain::with_labels(action_stage(), k, prepared(feats), labels, SMOOTHING).unwrap()
+        },
+    );
+}
+
 #[test]
 fn subtask_step_samples_the_exact_tempered_conditional_with_concurrency() {
     let lim = FitLimits::default();
-    let informative = std::cell::Cell::new(0usize);
-    runner(40)
-        .run(
-            &(
-                any::<u64>(),
-                5usize..=6,
-                temperature(),
-                any::<prop::sample::Index>(),
-            ),
-            |(seed, k, temp, pick)| {
-                let (feats, labels) = problem(seed, k, subtask_feature);
-                let (n, i) = site(&feats.iter().map(Vec::len).collect::<Vec<_>>(), pick);
-                let want = exact(
-                    |d: &[&SubtaskFeat], all: &[&SubtaskFeat]| subtask_term(d, all, &lim, true),
-                    k,
-                    &feats,
-                    &labels,
-                    n,
-                    i,
-                    temp,
-                );
-                informative.set(informative.get() + usize::from(spread(&want) > 0.05));
-                let chain =
-                    Chain::with_labels(subtask_stage(), k, feats, labels, SMOOTHING).unwrap();
-                let counts = draws(&chain, n, i, temp, seed ^ 0x5eed);
-                let p = chi_square(&counts, &want, DRAWS);
-                prop_assert!(
-                    p > ALPHA,
-                    "T {temp}: counts {counts:?}, expected {:?}, p = {p}",
-                    want.iter().map(|w| w * DRAWS as f64).collect::<Vec<_>>()
-                );
-                Ok(())
-            },
-        )
-        .unwrap();
-    let informative = informative.get();
-    assert!(
-        informative >= 15,
-        "only {informative} of 40 cases informative"
+    step_matches_the_exact_conditional(
+        subtask_feature,
+        |d: &[&SubtaskFeat], all: &[&SubtaskFeat]| subtask_term(d, all, &lim, true),
+        |k, feats, labels| {
+            Chain::with_labels(subtask_stage(), k, feats, labels, SMOOTHING).unwrap()
+        },
     );
 }
 
@@ -584,16 +565,13 @@ fn the_test_detects_a_wrong_temperature_and_a_missing_concurrency_term() {
         let term = |d: &[&ActionFeatures], all: &[&ActionFeatures]| action_term(d, all, &lim);
         let ((n, i), d, t4) = most_different(&lens, |n, i| {
             (
-                exact(term, 5, &feats, &labels, n, i, 1.0),
-                exact(term, 5, &feats, &labels, n, i, 4.0),
+                exact(&term, 5, &feats, &labels, n, i, 1.0),
+                exact(&term, 5, &feats, &labels, n, i, 4.0),
             )
         });
         if d >= 0.2 {
-            let prepared = feats
-                .iter()
-                .map(|fs| fs.iter().map(ActionFeatures::prepare).collect())
-                .collect();
-            let chain = Chain::with_labels(action_stage(), 5, prepared, labels, SMOOTHING).unwrap();
+            let chain =
+                Chain::with_labels(action_stage(), 5, prepared(feats), labels, SMOOTHING).unwrap();
             let counts = draws(&chain, n, i, 1.0, seed);
             assert!(
                 chi_square(&counts, &t4, DRAWS) < ALPHA,
@@ -608,8 +586,8 @@ fn the_test_detects_a_wrong_temperature_and_a_missing_concurrency_term() {
         };
         let ((n, i), d, without) = most_different(&lens, |n, i| {
             (
-                exact(term(true), 5, &feats, &labels, n, i, 1.0),
-                exact(term(false), 5, &feats, &labels, n, i, 1.0),
+                exact(&term(true), 5, &feats, &labels, n, i, 1.0),
+                exact(&term(false), 5, &feats, &labels, n, i, 1.0),
             )
         });
         if d >= 0.2 {
@@ -637,12 +615,9 @@ fn the_test_detects_a_wrong_temperature_and_a_missing_concurrency_term() {
 fn sweeps_never_give_neighbours_the_same_label() {
     for seed in 0..30u64 {
         let (feats, _) = problem(seed, 3, action_feature);
-        let prepared = feats
-            .iter()
-            .map(|fs| fs.iter().map(ActionFeatures::prepare).collect())
-            .collect();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let mut chain = Chain::random(action_stage(), 3, prepared, SMOOTHING, &mut rng).unwrap();
+        let mut chain =
+            Chain::random(action_stage(), 3, prepared(feats), SMOOTHING, &mut rng).unwrap();
         for s in 0..20 {
             chain.sweep(3.0 * 0.8f64.powi(s), &mut rng).unwrap();
             for ls in chain.labels() {
