@@ -13,11 +13,19 @@ use sag_skeleton::Sequence;
 use sag_synth::{Category, SynthConfig, generate};
 
 fn synth(c: Category, scenarios: &[u8]) -> Vec<Sequence> {
+    synth_at(c, scenarios, SynthConfig::default().fps)
+}
+
+/// The corpus generated at another frame rate (the sensor noise is drawn
+/// per frame, as a real sensor's is).
+fn synth_at(c: Category, scenarios: &[u8], fps: f64) -> Vec<Sequence> {
+    let mut cfg = SynthConfig::default();
+    cfg.fps = fps;
     let mut v = Vec::new();
     for &(s, n) in c.table1() {
         if scenarios.contains(&s) {
             for i in 0..n {
-                v.push(generate(c, s, i, 2017, &SynthConfig::default()).unwrap());
+                v.push(generate(c, s, i, 2017, &cfg).unwrap());
             }
         }
     }
@@ -72,6 +80,25 @@ fn resample(s: &Sequence, down: usize, up: usize) -> Sequence {
             }
         }
         out.fps *= up as f64;
+    }
+    out
+}
+
+/// Gaussian jitter of `sd` metres on every joint of the odd frames (the
+/// ones interpolation made), from a fixed seed.
+fn jitter(s: &Sequence, sd: f64) -> Sequence {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+    let n = Normal::new(0.0, sd).unwrap();
+    let mut out = s.clone();
+    for frames in [&mut out.agent1, &mut out.agent2] {
+        for f in frames.iter_mut().skip(1).step_by(2) {
+            for j in f.joints.iter_mut() {
+                j.position +=
+                    glam::DVec3::new(n.sample(&mut r), n.sample(&mut r), n.sample(&mut r));
+            }
+        }
     }
     out
 }
@@ -135,6 +162,24 @@ fn semantics_over_seeds() {
             synth(Category::WaveHands, &[2]),
         ),
         ("syn pull up s1", "pull-up", synth(Category::PullUp, &[1])),
+        (
+            "sbu shake 30 fps, 1 cm jitter on the new frames",
+            "shake-hands",
+            sbu("shake-hands")
+                .into_iter()
+                .map(|s| jitter(&resample(&s, 1, 2), 0.01))
+                .collect(),
+        ),
+        (
+            "syn shake s1 15 fps",
+            "shake-hands",
+            synth_at(Category::ShakeHands, &[1], 15.0),
+        ),
+        (
+            "syn shake s1 60 fps",
+            "shake-hands",
+            synth_at(Category::ShakeHands, &[1], 60.0),
+        ),
         (
             "sbu shake 7.5 fps",
             "shake-hands",
