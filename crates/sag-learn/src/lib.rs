@@ -365,11 +365,26 @@ fn subtask_proposals(
         cfg.subtask_seconds,
     )?;
     let n = g.len();
-    let mut cuts: Vec<usize> = Vec::new();
+    // Each crossing, with the length of the near run it begins or ends.
+    let mut cuts: Vec<(usize, usize)> = Vec::new();
     for ch in distance_channels(g) {
-        for t in 1..ch.len() {
-            if (ch[t] < cfg.near_distance) != (ch[t - 1] < cfg.near_distance) {
-                cuts.push(t);
+        let near: Vec<bool> = ch.iter().map(|d| *d < cfg.near_distance).collect();
+        let mut t = 0;
+        while t < near.len() {
+            if near[t] {
+                let start = t;
+                while t < near.len() && near[t] {
+                    t += 1;
+                }
+                let len = t - start;
+                if start > 0 {
+                    cuts.push((start, len));
+                }
+                if t < near.len() {
+                    cuts.push((t, len));
+                }
+            } else {
+                t += 1;
             }
         }
     }
@@ -377,13 +392,13 @@ fn subtask_proposals(
         return Ok(base);
     }
     let min = ((cfg.action_seconds.0 * seq.fps).round() as usize).max(1);
-    cuts.sort_unstable();
-    cuts.dedup();
-    // Keep crossings at least `min` apart, then the turning points not too
-    // near any crossing.
+    // The crossings of the longest near runs first; keep those at least
+    // `min` from every crossing kept before and from the ends, then the
+    // turning points not too near any crossing.
+    cuts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut kept: Vec<usize> = Vec::new();
-    for c in cuts {
-        if c >= min && c + min <= n && kept.last().is_none_or(|&k| c >= k + min) {
+    for (c, _) in cuts {
+        if c >= min && c + min <= n && kept.iter().all(|&k| k.abs_diff(c) >= min) {
             kept.push(c);
         }
     }

@@ -390,3 +390,49 @@ fn sbu_rates() {
         }
     }
 }
+
+#[test]
+#[ignore = "diagnostic: SBU joint sub-tasks at 15 and 30 fps"]
+fn sbu_composition_by_rate() {
+    for (name, seqs) in [
+        ("15", sbu("shake-hands")),
+        (
+            "30",
+            sbu("shake-hands")
+                .into_iter()
+                .map(|s| resample(&s, 1, 2))
+                .collect::<Vec<_>>(),
+        ),
+    ] {
+        let l = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
+        println!("@{name}");
+        for (j, m) in l.grammar.subtasks.iter().enumerate() {
+            println!(
+                "  J{j}: n {} final {:.3} change {:.3} dur {:.1} {:?}",
+                m.count,
+                m.final_distance[1][1].mean_length(),
+                m.distance_change[1][1].mean_length(),
+                m.duration.median(),
+                m.relations.iter().map(|r| r.describe()).collect::<Vec<_>>()
+            );
+        }
+        for (g, p) in l.groundings.iter().zip(&l.parses).take(9) {
+            let ivs = sag_aog::intervals_of(&p.j);
+            let desc: Vec<String> = ivs
+                .iter()
+                .map(|iv| {
+                    let f = sag_aog::subtask_features(g, iv.range.clone());
+                    format!(
+                        "J{}[{}..{}] {:.2}/{:.2}",
+                        iv.label,
+                        iv.range.start,
+                        iv.range.end,
+                        f.final_distance[1][1].length(),
+                        f.distance_change[1][1].length()
+                    )
+                })
+                .collect();
+            println!("    {}", desc.join("  "));
+        }
+    }
+}
