@@ -18,10 +18,17 @@ use std::process::{Command, ExitCode};
 const TEST: &[&str] = &["test", "--workspace", "--locked"];
 
 fn cargo(args: &[&str]) -> Result<(), String> {
+    cargo_with(args, &[])
+}
+
+/// `cargo args`, with `env` set for it alone.
+fn cargo_with(args: &[&str], env: &[(&str, &str)]) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
-    println!("$ cargo {}", args.join(" "));
+    let vars: String = env.iter().map(|(k, v)| format!("{k}={v} ")).collect();
+    println!("$ {vars}cargo {}", args.join(" "));
     let status = Command::new(&cargo)
         .args(args)
+        .envs(env.iter().copied())
         .status()
         .map_err(|e| format!("could not run {cargo}: {e}"))?;
     if status.success() {
@@ -61,18 +68,10 @@ fn bench() -> Result<(), String> {
 
 fn fuzz() -> Result<(), String> {
     for (cases, filter) in [("100000", "mutated_"), ("10000", "arbitrary_")] {
-        println!("$ SAG_FUZZ_CASES={cases}");
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
-        let args = ["test", "--release", "--workspace", "--locked", "--", filter];
-        println!("$ cargo {}", args.join(" "));
-        let status = Command::new(&cargo)
-            .args(args)
-            .env("SAG_FUZZ_CASES", cases)
-            .status()
-            .map_err(|e| format!("could not run {cargo}: {e}"))?;
-        if !status.success() {
-            return Err(format!("`cargo {}` failed ({status})", args.join(" ")));
-        }
+        cargo_with(
+            &["test", "--release", "--workspace", "--locked", "--", filter],
+            &[("SAG_FUZZ_CASES", cases)],
+        )?;
     }
     Ok(())
 }

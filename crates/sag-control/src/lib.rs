@@ -336,36 +336,34 @@ fn clearances(
             continue;
         };
         let c = &placed.capsule;
-        {
-            let (d, p, other) = c.distance(o);
-            min = min.min(d);
-            pairs.push(d);
-            if with_gradients && d < settings.activation && !axes.is_empty() {
-                let n = (p - other).normalize_or(DVec3::Z);
-                // The closest point p = a + s (b - a) moves as its two ends
-                // do, each with the joints up to the last one that moves it.
-                let ab = c.b - c.a;
-                let s = if ab.length_squared() > 0.0 {
-                    ((p - c.a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let moves = |end: Option<usize>, i: usize| end.is_some_and(|k| i <= k);
-                let grad: Vec<f64> = (0..q.len())
-                    .map(|i| {
-                        let (axis, origin) = axes[i];
-                        let mut v = DVec3::ZERO;
-                        if moves(placed.moved_by[0], i) {
-                            v += (1.0 - s) * axis.cross(c.a - origin);
-                        }
-                        if moves(placed.moved_by[1], i) {
-                            v += s * axis.cross(c.b - origin);
-                        }
-                        n.dot(v)
-                    })
-                    .collect();
-                rows.push((pairs.len() - 1, d, grad));
-            }
+        let (d, p, other) = c.distance(o);
+        min = min.min(d);
+        pairs.push(d);
+        if with_gradients && d < settings.activation && !axes.is_empty() {
+            let n = (p - other).normalize_or(DVec3::Z);
+            // The closest point p = a + s (b - a) moves as its two ends
+            // do, each with the joints up to the last one that moves it.
+            let ab = c.b - c.a;
+            let s = if ab.length_squared() > 0.0 {
+                ((p - c.a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let moves = |end: Option<usize>, i: usize| end.is_some_and(|k| i <= k);
+            let grad: Vec<f64> = (0..q.len())
+                .map(|i| {
+                    let (axis, origin) = axes[i];
+                    let mut v = DVec3::ZERO;
+                    if moves(placed.moved_by[0], i) {
+                        v += (1.0 - s) * axis.cross(c.a - origin);
+                    }
+                    if moves(placed.moved_by[1], i) {
+                        v += s * axis.cross(c.b - origin);
+                    }
+                    n.dot(v)
+                })
+                .collect();
+            rows.push((pairs.len() - 1, d, grad));
         }
     }
     Clearances { min, pairs, rows }

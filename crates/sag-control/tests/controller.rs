@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::within;
+
 use glam::DVec3;
 use proptest::prelude::*;
 use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, Status, Weights};
@@ -19,7 +21,7 @@ fn baxter() -> Baxter {
 /// The scene for the right arm: torso, head, pedestal, the left arm at
 /// rest, and a standing human `distance` in front; pairs the SRDF disables skipped.
 fn scene(b: &Baxter, distance: f64) -> Scene {
-    let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+    let rest = common::LEFT_REST;
     let p = |x: f64, y: f64, z: f64| DVec3::new(distance + x, y, z);
     let human = HumanPoints {
         pelvis: p(0.0, 0.0, 0.0),
@@ -44,7 +46,7 @@ fn scene(b: &Baxter, distance: f64) -> Scene {
 /// independently of the controller (parry3d's distance query; 0 for
 /// touching or overlapping capsules).
 fn pair_clearances(b: &Baxter, s: &Scene, q: &[f64]) -> Vec<f64> {
-    let rest = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+    let rest = common::LEFT_REST;
     let caps = b.capsules(&rest, q).unwrap();
     let mut out = Vec::new();
     for c in caps.iter().filter(|c| b.right_capsules.contains(&c.name)) {
@@ -63,15 +65,6 @@ fn clearance(b: &Baxter, s: &Scene, q: &[f64]) -> f64 {
     pair_clearances(b, s, q)
         .into_iter()
         .fold(f64::INFINITY, f64::min)
-}
-
-fn within(b: &Baxter, u: &[f64]) -> Vec<f64> {
-    b.right
-        .limits()
-        .iter()
-        .zip(u)
-        .map(|(l, t)| l.lower + t * (l.upper - l.lower))
-        .collect()
 }
 
 fn eq13(b: &Baxter, req: &Request<'_>, q: &[f64]) -> f64 {

@@ -15,7 +15,7 @@
 
 mod common;
 
-use common::parry_distance;
+use common::{LEFT_REST, parry_distance, within};
 
 use glam::DVec3;
 use rand::{RngExt, SeedableRng};
@@ -25,16 +25,6 @@ use sag_kinematics::Baxter;
 use sag_kinematics::geometry::Capsule;
 
 const DT: f64 = 0.05;
-const LEFT_REST: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
-
-fn within(b: &Baxter, u: &[f64]) -> Vec<f64> {
-    b.right
-        .limits()
-        .iter()
-        .zip(u)
-        .map(|(l, t)| l.lower + t * (l.upper - l.lower))
-        .collect()
-}
 
 /// Clearance of the right arm at `q` from `obstacles`, by parry3d.
 fn clearance(b: &Baxter, q: &[f64], obstacles: &[Capsule]) -> f64 {

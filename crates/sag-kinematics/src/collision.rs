@@ -209,7 +209,7 @@ impl CollisionModel {
             .map(|c| {
                 Ok(Capsule {
                     name: c.name.clone(),
-                    link: Some(c.link.clone().unwrap_or_else(|| c.a.link.clone())),
+                    link: Some(c.srdf_link().to_owned()),
                     a: at(&c.a)?,
                     b: at(&c.b)?,
                     radius: c.radius,
@@ -217,6 +217,18 @@ impl CollisionModel {
             })
             .collect()
     }
+}
+
+impl CapsuleSpec {
+    /// The link the capsule stands for in the SRDF's pairs: `link`, or `a`'s.
+    pub fn srdf_link(&self) -> &str {
+        self.link.as_deref().unwrap_or(&self.a.link)
+    }
+}
+
+/// A resolved end at the link poses of its chain.
+fn end(poses: &[Pose], (i, p, _): &(usize, DVec3, Option<usize>)) -> DVec3 {
+    poses.get(*i).map_or(DVec3::NAN, |pose| pose.apply(*p))
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -287,26 +299,22 @@ impl ArmCapsules {
             *out = self.place(chain, q, poses)?;
             return Ok(());
         }
-        chain.link_poses_into(q, poses)?;
+        self.pose_links(chain, q, poses)?;
         for (o, e) in out.iter_mut().zip(&self.entries) {
-            let point = |(i, p, _): &(usize, DVec3, Option<usize>)| {
-                poses.get(*i).map_or(DVec3::NAN, |pose| pose.apply(*p))
-            };
-            o.capsule.a = point(&e.a);
-            o.capsule.b = point(&e.b);
+            o.capsule.a = end(poses, &e.a);
+            o.capsule.b = end(poses, &e.b);
         }
         Ok(())
     }
 
-    /// The capsules at `q` (the chain this was resolved against), in the
-    /// chain's base frame. `poses` is scratch space, kept by the caller so
-    /// that a control loop does not allocate.
-    pub fn place(
+    /// The poses of `chain`'s links at `q`, after checking that `chain` is
+    /// the one these capsules were resolved against.
+    fn pose_links(
         &self,
         chain: &Chain,
         q: &[f64],
         poses: &mut Vec<Pose>,
-    ) -> Result<Vec<PlacedCapsule>, KinematicsError> {
+    ) -> Result<(), KinematicsError> {
         let (base, tip, dof) = &self.chain;
         if chain.base != *base || chain.tip != *tip || chain.dof() != *dof {
             return Err(bad(
@@ -319,24 +327,28 @@ impl ArmCapsules {
                 ),
             ));
         }
-        chain.link_poses_into(q, poses)?;
-        let point = |(i, p, _): &(usize, DVec3, Option<usize>)| {
-            poses.get(*i).map_or(DVec3::NAN, |pose| pose.apply(*p))
-        };
+        chain.link_poses_into(q, poses)
+    }
+
+    /// The capsules at `q` (the chain this was resolved against), in the
+    /// chain's base frame. `poses` is scratch space, kept by the caller so
+    /// that a control loop does not allocate.
+    pub fn place(
+        &self,
+        chain: &Chain,
+        q: &[f64],
+        poses: &mut Vec<Pose>,
+    ) -> Result<Vec<PlacedCapsule>, KinematicsError> {
+        self.pose_links(chain, q, poses)?;
         Ok(self
             .entries
             .iter()
             .map(|e| PlacedCapsule {
                 capsule: Capsule {
                     name: e.capsule.name.clone(),
-                    link: Some(
-                        e.capsule
-                            .link
-                            .clone()
-                            .unwrap_or_else(|| e.capsule.a.link.clone()),
-                    ),
-                    a: point(&e.a),
-                    b: point(&e.b),
+                    link: Some(e.capsule.srdf_link().to_owned()),
+                    a: end(poses, &e.a),
+                    b: end(poses, &e.b),
                     radius: e.capsule.radius,
                 },
                 moved_by: [e.a.2, e.b.2],

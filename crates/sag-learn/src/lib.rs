@@ -411,14 +411,20 @@ fn subtask_proposals(
     Ok(sag_segment::intervals_from_points(&kept, n))
 }
 
-/// The hand-hand distances and agent 2's hand-object distances.
+/// The four hand-hand distances `|d_ll'|` over the sequence.
+fn hand_distances(g: &Grounding) -> impl Iterator<Item = Vec<f64>> + '_ {
+    (0..4).map(|k| {
+        g.relations
+            .iter()
+            .map(|r| r.d[k / 2][k % 2].length())
+            .collect()
+    })
+}
+
+/// The hand-hand distances and agent 2's hand-object distances (infinite
+/// where the object is not seen).
 fn distance_channels(g: &Grounding) -> Vec<Vec<f64>> {
-    let mut out = Vec::new();
-    for l in 0..2 {
-        for lp in 0..2 {
-            out.push(g.relations.iter().map(|r| r.d[l][lp].length()).collect());
-        }
-    }
+    let mut out: Vec<Vec<f64>> = hand_distances(g).collect();
     if g.relations.iter().any(|r| r.object.is_some()) {
         for lp in 0..2 {
             out.push(
@@ -490,11 +496,7 @@ fn relation_channels(g: &Grounding) -> Vec<Vec<f64>> {
     unwrap_angles(&mut o);
     out.push(o);
     out.push(g.relations.iter().map(|r| r.x.length()).collect());
-    for l in 0..2 {
-        for lp in 0..2 {
-            out.push(g.relations.iter().map(|r| r.d[l][lp].length()).collect());
-        }
-    }
+    out.extend(hand_distances(g));
     if g.relations.iter().any(|r| r.object.is_some()) {
         for lp in 0..2 {
             let mut last = 0.0;
@@ -517,12 +519,8 @@ fn relation_channels(g: &Grounding) -> Vec<Vec<f64>> {
 /// A finished chain, the sweeps it ran, and its log posterior.
 type Run<S> = (Chain<S>, usize, f64);
 
-/// The best of the restarts of a stage, with the sweeps it took, and every
-/// restart's chain and log posterior in restart order.
-type Best<S> = (Chain<S>, usize, Vec<(Chain<S>, f64)>);
-
-/// Runs `restarts` chains and returns the best by log posterior (ties: the
-/// lowest restart), with the sweeps it took, and all of them.
+/// Runs `restarts` chains and returns every one of them in restart order
+/// with the index of the best by log posterior (ties: the lowest restart).
 fn best_chain<S>(
     stage: S,
     stage_name: StageName,
@@ -531,7 +529,7 @@ fn best_chain<S>(
     cfg: &LearnConfig,
     salt: u64,
     observer: &dyn Observer,
-) -> Result<Best<S>, LearnError>
+) -> Result<(Vec<Run<S>>, usize), LearnError>
 where
     S: Stage + Clone + Send + Sync,
     S::Feat: Send + Sync,
@@ -583,12 +581,7 @@ where
         }
     }
     let b = best.ok_or_else(|| LearnError::Config("no restarts".into()))?;
-    let (chain, sweeps) = (runs[b].0.clone(), runs[b].1);
-    Ok((
-        chain,
-        sweeps,
-        runs.into_iter().map(|(c, _, lp)| (c, lp)).collect(),
-    ))
+    Ok((runs, b))
 }
 
 /// Learns several categories at once: the jobs `(category, sequences)` run in
@@ -703,7 +696,7 @@ pub fn learn(
             action_intervals[i].push(ivs);
         }
         let stage = ActionStage { limits: cfg.limits };
-        let (chain, n, _) = best_chain(
+        let (mut runs, best) = best_chain(
             stage,
             StageName::Actions(i as u8 + 1),
             cfg.actions[i],
@@ -712,6 +705,7 @@ pub fn learn(
             1 + i as u64,
             observer,
         )?;
+        let (chain, n, _) = runs.swap_remove(best);
         sweeps[i] = n;
         action_chains.push(chain);
     }
@@ -756,7 +750,7 @@ pub fn learn(
         actions: cfg.actions,
         alpha: cfg.alpha,
     };
-    let (joint_chain, n, joint_runs) = best_chain(
+    let (joint_runs, best) = best_chain(
         stage,
         StageName::Subtasks,
         cfg.joint_subtasks,
@@ -765,6 +759,8 @@ pub fn learn(
         3,
         observer,
     )?;
+    let (joint_chain, n, _) = &joint_runs[best];
+    let n = *n;
     sweeps[2] = n;
     // 3. The grammar.
     let parses: Vec<ParseGraphs> = (0..seqs.len())
@@ -784,8 +780,8 @@ pub fn learn(
             }
         })
         .collect();
-    let mut grammar = build(category, &action_chains, &joint_chain, cfg);
-    let restart_log_posteriors: Vec<f64> = joint_runs.iter().map(|r| r.1).collect();
+    let mut grammar = build(category, &action_chains, joint_chain, cfg);
+    let restart_log_posteriors: Vec<f64> = joint_runs.iter().map(|r| r.2).collect();
     let agreement = agreement(&grammar, &joint_runs, cfg);
     // The learner's own posterior, from its interval tables.
     let mut total = 0.0;
@@ -823,11 +819,7 @@ pub fn learn(
 }
 
 /// The relation attributes of every restart of the joint stage, counted.
-fn agreement(
-    grammar: &Grammar,
-    runs: &[(Chain<SubtaskStage>, f64)],
-    cfg: &LearnConfig,
-) -> Vec<Agreement> {
+fn agreement(grammar: &Grammar, runs: &[Run<SubtaskStage>], cfg: &LearnConfig) -> Vec<Agreement> {
     let words = |relations: &[sag_aog::RelationAttr]| -> Vec<String> {
         let mut v: Vec<String> = relations.iter().map(|r| r.describe()).collect();
         v.sort();
@@ -835,7 +827,7 @@ fn agreement(
         v
     };
     let mut seen: Vec<(String, usize)> = Vec::new();
-    for (chain, _) in runs {
+    for (chain, _, _) in runs {
         let mut here: Vec<String> = Vec::new();
         for m in chain.models() {
             here.extend(words(&attributes::relation_attributes(&m.model, cfg)));
