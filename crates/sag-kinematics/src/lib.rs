@@ -8,15 +8,17 @@
 //! limits from the URDF; it computes the pose of every link frame, the tip
 //! position and the position Jacobian, in f64 with glam. A planar
 //! [`BasePose`] (the mobility base under Baxter's torso) places the robot in
-//! the world frame. [`geometry`] gives the collision capsules of the robot
-//! and of a human body, exact capsule distances, and the self-collision
-//! pairs the SRDF leaves to check.
+//! the world frame. [`collision`] reads a robot's collision model (capsules
+//! anchored in link frames) and places an arm's capsules; [`geometry`]
+//! gives the capsules of a human body, exact capsule distances, and the
+//! self-collision pairs the SRDF leaves to check.
 //!
 //! Conventions: URDF origins are parent-to-child, `xyz` in metres and `rpy`
 //! fixed-axis roll-pitch-yaw (`R = Rz(yaw) Ry(pitch) Rx(roll)`); revolute
 //! joints rotate about their `axis` in the child frame.
 //!
 //! Depends on: `glam`, `urdf-rs`, `parry3d-f64` (segment closest points),
+//! `quick-xml` (the SRDF), `serde` and `serde_json` (the collision file),
 //! `thiserror`. Must never depend on: the
 //! grammar crates or skeleton datasets; a human body enters the robot side
 //! only as geometry.
