@@ -1,5 +1,7 @@
 //! The learned semantics over many seeds (issue 10's table), as a
 //! diagnostic: `cargo test --release -p sag-learn --test seeds -- --ignored --nocapture`.
+//! `SAG_J`, `SAG_RESTARTS` override the joint dictionary and the restarts of
+//! the table; `SAG_SETS=a,b` keeps the rows whose names contain `a` or `b`.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -197,12 +199,22 @@ fn semantics_over_seeds() {
                 .collect(),
         ),
     ];
+    let only = std::env::var("SAG_SETS").unwrap_or_default();
     for (name, cat, seqs) in &sets {
+        if !only.is_empty() && !only.split(',').any(|o| name.contains(o)) {
+            continue;
+        }
         let mut hits = 0;
         let t0 = std::time::Instant::now();
         for seed in 2017..2027u64 {
             let mut cfg = LearnConfig::default();
             cfg.seed = seed;
+            if let Ok(j) = std::env::var("SAG_J") {
+                cfg.joint_subtasks = j.parse().unwrap();
+            }
+            if let Ok(r) = std::env::var("SAG_RESTARTS") {
+                cfg.restarts = r.parse().unwrap();
+            }
             let l = learn(cat, seqs, &cfg, &Silent).unwrap();
             let g = &l.grammar;
             let ok = match *cat {
@@ -433,6 +445,38 @@ fn sbu_composition_by_rate() {
                 })
                 .collect();
             println!("    {}", desc.join("  "));
+        }
+    }
+}
+
+#[test]
+#[ignore = "diagnostic: the right-right distance around contact"]
+fn contact_profiles() {
+    use sag_skeleton::clean::clean;
+    use sag_skeleton::grounding::ground;
+    let cfg = LearnConfig::default();
+    for (name, seqs) in [
+        ("sbu shake", sbu("shake-hands")),
+        ("syn shake s1", synth(Category::ShakeHands, &[1])),
+        ("syn shake s3", synth(Category::ShakeHands, &[3])),
+        ("syn high five s1", synth(Category::HighFive, &[1])),
+    ] {
+        for s in seqs.iter().take(3) {
+            let mut c = s.clone();
+            clean(&mut c, &cfg.clean).unwrap();
+            let g = ground(&c, &cfg.grounding).unwrap();
+            let d: Vec<f64> = g.relations.iter().map(|r| r.d[1][1].length()).collect();
+            let step = (s.fps / 15.0).round().max(1.0) as usize;
+            println!(
+                "{name} {} ({} fps): {}",
+                s.meta.name,
+                s.fps,
+                d.iter()
+                    .step_by(step)
+                    .map(|x| format!("{:.0}", x * 100.0))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            );
         }
     }
 }
