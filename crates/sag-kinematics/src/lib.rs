@@ -153,6 +153,15 @@ impl Pose {
         self.rotation * p + self.translation
     }
 
+    /// The inverse transform: `p.inverse().apply(p.apply(x)) == x`.
+    pub fn inverse(&self) -> Pose {
+        let rotation = self.rotation.inverse();
+        Pose {
+            rotation,
+            translation: -(rotation * self.translation),
+        }
+    }
+
     /// The pose of a URDF `origin` (xyz, fixed-axis rpy).
     pub fn from_urdf(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
         let r = DQuat::from_rotation_z(rpy[2])
@@ -612,7 +621,7 @@ impl Chain {
 
 /// The planar pose of a mobile base in the world: position on the floor and
 /// heading.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct BasePose {
     /// World x, metres.
     pub x: f64,

@@ -1,0 +1,41 @@
+//! The crate's error type.
+
+/// What can go wrong talking to hardware.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum HalError {
+    /// A command names a joint the arm does not have.
+    #[error("unknown joint {joint:?} on the {arm} arm")]
+    UnknownJoint {
+        /// The arm.
+        arm: &'static str,
+        /// The joint name.
+        joint: String,
+    },
+    /// A command's names and positions differ in length.
+    #[error("a command names {names} joints but gives {positions} positions")]
+    LengthMismatch {
+        /// Names given.
+        names: usize,
+        /// Positions given.
+        positions: usize,
+    },
+    /// A command or a frame holds NaN or an infinity.
+    #[error("non-finite {what}")]
+    NonFinite {
+        /// What was not finite.
+        what: String,
+    },
+    /// The robot refuses commands (disabled or emergency-stopped).
+    #[error("the robot is {0}; enable it first")]
+    NotEnabled(&'static str),
+    /// The driver lost its connection or its backend failed.
+    #[error("driver: {0}")]
+    Backend(String),
+    /// Kinematics (a decorator's model) failed.
+    #[error("kinematics: {0}")]
+    Kinematics(String),
+    /// The source has no more frames.
+    #[error("the skeleton source is finished")]
+    Finished,
+}

@@ -1,0 +1,348 @@
+//! Each safety decorator over generated command streams: nothing that
+//! leaves it violates its limit, and a command within the limit passes
+//! unchanged.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use glam::DVec3;
+use proptest::prelude::*;
+use sag_hal::{
+    ArmSide, BaseCommand, BaseVelocity, CollisionGuard, DummyDriver, Heartbeat, JointCommand,
+    JointPositionLimiter, JointVelocityLimiter, LimitTable, RobotDriver, RobotGeometry,
+    SharedHuman, SimClock, Watchdog,
+};
+use sag_kinematics::geometry::HumanPoints;
+use sag_kinematics::{BasePose, Baxter};
+
+const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+
+fn baxter() -> Baxter {
+    Baxter::load().unwrap()
+}
+
+fn dummy(b: &Baxter) -> DummyDriver {
+    let mut d = DummyDriver::new(b.left.joint_names(), b.right.joint_names());
+    d.state.arms[0].position = NEUTRAL.to_vec();
+    d.state.arms[1].position = NEUTRAL.to_vec();
+    d
+}
+
+fn side(right: bool) -> ArmSide {
+    if right { ArmSide::Right } else { ArmSide::Left }
+}
+
+/// Fractions in [-0.5, 1.5] of each joint's range: about half the targets
+/// lie outside the limits.
+fn fractions() -> impl Strategy<Value = Vec<[f64; 7]>> {
+    prop::collection::vec(prop::array::uniform7(-0.5f64..1.5), 1..20)
+}
+
+fn at(limits: &sag_kinematics::JointLimits, f: f64) -> f64 {
+    limits.lower + f * (limits.upper - limits.lower)
+}
+
+proptest! {
+    #![proptest_config(sag_testkit::config(128, 0x4841_4c01))]
+
+    #[test]
+    fn no_target_leaves_the_position_limiter_outside_the_limits(
+        stream in fractions(), arms in prop::collection::vec(any::<bool>(), 20)
+    ) {
+        let b = baxter();
+        let mut d = JointPositionLimiter::new(dummy(&b), LimitTable::from_chains(&[&b.left, &b.right]));
+        for (k, f) in stream.iter().enumerate() {
+            let s = side(arms[k]);
+            let chain = if s == ArmSide::Left { &b.left } else { &b.right };
+            let q: Vec<f64> = chain.limits().iter().zip(f).map(|(l, f)| at(l, *f)).collect();
+            d.command_joints(&JointCommand::new(s, chain.joint_names(), &q)).unwrap();
+            let sent = d.inner.joint_commands.last().unwrap();
+            for ((p, l), want) in sent.positions.iter().zip(chain.limits()).zip(&q) {
+                prop_assert!(*p >= l.lower && *p <= l.upper, "{p} outside [{}, {}]", l.lower, l.upper);
+                if *want >= l.lower && *want <= l.upper {
+                    prop_assert_eq!(*p, *want, "a target within limits must pass unchanged");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn no_target_leaves_the_velocity_limiter_faster_than_allowed(
+        steps in prop::collection::vec(prop::array::uniform7(-1.0f64..1.0), 1..30),
+        period in 0.01f64..0.1,
+    ) {
+        let b = baxter();
+        let mut d = JointVelocityLimiter::new(dummy(&b), LimitTable::from_chains(&[&b.left, &b.right]), period);
+        let mut prev = NEUTRAL.to_vec();
+        for s in &steps {
+            // Each step asks for up to twice the allowed move.
+            let q: Vec<f64> = prev
+                .iter()
+                .zip(b.right.limits())
+                .zip(s)
+                .map(|((p, l), u)| p + 2.0 * u * l.velocity * period)
+                .collect();
+            d.command_joints(&JointCommand::new(ArmSide::Right, b.right.joint_names(), &q)).unwrap();
+            let sent = d.inner.joint_commands.last().unwrap().positions.clone();
+            for (((a, p), l), want) in sent.iter().zip(&prev).zip(b.right.limits()).zip(&q) {
+                let step = l.velocity * period;
+                prop_assert!((a - p).abs() <= step * (1.0 + 1e-12), "moved {} > {step}", (a - p).abs());
+                if (want - p).abs() <= step {
+                    prop_assert_eq!(*a, *want, "a move within the limit must pass unchanged");
+                }
+            }
+            prev = sent;
+        }
+    }
+
+    #[test]
+    fn the_collision_guard_never_sends_a_configuration_closer_than_d_safe(
+        targets in prop::collection::vec(prop::array::uniform7(0.0f64..1.0), 1..6),
+        hx in 0.5f64..1.3, hy in -0.6f64..0.6,
+    ) {
+        let b = baxter();
+        let geometry = RobotGeometry::baxter(&b).unwrap();
+        let human = SharedHuman::new();
+        human.set(Some(standing(hx, hy)));
+        let d_safe = 0.05;
+        let mut d = CollisionGuard::new(dummy(&b), geometry.clone(), human.clone(), d_safe, 0.05);
+        let caps = geometry.human_in_base(&human.get().unwrap(), &BasePose::default());
+        let clearance = |s: &sag_hal::RobotState| {
+            let (l, r) = (geometry.arm_q(s, ArmSide::Left).unwrap(), geometry.arm_q(s, ArmSide::Right).unwrap());
+            geometry.clearance([&l, &r], &[ArmSide::Right], &caps).unwrap()
+        };
+        for f in &targets {
+            let before = d.inner.state.clone();
+            let start = clearance(&before);
+            let q: Vec<f64> = b.right.limits().iter().zip(f).map(|(l, f)| at(l, *f)).collect();
+            d.command_joints(&JointCommand::new(ArmSide::Right, b.right.joint_names(), &q)).unwrap();
+            let after = clearance(&d.inner.state);
+            // What the target itself would give.
+            let mut asked = before.clone();
+            asked.arms[1].position = q.clone();
+            let wanted = clearance(&asked);
+            if start >= d_safe {
+                prop_assert!(after >= d_safe, "sent a configuration {after} m from the human or body (start {start})");
+            } else {
+                prop_assert!(after >= start.min(wanted) - 1e-12, "made an already close configuration closer");
+            }
+            if wanted >= d_safe {
+                prop_assert_eq!(&d.inner.state.arms[1].position, &q, "a safe target must pass unchanged");
+            }
+        }
+    }
+}
+
+/// A person standing `x` m in front of Baxter's base and `y` to its left,
+/// arms reaching forward at chest height.
+fn standing(x: f64, y: f64) -> HumanPoints {
+    let p = |dx: f64, dy: f64, z: f64| DVec3::new(x + dx, y + dy, z);
+    HumanPoints {
+        pelvis: p(0.0, 0.0, 0.95),
+        chest: p(0.0, 0.0, 1.4),
+        head: p(0.0, 0.0, 1.65),
+        shoulders: [p(0.0, -0.18, 1.4), p(0.0, 0.18, 1.4)],
+        elbows: [p(-0.25, -0.2, 1.25), p(-0.25, 0.2, 1.25)],
+        wrists: [p(-0.45, -0.2, 1.2), p(-0.45, 0.2, 1.2)],
+        hands: [p(-0.52, -0.2, 1.2), p(-0.52, 0.2, 1.2)],
+    }
+}
+
+#[test]
+fn the_guard_slows_a_base_driving_into_the_human_and_stops_a_goal_inside_them() {
+    let b = baxter();
+    let human = SharedHuman::new();
+    human.set(Some(standing(0.9, 0.0)));
+    let mut d = CollisionGuard::new(
+        dummy(&b),
+        RobotGeometry::baxter(&b).unwrap(),
+        human,
+        0.05,
+        0.5,
+    );
+    // 1 m/s forward for 0.5 s would drive the arms into the person.
+    let fast = BaseVelocity {
+        vx: 1.0,
+        vy: 0.0,
+        wz: 0.0,
+    };
+    d.command_base(&BaseCommand::Velocity(fast)).unwrap();
+    let BaseCommand::Velocity(sent) = *d.inner.base_commands.last().unwrap() else {
+        panic!("a velocity must stay a velocity");
+    };
+    assert!(sent.vx < 1.0 && sent.vx >= 0.0, "sent {sent:?}");
+    // Backing away passes unchanged.
+    let back = BaseVelocity {
+        vx: -0.3,
+        vy: 0.0,
+        wz: 0.0,
+    };
+    d.command_base(&BaseCommand::Velocity(back)).unwrap();
+    assert_eq!(
+        *d.inner.base_commands.last().unwrap(),
+        BaseCommand::Velocity(back)
+    );
+    // A goal on the person is replaced by a stop.
+    d.command_base(&BaseCommand::Goal(BasePose {
+        x: 0.9,
+        y: 0.0,
+        yaw: 0.0,
+    }))
+    .unwrap();
+    assert_eq!(
+        *d.inner.base_commands.last().unwrap(),
+        BaseCommand::Velocity(BaseVelocity::ZERO)
+    );
+    let mut log = Vec::new();
+    d.drain_interventions(&mut log);
+    assert_eq!(log.len(), 2, "{log:?}");
+    assert!(
+        log.iter()
+            .all(|i| i.by == "collision_guard" && i.what == "base")
+    );
+}
+
+#[test]
+fn a_non_finite_or_unknown_target_is_refused_and_nothing_is_sent() {
+    let b = baxter();
+    let limits = LimitTable::from_chains(&[&b.left, &b.right]);
+    let mut d = JointVelocityLimiter::new(
+        JointPositionLimiter::new(dummy(&b), limits.clone()),
+        limits,
+        0.05,
+    );
+    let mut q = NEUTRAL.to_vec();
+    q[3] = f64::NAN;
+    assert!(
+        d.command_joints(&JointCommand::new(ArmSide::Left, b.left.joint_names(), &q))
+            .is_err()
+    );
+    let bad = JointCommand {
+        arm: ArmSide::Left,
+        names: vec!["left_nothing".into()],
+        positions: vec![0.0],
+    };
+    assert!(d.command_joints(&bad).is_err());
+    assert!(d.inner.inner.joint_commands.is_empty());
+}
+
+#[test]
+fn decorators_stack_in_either_order_and_log_through_the_stack() {
+    let b = baxter();
+    let limits = LimitTable::from_chains(&[&b.left, &b.right]);
+    let upper = b.right.limits()[1].upper;
+    let far = [0.0, upper + 1.0, 0.0, 0.75, 0.0, 1.26, 0.0];
+    let a = JointVelocityLimiter::new(
+        JointPositionLimiter::new(dummy(&b), limits.clone()),
+        limits.clone(),
+        0.05,
+    );
+    let c = JointPositionLimiter::new(
+        JointVelocityLimiter::new(dummy(&b), limits.clone(), 0.05),
+        limits,
+    );
+    let mut stacks: Vec<Box<dyn RobotDriver>> = vec![Box::new(a), Box::new(c)];
+    for d in &mut stacks {
+        d.command_joints(&JointCommand::new(
+            ArmSide::Right,
+            b.right.joint_names(),
+            &far,
+        ))
+        .unwrap();
+        let s = d.state().unwrap();
+        let moved = s.arms[1].position[1] - NEUTRAL[1];
+        let allowed = b.right.limits()[1].velocity * 0.05;
+        assert!(
+            moved > 0.0 && moved <= allowed * (1.0 + 1e-12),
+            "moved {moved}, allowed {allowed}"
+        );
+        let mut log = Vec::new();
+        d.drain_interventions(&mut log);
+        assert!(
+            log.iter()
+                .any(|i| i.by == "velocity_limit" && i.what == "right_s1"),
+            "{log:?}"
+        );
+        let mut again = Vec::new();
+        d.drain_interventions(&mut again);
+        assert!(again.is_empty(), "draining empties the logs");
+    }
+}
+
+#[test]
+fn the_watchdog_holds_before_the_timeout_and_resumes_when_frames_return() {
+    let b = baxter();
+    let clock = SimClock::starting_at(0.0);
+    let beat = Heartbeat::new();
+    let period = 0.01;
+    let mut d = Watchdog::new(dummy(&b), &clock, beat.clone(), 0.2, period);
+    let go = [0.1, -0.5, 0.0, 0.8, 0.0, 1.2, 0.0];
+    // Before the first frame the robot waits: commands become holds.
+    d.command_joints(&JointCommand::new(
+        ArmSide::Right,
+        b.right.joint_names(),
+        &go,
+    ))
+    .unwrap();
+    assert_eq!(d.inner.state.arms[1].position, NEUTRAL.to_vec());
+    assert!(d.is_holding());
+    beat.beat(0.0);
+    d.tick(0.0).unwrap();
+    assert!(!d.is_holding());
+    d.command_joints(&JointCommand::new(
+        ArmSide::Right,
+        b.right.joint_names(),
+        &go,
+    ))
+    .unwrap();
+    assert_eq!(d.inner.state.arms[1].position, go.to_vec());
+    // Frames stop after t = 0.5; commands keep coming every period.
+    let mut held_at = None;
+    let mut last_beat = 0.0;
+    for k in 1..100 {
+        let t = k as f64 * period;
+        clock.set(t);
+        if k <= 50 {
+            beat.beat(t);
+            last_beat = t;
+        }
+        d.command_joints(&JointCommand::new(
+            ArmSide::Right,
+            b.right.joint_names(),
+            &NEUTRAL,
+        ))
+        .unwrap();
+        d.tick(t).unwrap();
+        if d.is_holding() && held_at.is_none() {
+            held_at = Some(t);
+        }
+    }
+    let held_at = held_at.expect("the watchdog must hold");
+    let after = held_at - last_beat;
+    assert!(
+        after <= 0.2 && after > 0.2 - 2.0 * period,
+        "held {after} s after the last frame (timeout 0.2 s, period {period} s)"
+    );
+    assert_eq!(
+        *d.inner.base_commands.last().unwrap(),
+        BaseCommand::Velocity(BaseVelocity::ZERO)
+    );
+    beat.beat(1.0);
+    clock.set(1.0);
+    d.tick(1.0).unwrap();
+    assert!(!d.is_holding(), "frames are back");
+    // The command stream stalls: the watchdog holds on its own ticks.
+    let mut t = 1.0;
+    while t < 1.5 {
+        clock.set(t);
+        beat.beat(t);
+        d.tick(t).unwrap();
+        t += period;
+    }
+    assert!(d.is_holding(), "no command for 0.5 s must hold");
+    let mut log = Vec::new();
+    d.drain_interventions(&mut log);
+    let reasons: Vec<&str> = log.iter().map(|i| i.reason.as_str()).collect();
+    assert!(
+        reasons.iter().any(|r| r.contains("command stream")),
+        "{reasons:?}"
+    );
+}
