@@ -3,10 +3,11 @@
 //! Today: `sag synth` (the synthetic corpus), `sag convert` (SBU and NTU
 //! RGB+D into our format), `sag inspect` (what is in a recording, and its
 //! motion grounding), `sag learn` (a grammar from recordings) and `sag show`
-//! (a grammar's summary and drawing). Running the robot comes with the
-//! crates that implement it.
+//! (a grammar's summary and drawing), and `sag replay` (the simulated Baxter
+//! copying agent 2 of a recording behind the safety decorators).
 //!
-//! Depends on: the data and grammar crates, `clap`, `indicatif`.
+//! Depends on: the data and grammar crates, `sag-sim` (and through it the
+//! robot crates), `clap`, `indicatif`.
 //! It is a front end: the work is in the libraries.
 
 /// `println!` that ends the program quietly, with success, when standard
@@ -20,6 +21,7 @@ macro_rules! say {
 
 mod grammar;
 mod inspect;
+mod replay;
 
 /// Writes one line to standard output; a closed pipe ends the program.
 pub(crate) fn emit(line: &str) {
@@ -172,6 +174,31 @@ enum Command {
         /// Render the graph to PNG (needs Graphviz's `dot`).
         #[arg(long)]
         png: Option<PathBuf>,
+    },
+    /// Drive the simulated Baxter with agent 2's own grounded arm angles and base pose,
+    /// through the eq. 13 controller behind the safety decorators, with agent 1 as the
+    /// human; write the recording, a still, an animation and a summary.
+    #[command(
+        long_about = "Drive the simulated Baxter (sag-sim) with agent 2's own grounded arm angles \
+                      and base pose through the eq. 13 controller in motion-mimicking mode, behind \
+                      the joint position and velocity limiters, the collision guard and the \
+                      watchdog, with agent 1 replayed as the human. Writes DIR/recording.jsonl, \
+                      DIR/summary.json, DIR/run.svg and DIR/run.gif (docs/formats.md). The \
+                      best case an evaluation compares against: the robot copying the recorded \
+                      second person."
+    )]
+    Replay {
+        /// A recording (.sagseq, SBU skeleton_pos.txt or NTU .skeleton).
+        file: PathBuf,
+        /// Output folder (created).
+        #[arg(long)]
+        out: PathBuf,
+        /// Stall the skeleton stream at this time, seconds from the start.
+        #[arg(long)]
+        stall_at: Option<f64>,
+        /// How long the stall lasts, seconds.
+        #[arg(long, default_value_t = 1.0, requires = "stall_at")]
+        stall_for: f64,
     },
 }
 
@@ -377,6 +404,12 @@ fn main() -> ExitCode {
             svg,
             png,
         } => grammar::show(&grammar, dot.as_deref(), svg.as_deref(), png.as_deref()),
+        Command::Replay {
+            file,
+            out,
+            stall_at,
+            stall_for,
+        } => replay::run(&file, &out, stall_at.map(|a| (a, stall_for))),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -389,3 +389,72 @@ fn a_closed_output_ends_the_program_quietly() {
         );
     }
 }
+
+#[test]
+fn replay_writes_the_documented_files_and_keys() {
+    let dir = tmp("replay");
+    let file = fixtures().join("synth/hand-over-s1-000.sagseq");
+    let out = sag(&[
+        "replay",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--stall-at",
+        "1.0",
+        "--stall-for",
+        "0.5",
+    ]);
+    let text = ok(&out);
+    assert!(text.contains("mean joint-angle difference"), "{text}");
+    let names: Vec<String> = files(&dir)
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["recording.jsonl", "run.gif", "run.svg", "summary.json"],
+        "nothing partial is left behind"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "mean_joint_angle_difference",
+        "min_clearance",
+        "limit_interventions",
+        "steps",
+        "stalls_held",
+    ] {
+        assert!(
+            summary.get(key).is_some(),
+            "summary.json lacks {key}: {summary}"
+        );
+    }
+    let stall = &summary["stalls_held"][0];
+    assert!(
+        stall["held_after"].as_f64().unwrap() <= 0.2 + 1e-9,
+        "{stall}"
+    );
+    let rec = std::fs::read_to_string(dir.join("recording.jsonl")).unwrap();
+    let first: serde_json::Value = serde_json::from_str(rec.lines().next().unwrap()).unwrap();
+    assert!(first["t"].is_number());
+    assert!(first["robot"]["joints"]["right_s0"].is_number());
+    assert!(first["robot"]["commanded"]["left_e1"].is_number());
+    assert_eq!(first["robot"]["base"].as_array().unwrap().len(), 3);
+    assert_eq!(first["human"]["head"].as_array().unwrap().len(), 3);
+    assert_eq!(first["cup"].as_array().unwrap().len(), 3);
+    assert!(first["interventions"].is_array());
+    assert_eq!(
+        rec.lines().count(),
+        summary["steps"].as_u64().unwrap() as usize
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn replay_of_a_missing_file_names_it_and_writes_nothing() {
+    let dir = tmp("replay-missing");
+    let out = sag(&["replay", "no/such.sagseq", "--out", dir.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.sagseq"));
+    assert!(!dir.exists());
+}

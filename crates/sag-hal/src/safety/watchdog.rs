@@ -18,8 +18,9 @@ enum Stall {
 /// to a stop, and refuses (replaces by the hold) commands while the
 /// skeleton is stale; when both streams are fresh again it lets commands
 /// through. It acts on [`RobotDriver::tick`], which the control loop calls
-/// every `period` seconds, and triggers `period` before the timeout so that
-/// the hold is sent within it. Before the first frame the skeleton counts
+/// every `period` seconds, and triggers once a stream has been silent for
+/// `timeout - period`, so that the hold is sent, and obeyed by a servo
+/// faster than the loop, within the timeout. Before the first frame the skeleton counts
 /// as stale: the robot waits for the human.
 #[derive(Debug, Clone)]
 pub struct Watchdog<D, C> {
@@ -60,16 +61,20 @@ impl<D: RobotDriver, C: Clock> Watchdog<D, C> {
         self.holding.is_some()
     }
 
+    /// Silence that triggers a hold (a nanosecond less, so that ticks on a
+    /// grid of `period` are not missed by rounding).
     fn limit(&self) -> f64 {
-        (self.timeout - self.period).max(0.0)
+        (self.timeout - self.period).max(0.0) - 1e-9
     }
 
     fn skeleton_stale(&self, now: f64) -> bool {
-        self.heartbeat.last().is_none_or(|t| now - t > self.limit())
+        self.heartbeat
+            .last()
+            .is_none_or(|t| now - t >= self.limit())
     }
 
     fn commands_stale(&self, now: f64) -> bool {
-        self.last_command.is_some_and(|t| now - t > self.limit())
+        self.last_command.is_some_and(|t| now - t >= self.limit())
     }
 
     fn hold(&mut self, why: Stall, now: f64) -> Result<(), HalError> {

@@ -1,0 +1,85 @@
+//! `sag replay`.
+
+use std::path::Path;
+
+use sag_kinematics::Baxter;
+use sag_sim::render;
+use sag_sim::replay::{ReplayOptions, replay};
+
+pub(crate) fn run(file: &Path, out: &Path, stall: Option<(f64, f64)>) -> Result<(), String> {
+    let seq = sag_skeleton::read_any(file).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut opts = ReplayOptions::default();
+    if let Some((at, len)) = stall {
+        if !(at >= 0.0) || !(len > 0.0) {
+            return Err("--stall-at must be at least 0 and --stall-for positive".into());
+        }
+        opts.stalls.push((at, len));
+    }
+    let run = replay(&seq, &opts, out).map_err(|e| e.to_string())?;
+    let b = Baxter::load().map_err(|e| e.to_string())?;
+    let svg = render::still(&b, &run.steps).map_err(|e| e.to_string())?;
+    write_atomic(&out.join("run.svg"), svg.as_bytes())?;
+    let every = ((0.1 / opts.period).round() as usize).max(1);
+    let gif = out.join("run.gif");
+    let partial = out.join("run.gif.partial");
+    render::animation(
+        &b,
+        &run.steps,
+        every,
+        1.0 / (every as f64 * opts.period),
+        &partial,
+    )
+    .map_err(|e| e.to_string())?;
+    std::fs::rename(&partial, &gif).map_err(|e| format!("{}: {e}", gif.display()))?;
+    let json = serde_json::to_string_pretty(&run.summary).map_err(|e| e.to_string())?;
+    write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    let s = &run.summary;
+    say!(
+        "{}: {} steps over {:.2} s",
+        file.display(),
+        s.steps,
+        s.duration
+    );
+    match s.mean_joint_angle_difference {
+        Some(d) => say!(
+            "mean joint-angle difference to agent 2 (s0, s1, e0, e1): {:.3} rad ({:.1} deg)",
+            d,
+            d.to_degrees()
+        ),
+        None => say!("no agent 2: no joint-angle difference"),
+    }
+    say!(
+        "smallest clearance {:.3} m; interventions: {} limit, {} collision, {} watchdog",
+        s.min_clearance,
+        s.limit_interventions,
+        s.collision_interventions,
+        s.watchdog_interventions
+    );
+    for st in &s.stalls_held {
+        match st.held_after {
+            Some(h) => say!(
+                "stall at {:.2} s for {:.2} s: robot held {:.3} s after the last frame",
+                st.at,
+                st.duration,
+                h
+            ),
+            None => say!(
+                "stall at {:.2} s for {:.2} s: the robot did not stand still",
+                st.at,
+                st.duration
+            ),
+        }
+    }
+    say!(
+        "wrote {}/recording.jsonl, summary.json, run.svg, run.gif",
+        out.display()
+    );
+    Ok(())
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let partial = path.with_extension("partial");
+    std::fs::write(&partial, bytes).map_err(|e| format!("{}: {e}", partial.display()))?;
+    std::fs::rename(&partial, path).map_err(|e| format!("{}: {e}", path.display()))
+}

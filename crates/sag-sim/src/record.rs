@@ -1,0 +1,110 @@
+//! The recorder: one JSON object per simulation step (`recording.jsonl`,
+//! see `docs/formats.md`), written as the run goes and read back.
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use sag_hal::Intervention;
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+/// The robot at one step.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobotRecord {
+    /// Measured positions by URDF joint name, radians.
+    pub joints: BTreeMap<String, f64>,
+    /// The targets the robot last received (after the decorators), by name.
+    pub commanded: BTreeMap<String, f64>,
+    /// `[x, y, yaw]` of the base in the world.
+    pub base: [f64; 3],
+}
+
+/// One step of a run.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Step {
+    /// Time, seconds.
+    pub t: f64,
+    /// The robot.
+    pub robot: RobotRecord,
+    /// The human's joints by name, world frame (empty while none is seen).
+    pub human: BTreeMap<String, [f64; 3]>,
+    /// The cup's centre, if there is a cup.
+    pub cup: Option<[f64; 3]>,
+    /// What the safety decorators changed at this step.
+    pub interventions: Vec<Intervention>,
+}
+
+/// Writes steps to a JSON-lines file. The file appears under its name only
+/// when [`Recorder::finish`] succeeds: until then it is `NAME.partial`, so an
+/// interrupted run leaves nothing that looks complete.
+#[derive(Debug)]
+pub struct Recorder {
+    out: BufWriter<std::fs::File>,
+    partial: PathBuf,
+    path: PathBuf,
+}
+
+impl Recorder {
+    /// Starts a recording at `path`.
+    pub fn create(path: &Path) -> Result<Recorder, SimError> {
+        let partial = path.with_extension("jsonl.partial");
+        let file = std::fs::File::create(&partial).map_err(|e| io(&partial, e))?;
+        Ok(Recorder {
+            out: BufWriter::new(file),
+            partial,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Appends a step.
+    pub fn push(&mut self, step: &Step) -> Result<(), SimError> {
+        serde_json::to_writer(&mut self.out, step).map_err(|e| SimError::Io {
+            path: self.partial.display().to_string(),
+            message: e.to_string(),
+        })?;
+        self.out.write_all(b"\n").map_err(|e| io(&self.partial, e))
+    }
+
+    /// Flushes and moves the file to its name.
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.out.flush().map_err(|e| io(&self.partial, e))?;
+        std::fs::rename(&self.partial, &self.path).map_err(|e| io(&self.path, e))
+    }
+}
+
+fn io(p: &Path, e: std::io::Error) -> SimError {
+    SimError::Io {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Reads a recording back; an error names the file, the line and serde's
+/// account of the field.
+pub fn read_recording(path: &Path) -> Result<Vec<Step>, SimError> {
+    let f = std::fs::File::open(path).map_err(|e| io(path, e))?;
+    parse_recording(std::io::BufReader::new(f), &path.display().to_string())
+}
+
+/// [`read_recording`] from any reader; `origin` names it in errors.
+pub fn parse_recording<R: BufRead>(r: R, origin: &str) -> Result<Vec<Step>, SimError> {
+    let mut steps = Vec::new();
+    for (i, line) in r.lines().enumerate() {
+        let line = line.map_err(|e| SimError::Io {
+            path: origin.to_owned(),
+            message: e.to_string(),
+        })?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let step: Step = serde_json::from_str(&line).map_err(|e| SimError::Parse {
+            path: origin.to_owned(),
+            line: i + 1,
+            message: e.to_string(),
+        })?;
+        steps.push(step);
+    }
+    Ok(steps)
+}

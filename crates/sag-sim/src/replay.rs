@@ -1,0 +1,362 @@
+//! `sag replay`: agent 2's own grounded arm angles and base pose drive the
+//! simulated Baxter through the eq. 13 controller (motion-mimicking mode)
+//! behind the safety decorators, with agent 1 as the human. The best case
+//! an evaluation compares against: the robot copying the recorded second
+//! person.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use sag_control::{
+    ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, desired_from_arm_angles,
+};
+use sag_hal::{
+    ArmSide, BaseCommand, Clock, CollisionGuard, Heartbeat, Intervention, JointCommand,
+    JointPositionLimiter, JointVelocityLimiter, LimitTable, Pace, RobotDriver, RobotGeometry,
+    SequenceSource, SharedHuman, SimClock, SkeletonSource, Watchdog,
+};
+use sag_kinematics::{BasePose, Baxter};
+use sag_skeleton::clean::{CleanConfig, clean};
+use sag_skeleton::grounding::{GroundingConfig, ground};
+use sag_skeleton::{Joint, Sequence};
+use serde::{Deserialize, Serialize};
+
+use crate::faults::{Fault, FaultySource};
+use crate::record::{Recorder, RobotRecord, Step};
+use crate::world::{Cup, human_points};
+use crate::{SimBaxter, SimConfig, SimError};
+
+/// How a replay runs.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct ReplayOptions {
+    /// Control period, seconds (the controller's `dt`).
+    pub period: f64,
+    /// Skeleton stalls to inject: `(start, length)`, seconds.
+    pub stalls: Vec<(f64, f64)>,
+    /// The watchdog's timeout, seconds.
+    pub timeout: f64,
+    /// Controller settings (`d_safe` is also the collision guard's).
+    pub settings: Settings,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        ReplayOptions {
+            period: 0.05,
+            stalls: Vec::new(),
+            timeout: 0.2,
+            settings: Settings::default(),
+        }
+    }
+}
+
+/// One injected stall and how the robot answered it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StallHeld {
+    /// When the stall began, seconds.
+    pub at: f64,
+    /// How long it lasted, seconds.
+    pub duration: f64,
+    /// Seconds from the last frame before the stall until every joint and
+    /// the base stood still (`null` if they never did during the stall).
+    pub held_after: Option<f64>,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Mean absolute difference, radians, between the robot's measured
+    /// (s0, s1, e0, e1) of both arms and agent 2's grounded angles, over
+    /// every step (`null` without an agent 2).
+    pub mean_joint_angle_difference: Option<f64>,
+    /// Smallest clearance seen, metres: each arm against the rest of the
+    /// robot and the human, measured at every step.
+    pub min_clearance: f64,
+    /// Interventions of the position and velocity limiters.
+    pub limit_interventions: usize,
+    /// Interventions of the collision guard.
+    pub collision_interventions: usize,
+    /// Interventions of the watchdog (holds and resumptions).
+    pub watchdog_interventions: usize,
+    /// Simulation steps recorded.
+    pub steps: usize,
+    /// Seconds simulated.
+    pub duration: f64,
+    /// Each injected stall.
+    pub stalls_held: Vec<StallHeld>,
+    /// The recording replayed.
+    pub source: String,
+}
+
+/// What a replay produced, in memory.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    /// The summary.
+    pub summary: Summary,
+    /// Every step.
+    pub steps: Vec<Step>,
+}
+
+/// Runs the replay and writes `recording.jsonl` into `out` as it goes
+/// (pictures are [`crate::render`]'s).
+pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay, SimError> {
+    if !(opts.period > 0.0) || !opts.period.is_finite() {
+        return Err(SimError::Input(
+            "the control period must be positive".into(),
+        ));
+    }
+    let mut cleaned = seq.clone();
+    clean(&mut cleaned, &CleanConfig::default())
+        .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?;
+    let g = ground(&cleaned, &GroundingConfig::default())
+        .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?;
+    if g.agent2.is_empty() {
+        return Err(SimError::Input(format!("{}: no frames", seq.meta.name)));
+    }
+    let t0 = seq.timestamps.first().copied().unwrap_or(0.0);
+    let frame_at = |t: f64| -> usize {
+        let k = seq.timestamps.partition_point(|&s| s - t0 <= t + 1e-9);
+        k.saturating_sub(1).min(g.agent2.len() - 1)
+    };
+    let base_of = |k: usize| {
+        let b = g.agent2[k].base;
+        BasePose {
+            x: b.origin.x,
+            y: b.origin.y,
+            yaw: b.yaw,
+        }
+    };
+
+    let b = Baxter::load()?;
+    let geometry = RobotGeometry::baxter(&b)?;
+    let clock = Arc::new(SimClock::starting_at(0.0));
+    let sim = SimBaxter::new(&b, base_of(0), clock.clone(), SimConfig::default());
+    let limits = LimitTable::from_chains(&[&b.left, &b.right]);
+    let heartbeat = Heartbeat::new();
+    let human = SharedHuman::new();
+    let mut robot = Watchdog::new(
+        CollisionGuard::new(
+            JointVelocityLimiter::new(
+                JointPositionLimiter::new(sim, limits.clone()),
+                limits,
+                opts.period,
+            ),
+            geometry.clone(),
+            human.clone(),
+            opts.settings.d_safe,
+            opts.period,
+        ),
+        clock.clone(),
+        heartbeat.clone(),
+        opts.timeout,
+        opts.period,
+    );
+    let faults = opts
+        .stalls
+        .iter()
+        .map(|&(at, duration)| Fault::Stall { at, duration })
+        .collect();
+    let mut source = FaultySource::new(
+        SequenceSource::new(seq.clone(), Pace::RealTime, 0.0),
+        faults,
+    );
+    let mut solver = ClarabelSqp::new(opts.settings);
+    let disabled = &geometry.disabled;
+    let mut recorder = Recorder::create(&out.join("recording.jsonl"))?;
+    let mut steps = Vec::new();
+    let mut cup = seq
+        .object
+        .as_ref()
+        .and_then(|o| o.iter().flatten().next().copied())
+        .map(Cup::new);
+    let mut latest = None;
+    let mut diff_sum = 0.0;
+    let mut diff_n = 0usize;
+    let mut min_clearance = f64::INFINITY;
+    let mut stalls: Vec<StallHeld> = opts
+        .stalls
+        .iter()
+        .map(|&(at, duration)| StallHeld {
+            at,
+            duration,
+            held_after: None,
+        })
+        .collect();
+    let duration = source.inner.duration();
+    let n_steps = (duration / opts.period).floor() as usize + 1;
+    for _ in 0..n_steps {
+        let t = clock.now();
+        // The human.
+        while let Some(f) = source.poll(t)? {
+            if let Some(p) = human_points(&f.skeleton) {
+                heartbeat.beat(f.t);
+                human.set(Some(p));
+                latest = Some(f);
+            }
+        }
+        let state = robot.state()?;
+        let k = frame_at(t);
+        // The arms: agent 2's angles through eq. 13.
+        let q = [
+            geometry.arm_q(&state, ArmSide::Left)?,
+            geometry.arm_q(&state, ArmSide::Right)?,
+        ];
+        let all = b.capsules(&q[0], &q[1])?;
+        let human_caps = human
+            .get()
+            .map(|h| geometry.human_in_base(&h, &state.base))
+            .unwrap_or_default();
+        for side in ArmSide::BOTH {
+            let i = side.index();
+            let (chain, arm) = if side == ArmSide::Left {
+                (&b.left, &b.left_capsules)
+            } else {
+                (&b.right, &b.right_capsules)
+            };
+            let scene = Scene::for_arm(&all, arm, disabled, human_caps.clone());
+            let desired = desired_from_arm_angles(g.agent2[k].angles[i]);
+            let req = Request {
+                chain,
+                arm,
+                previous: &q[i],
+                desired: &desired,
+                hand_target: None,
+                weights: Mode::MotionMimicking.weights(),
+                dt: opts.period,
+            };
+            let cmd = solver.solve(&req, &scene);
+            robot.command_joints(&JointCommand::new(side, chain.joint_names(), &cmd.q))?;
+        }
+        robot.command_base(&BaseCommand::Goal(base_of(k)))?;
+        robot.tick(t)?;
+        // What happened.
+        let mut interventions: Vec<Intervention> = Vec::new();
+        robot.drain_interventions(&mut interventions);
+        let state = robot.state()?;
+        let q = [
+            geometry.arm_q(&state, ArmSide::Left)?,
+            geometry.arm_q(&state, ArmSide::Right)?,
+        ];
+        let human_caps = human
+            .get()
+            .map(|h| geometry.human_in_base(&h, &state.base))
+            .unwrap_or_default();
+        min_clearance =
+            min_clearance.min(geometry.clearance([&q[0], &q[1]], &ArmSide::BOTH, &human_caps)?);
+        for i in 0..2 {
+            for j in 0..4 {
+                diff_sum += angle_diff(q[i][j], g.agent2[k].angles[i][j]).abs();
+                diff_n += 1;
+            }
+        }
+        let hands = [
+            b.left
+                .tip_position_world(&q[0], &state.base, geometry.height)?,
+            b.right
+                .tip_position_world(&q[1], &state.base, geometry.height)?,
+        ];
+        let cup_at = cup.as_mut().map(|c| {
+            let seen = latest.as_ref().and_then(|f: &sag_hal::HumanFrame| f.object);
+            c.update(t, seen, hands).to_array()
+        });
+        let sim = &robot.inner.inner.inner.inner;
+        let mut commanded = std::collections::BTreeMap::new();
+        for side in ArmSide::BOTH {
+            let (names, targets) = sim.commanded(side);
+            for (n, v) in names.iter().zip(targets) {
+                commanded.insert(n.clone(), *v);
+            }
+        }
+        let step = Step {
+            t,
+            robot: RobotRecord {
+                joints: state
+                    .arms
+                    .iter()
+                    .flat_map(|a| a.names.iter().cloned().zip(a.position.iter().copied()))
+                    .collect(),
+                commanded,
+                base: [state.base.x, state.base.y, state.base.yaw],
+            },
+            human: latest
+                .as_ref()
+                .map(|f| {
+                    Joint::ALL
+                        .iter()
+                        .filter_map(|&j| {
+                            f.skeleton
+                                .get(j)
+                                .filter(|p| p.is_finite())
+                                .map(|p| (j.name().to_owned(), p.to_array()))
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
+            cup: cup_at,
+            interventions,
+        };
+        recorder.push(&step)?;
+        steps.push(step);
+        // Servo step by servo step, so that a hold is timed to the step the
+        // robot stood still in.
+        let sim = &mut robot.inner.inner.inner.inner;
+        let substeps = (opts.period * SimConfig::default().servo_rate)
+            .ceil()
+            .max(1.0) as usize;
+        for _ in 0..substeps {
+            sim.advance(opts.period / substeps as f64);
+            let now = clock.now();
+            let waiting: Vec<&mut StallHeld> = stalls
+                .iter_mut()
+                .filter(|s| s.held_after.is_none() && now > s.at && now < s.at + s.duration)
+                .collect();
+            if waiting.is_empty() {
+                continue;
+            }
+            let st = sim.state()?;
+            let still = st
+                .arms
+                .iter()
+                .all(|a| a.velocity.iter().all(|v| v.abs() < 1e-9))
+                && st.base_velocity.vx.hypot(st.base_velocity.vy) < 1e-9
+                && st.base_velocity.wz.abs() < 1e-9;
+            if still {
+                for s in waiting {
+                    let last = heartbeat.last().unwrap_or(s.at).min(s.at);
+                    s.held_after = Some(now - last);
+                }
+            }
+        }
+    }
+    recorder.finish()?;
+    let count = |by: &[&str]| {
+        steps
+            .iter()
+            .flat_map(|s| &s.interventions)
+            .filter(|i| by.contains(&i.by.as_str()))
+            .count()
+    };
+    let summary = Summary {
+        mean_joint_angle_difference: (diff_n > 0).then(|| diff_sum / diff_n as f64),
+        min_clearance,
+        limit_interventions: count(&["position_limit", "velocity_limit"]),
+        collision_interventions: count(&["collision_guard"]),
+        watchdog_interventions: count(&["watchdog"]),
+        steps: steps.len(),
+        duration: clock.now(),
+        stalls_held: stalls,
+        source: seq.meta.name.clone(),
+    };
+    Ok(Replay { summary, steps })
+}
+
+/// `a - b` wrapped to `(-pi, pi]`.
+fn angle_diff(a: f64, b: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let mut w = (a - b).rem_euclid(t);
+    if w > std::f64::consts::PI {
+        w -= t;
+    }
+    w
+}
