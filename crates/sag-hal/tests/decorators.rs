@@ -4,13 +4,15 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use glam::DVec3;
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::Capsule as ParryCapsule;
 use proptest::prelude::*;
 use sag_hal::{
     ArmSide, BaseCommand, BaseVelocity, CollisionGuard, DummyDriver, Heartbeat, JointCommand,
     JointPositionLimiter, JointVelocityLimiter, LimitTable, RobotDriver, RobotGeometry,
     SharedHuman, SimClock, Watchdog,
 };
-use sag_kinematics::geometry::HumanPoints;
+use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
 use sag_kinematics::{BasePose, Baxter};
 
 const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
@@ -105,22 +107,41 @@ proptest! {
         let d_safe = 0.05;
         let mut d = CollisionGuard::new(dummy(&b), geometry.clone(), human.clone(), d_safe, 0.05);
         let caps = geometry.human_in_base(&human.get().unwrap(), &BasePose::default());
-        let clearance = |s: &sag_hal::RobotState| {
-            let (l, r) = (geometry.arm_q(s, ArmSide::Left).unwrap(), geometry.arm_q(s, ArmSide::Right).unwrap());
-            geometry.clearance([&l, &r], &[ArmSide::Right], &caps).unwrap()
-        };
+        let clearance = |s: &sag_hal::RobotState| independent_clearance(&b, s, &caps);
         for f in &targets {
             let before = d.inner.state.clone();
             let start = clearance(&before);
             let q: Vec<f64> = b.right.limits().iter().zip(f).map(|(l, f)| at(l, *f)).collect();
             d.command_joints(&JointCommand::new(ArmSide::Right, b.right.joint_names(), &q)).unwrap();
             let after = clearance(&d.inner.state);
-            // What the target itself would give.
-            let mut asked = before.clone();
-            asked.arms[1].position = q.clone();
-            let wanted = clearance(&asked);
+            // What the target would give, at it and at the points a quarter,
+            // half and three quarters of the way (the guard's documented path).
+            let mut wanted = f64::INFINITY;
+            for k in 1..=4 {
+                let mut asked = before.clone();
+                asked.arms[1].position = before.arms[1]
+                    .position
+                    .iter()
+                    .zip(&q)
+                    .map(|(a, b)| a + (b - a) * k as f64 / 4.0)
+                    .collect();
+                wanted = wanted.min(clearance(&asked));
+            }
+            // The path to what was sent, at the guard's four points.
+            let mut path = f64::INFINITY;
+            for k in 1..=4 {
+                let mut s = before.clone();
+                s.arms[1].position = before.arms[1]
+                    .position
+                    .iter()
+                    .zip(&d.inner.state.arms[1].position)
+                    .map(|(a, b)| a + (b - a) * k as f64 / 4.0)
+                    .collect();
+                path = path.min(clearance(&s));
+            }
             if start >= d_safe {
                 prop_assert!(after >= d_safe, "sent a configuration {after} m from the human or body (start {start})");
+                prop_assert!(path >= d_safe, "the way there comes {path} m close");
             } else {
                 prop_assert!(after >= start.min(wanted) - 1e-12, "made an already close configuration closer");
             }
@@ -129,6 +150,38 @@ proptest! {
             }
         }
     }
+}
+
+/// The right arm's clearance to the rest of the robot (pairs the SRDF
+/// disables skipped) and to the human, by parry3d's own capsule distance:
+/// a reference independent of the guard's closest-point code.
+fn independent_clearance(b: &Baxter, s: &sag_hal::RobotState, human: &[Capsule]) -> f64 {
+    let caps = b
+        .capsules(&s.arms[0].position, &s.arms[1].position)
+        .unwrap();
+    let disabled = DisabledPairs::baxter().unwrap();
+    let dist = |a: &Capsule, c: &Capsule| {
+        let (pa, pc) = (
+            ParryCapsule::new(a.a, a.b, a.radius),
+            ParryCapsule::new(c.a, c.b, c.radius),
+        );
+        parry3d_f64::query::distance(&Pose::IDENTITY, &pa, &Pose::IDENTITY, &pc)
+            .unwrap()
+            .distance
+    };
+    let mut best = f64::INFINITY;
+    for a in caps.iter().filter(|c| b.right_capsules.contains(&c.name)) {
+        for o in caps.iter().filter(|c| !b.right_capsules.contains(&c.name)) {
+            let skip = matches!((&a.link, &o.link), (Some(x), Some(y)) if disabled.contains(x, y));
+            if !skip {
+                best = best.min(dist(a, o));
+            }
+        }
+        for h in human {
+            best = best.min(dist(a, h));
+        }
+    }
+    best
 }
 
 /// A person standing `x` m in front of Baxter's base and `y` to its left,
@@ -345,4 +398,54 @@ fn the_watchdog_holds_before_the_timeout_and_resumes_when_frames_return() {
         reasons.iter().any(|r| r.contains("command stream")),
         "{reasons:?}"
     );
+}
+
+#[test]
+fn a_reach_into_the_human_is_shortened_to_the_last_safe_point() {
+    let b = baxter();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let human = SharedHuman::new();
+    human.set(Some(standing(1.1, -0.25)));
+    let mut d = CollisionGuard::new(dummy(&b), geometry.clone(), human.clone(), 0.05, 0.05);
+    // The right arm straight ahead at shoulder height, into the person.
+    let reach = [0.785, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let caps = geometry.human_in_base(&human.get().unwrap(), &BasePose::default());
+    let c = |q: &[f64]| {
+        geometry
+            .clearance([&NEUTRAL, q], &[ArmSide::Right], &caps)
+            .unwrap()
+    };
+    assert!(
+        c(&NEUTRAL) > 0.05 && c(&reach) < 0.0,
+        "the setting: {} {}",
+        c(&NEUTRAL),
+        c(&reach)
+    );
+    d.command_joints(&JointCommand::new(
+        ArmSide::Right,
+        b.right.joint_names(),
+        &reach,
+    ))
+    .unwrap();
+    let sent = d.inner.state.arms[1].position.clone();
+    assert!(c(&sent) >= 0.05, "{}", c(&sent));
+    // On the line from the start to the target, and most of the way that is safe.
+    let alpha = (sent[0] - NEUTRAL[0]) / (reach[0] - NEUTRAL[0]);
+    assert!(alpha > 0.0 && alpha < 1.0, "{alpha}");
+    for k in 0..7 {
+        let on_line = NEUTRAL[k] + alpha * (reach[k] - NEUTRAL[k]);
+        assert!((sent[k] - on_line).abs() < 1e-12);
+    }
+    let further: Vec<f64> = NEUTRAL
+        .iter()
+        .zip(&reach)
+        .map(|(a, r)| a + (alpha + 0.01) * (r - a))
+        .collect();
+    assert!(
+        c(&further) < 0.05 + 0.01,
+        "it stopped well short of the limit"
+    );
+    let mut log = Vec::new();
+    d.drain_interventions(&mut log);
+    assert_eq!(log.len(), 7);
 }

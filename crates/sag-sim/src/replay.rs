@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::faults::{Fault, FaultySource};
 use crate::record::{Recorder, RobotRecord, Step};
-use crate::world::{Cup, human_points};
+use crate::world::{Cup, human_points_or, is_valid};
 use crate::{SimBaxter, SimConfig, SimError};
 
 /// How a replay runs.
@@ -63,6 +63,15 @@ pub struct StallHeld {
     pub held_after: Option<f64>,
 }
 
+/// Where a run came closest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Closest {
+    /// When, seconds.
+    pub t: f64,
+    /// The two capsules (robot capsule names; a human one is `human NAME`).
+    pub between: [String; 2],
+}
+
 /// `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -73,6 +82,8 @@ pub struct Summary {
     /// Smallest clearance seen, metres: each arm against the rest of the
     /// robot and the human, measured at every step.
     pub min_clearance: f64,
+    /// When and between which capsules the smallest clearance was seen.
+    pub min_clearance_at: Option<Closest>,
     /// Interventions of the position and velocity limiters.
     pub limit_interventions: usize,
     /// Interventions of the collision guard.
@@ -135,16 +146,22 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     let limits = LimitTable::from_chains(&[&b.left, &b.right]);
     let heartbeat = Heartbeat::new();
     let human = SharedHuman::new();
+    // The stack, outermost first: the watchdog, the velocity and position
+    // limiters, and the collision guard next to the robot, so that the
+    // configuration the guard checks is the one the robot is sent.
     let mut robot = Watchdog::new(
-        CollisionGuard::new(
-            JointVelocityLimiter::new(
-                JointPositionLimiter::new(sim, limits.clone()),
-                limits,
-                opts.period,
+        JointVelocityLimiter::new(
+            JointPositionLimiter::new(
+                CollisionGuard::new(
+                    sim,
+                    geometry.clone(),
+                    human.clone(),
+                    opts.settings.d_safe,
+                    opts.period,
+                ),
+                limits.clone(),
             ),
-            geometry.clone(),
-            human.clone(),
-            opts.settings.d_safe,
+            limits,
             opts.period,
         ),
         clock.clone(),
@@ -174,6 +191,7 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     let mut diff_sum = 0.0;
     let mut diff_n = 0usize;
     let mut min_clearance = f64::INFINITY;
+    let mut closest = None;
     let mut stalls: Vec<StallHeld> = opts
         .stalls
         .iter()
@@ -189,7 +207,10 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
         let t = clock.now();
         // The human.
         while let Some(f) = source.poll(t)? {
-            if let Some(p) = human_points(&f.skeleton) {
+            if !is_valid(&f.skeleton) {
+                continue;
+            }
+            if let Some(p) = human_points_or(&f.skeleton, human.get().as_ref()) {
                 heartbeat.beat(f.t);
                 human.set(Some(p));
                 latest = Some(f);
@@ -242,8 +263,12 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
             .get()
             .map(|h| geometry.human_in_base(&h, &state.base))
             .unwrap_or_default();
-        min_clearance =
-            min_clearance.min(geometry.clearance([&q[0], &q[1]], &ArmSide::BOTH, &human_caps)?);
+        if let Some((d, a, c)) = geometry.closest([&q[0], &q[1]], &ArmSide::BOTH, &human_caps)?
+            && d < min_clearance
+        {
+            min_clearance = d;
+            closest = Some(Closest { t, between: [a, c] });
+        }
         for i in 0..2 {
             for j in 0..4 {
                 diff_sum += angle_diff(q[i][j], g.agent2[k].angles[i][j]).abs();
@@ -340,6 +365,7 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     let summary = Summary {
         mean_joint_angle_difference: (diff_n > 0).then(|| diff_sum / diff_n as f64),
         min_clearance,
+        min_clearance_at: closest,
         limit_interventions: count(&["position_limit", "velocity_limit"]),
         collision_interventions: count(&["collision_guard"]),
         watchdog_interventions: count(&["watchdog"]),

@@ -78,6 +78,19 @@ impl RobotGeometry {
         moving: &[ArmSide],
         human: &[Capsule],
     ) -> Result<f64, HalError> {
+        Ok(self
+            .closest(q, moving, human)?
+            .map_or(f64::INFINITY, |c| c.0))
+    }
+
+    /// [`RobotGeometry::clearance`] with the names of the two capsules
+    /// that are closest (`None` when no pair is checked).
+    pub fn closest(
+        &self,
+        q: [&[f64]; 2],
+        moving: &[ArmSide],
+        human: &[Capsule],
+    ) -> Result<Option<(f64, String, String)>, HalError> {
         let caps = self
             .collision
             .capsules(&[(&self.chains[0], q[0]), (&self.chains[1], q[1])])
@@ -86,7 +99,12 @@ impl RobotGeometry {
         let moves = |c: &Capsule| moving.is_empty() || moving.iter().any(|&s| on(c, s));
         let same_arm =
             |a: &Capsule, b: &Capsule| ArmSide::BOTH.iter().any(|&s| on(a, s) && on(b, s));
-        let mut best = f64::INFINITY;
+        let mut best: Option<(f64, usize, usize)> = None;
+        let mut keep = |d: f64, i: usize, j: usize| {
+            if best.is_none_or(|b| d < b.0) {
+                best = Some((d, i, j));
+            }
+        };
         for (i, a) in caps.iter().enumerate() {
             if !moves(a) {
                 continue;
@@ -100,21 +118,33 @@ impl RobotGeometry {
                 {
                     continue;
                 }
-                best = best.min(a.distance(b).0);
+                keep(a.distance(b).0, i, j);
             }
-            for h in human {
-                best = best.min(a.distance(h).0);
+            for (j, h) in human.iter().enumerate() {
+                keep(a.distance(h).0, i, caps.len() + j);
             }
         }
-        Ok(best)
+        Ok(best.map(|(d, i, j)| {
+            let other = match caps.get(j) {
+                Some(c) => c.name.clone(),
+                None => human
+                    .get(j - caps.len())
+                    .map_or_else(String::new, |h| format!("human {}", h.name)),
+            };
+            (d, caps[i].name.clone(), other)
+        }))
     }
 }
+
+/// Points checked along a joint command's path from the measured configuration.
+const PATH_SAMPLES: usize = 4;
 
 /// Refuses or shortens a command that would bring the robot closer than
 /// `d_safe` to itself or to the latest human ([`SharedHuman`]).
 ///
 /// A joint command for one arm is checked at the configuration it asks
-/// for (the other arm where it is measured): the moving arm's capsules
+/// for and at three points on the straight line in joint space to it from
+/// the measured configuration (the other arm where it is measured): the moving arm's capsules
 /// against the body, the other arm and the human. If that is closer than
 /// `d_safe`, the guard sends the furthest point of the straight line from
 /// the measured configuration that keeps `d_safe` (found by bisection); if
@@ -231,7 +261,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 .map(|(a, b)| a + alpha * (b - a))
                 .collect()
         };
-        let clear = |alpha: f64| -> Result<f64, HalError> {
+        let clear_at = |alpha: f64| -> Result<f64, HalError> {
             let q = at(alpha);
             let both: [&[f64]; 2] = if side == ArmSide::Left {
                 [&q, &other]
@@ -239,6 +269,15 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 [&other, &q]
             };
             self.geometry.clearance(both, &[side], &human)
+        };
+        // The clearance along the way, not only at its end: the servo moves
+        // the arm along the straight line in joint space.
+        let clear = |alpha: f64| -> Result<f64, HalError> {
+            let mut c = f64::INFINITY;
+            for k in 1..=PATH_SAMPLES {
+                c = c.min(clear_at(alpha * k as f64 / PATH_SAMPLES as f64)?);
+            }
+            Ok(c)
         };
         let alpha = match self.furthest_safe(clear)? {
             Some(a) => a,
