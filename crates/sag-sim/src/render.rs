@@ -147,6 +147,8 @@ impl Frame {
 /// Fits every point of the run into a view of `w x h` pixels with a margin.
 #[derive(Debug, Clone, Copy)]
 struct Fit {
+    /// The view's left edge, pixels.
+    left: f64,
     min: (f64, f64),
     scale: f64,
     ox: f64,
@@ -161,19 +163,22 @@ impl Fit {
             lo = (lo.0.min(u), lo.1.min(v));
             hi = (hi.0.max(u), hi.1.max(v));
         }
-        if !lo.0.is_finite() {
+        if !lo.0.is_finite() || !lo.1.is_finite() {
             lo = (-1.0, -1.0);
             hi = (1.0, 1.0);
         }
-        let m = 0.3;
+        // A margin for the capsules' radii (Baxter's pedestal is the widest).
+        let m = 0.45;
         lo = (lo.0 - m, lo.1 - m);
         hi = (hi.0 + m, hi.1 + m);
         let scale = (w / (hi.0 - lo.0)).min(h / (hi.1 - lo.1));
+        // Centred in the view.
         Fit {
             min: lo,
             scale,
-            ox,
-            oy,
+            left: ox,
+            ox: ox + 0.5 * (w - (hi.0 - lo.0) * scale),
+            oy: oy + 0.5 * (h - (hi.1 - lo.1) * scale),
         }
     }
     fn to(&self, uv: (f64, f64)) -> (f64, f64) {
@@ -268,7 +273,7 @@ pub fn still(b: &Baxter, steps: &[Step]) -> Result<String, SimError> {
             View::Side => "side view (robot to human, z up)",
             View::Top => "top view (robot to human, left up)",
         };
-        let _ = writeln!(s, r#"<text x="{}" y="20">{title}</text>"#, fit.ox + 12.0);
+        let _ = writeln!(s, r#"<text x="{}" y="20">{title}</text>"#, fit.left + 12.0);
         let path = |pts: &mut dyn Iterator<Item = DVec3>, colour: &str, s: &mut String| {
             let d: Vec<String> = pts
                 .map(|p| {
@@ -383,7 +388,13 @@ pub fn animation(
         pm.fill(tiny_skia::Color::WHITE);
         for vp in &views {
             let fit = &vp.fit;
-            line(&mut pm, (fit.ox, 0.0), (fit.ox, h), 1.0, [200, 200, 200]);
+            line(
+                &mut pm,
+                (fit.left, 0.0),
+                (fit.left, h),
+                1.0,
+                [200, 200, 200],
+            );
             for (a, c, r) in &sc.robot {
                 line(
                     &mut pm,
