@@ -60,6 +60,7 @@ fn bench() -> Result<(), String> {
         "sag-learn",
         "sag-kinematics",
         "sag-control",
+        "sag-sim",
     ] {
         cargo(&["bench", "-p", krate])?;
     }

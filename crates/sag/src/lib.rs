@@ -17,6 +17,8 @@
 //! | [`learn`] | `sag-learn` | Gibbs learning of the grammar |
 //! | [`kinematics`] | `sag-kinematics` | URDF arms, FK, Jacobians, collision models |
 //! | [`control`] | `sag-control` | the collision-aware arm controller |
+//! | [`hal`] | `sag-hal` | skeleton source, robot driver and clock traits, safety decorators |
+//! | [`sim`] | `sag-sim` | the kinematic Baxter simulator, recorder, pictures, `replay` |
 //!
 //! ## Learn a grammar from recordings and read it back
 //!
@@ -79,6 +81,37 @@
 //! # }
 //! ```
 //!
+//! ## A robot behind safety decorators
+//!
+//! ```
+//! use std::sync::Arc;
+//! use sag::prelude::*;
+//!
+//! # fn main() -> Result<(), sag::Error> {
+//! let baxter = Baxter::load()?;
+//! let clock = Arc::new(SimClock::starting_at(0.0));
+//! let sim = SimBaxter::new(&baxter, BasePose::default(), clock.clone(), SimConfig::default());
+//! let limits = LimitTable::from_chains(&[&baxter.left, &baxter.right]);
+//! let heartbeat = Heartbeat::new();
+//! let mut robot = Watchdog::new(
+//!     JointVelocityLimiter::new(JointPositionLimiter::new(sim, limits.clone()), limits, 0.05),
+//!     clock.clone(),
+//!     heartbeat.clone(),
+//!     0.2,
+//!     0.05,
+//! );
+//! heartbeat.beat(0.0);
+//! // Far beyond s0's range and speed: the limiters cut it to one safe step.
+//! let target = [3.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+//! robot.command_joints(&JointCommand::new(ArmSide::Right, baxter.right.joint_names(), &target))?;
+//! robot.tick(0.0)?;
+//! let mut changed = Vec::new();
+//! robot.drain_interventions(&mut changed);
+//! assert!(changed.iter().any(|i| i.by == "velocity_limit" && i.what == "right_s0"));
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! Depends on: every library crate of the workspace. Must never be depended
 //! on by them: it is the top of the stack, for users.
 
@@ -86,9 +119,11 @@ pub use glam;
 pub use sag_aog as aog;
 pub use sag_control as control;
 pub use sag_dist as dist;
+pub use sag_hal as hal;
 pub use sag_kinematics as kinematics;
 pub use sag_learn as learn;
 pub use sag_segment as segment;
+pub use sag_sim as sim;
 pub use sag_skeleton as skeleton;
 pub use sag_synth as synth;
 
@@ -120,6 +155,12 @@ pub enum Error {
     /// From `sag-control`.
     #[error(transparent)]
     Control(#[from] sag_control::ControlError),
+    /// From `sag-hal`.
+    #[error(transparent)]
+    Hal(#[from] sag_hal::HalError),
+    /// From `sag-sim`.
+    #[error(transparent)]
+    Sim(#[from] sag_sim::SimError),
 }
 
 /// The types a program needs together: read recordings, learn and read a
@@ -131,10 +172,16 @@ pub mod prelude {
         ArmSolver, ClarabelSqp, Command, ControlError, Mode, Request, Scene, Settings, Status,
         Weights, desired_from_arm_angles,
     };
+    pub use sag_hal::{
+        ArmSide, BaseCommand, BaseVelocity, Clock, CollisionGuard, Heartbeat, JointCommand,
+        JointPositionLimiter, JointVelocityLimiter, LimitTable, RobotDriver, RobotGeometry,
+        RobotState, SharedHuman, SimClock, SkeletonSource, Watchdog,
+    };
     pub use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
     pub use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel, Robot};
     pub use sag_learn::{LearnConfig, Learned, Observer, Silent, learn, learn_many};
     pub use sag_segment::SegmentConfig;
+    pub use sag_sim::{SimBaxter, SimConfig};
     pub use sag_skeleton::clean::{CleanConfig, clean};
     pub use sag_skeleton::grounding::{Grounding, GroundingConfig, ground};
     pub use sag_skeleton::{Agent, Joint, Sequence, Skeleton, read_any};
