@@ -117,27 +117,46 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
             "the control period must be positive".into(),
         ));
     }
+    if seq.is_empty() {
+        return Err(SimError::Input(format!("{}: no frames", seq.meta.name)));
+    }
     let mut cleaned = seq.clone();
     clean(&mut cleaned, &CleanConfig::default())
         .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?;
-    let g = ground(&cleaned, &GroundingConfig::default())
-        .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?;
-    if g.agent2.is_empty() {
-        return Err(SimError::Input(format!("{}: no frames", seq.meta.name)));
-    }
+    // Agent 2's plan, if there is an agent 2; without one the robot stands
+    // 1.2 m from agent 1, towards the sensor, in its neutral pose.
+    let has_agent2 = seq
+        .agent2
+        .iter()
+        .any(|s| s.joints.iter().any(|j| j.tracking.is_present()));
+    let g = if has_agent2 {
+        Some(
+            ground(&cleaned, &GroundingConfig::default())
+                .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?,
+        )
+    } else {
+        None
+    };
+    let standby = standby_pose(seq)?;
     let t0 = seq.timestamps.first().copied().unwrap_or(0.0);
+    let last = seq.len() - 1;
     let frame_at = |t: f64| -> usize {
         let k = seq.timestamps.partition_point(|&s| s - t0 <= t + 1e-9);
-        k.saturating_sub(1).min(g.agent2.len() - 1)
+        k.saturating_sub(1).min(last)
     };
-    let base_of = |k: usize| {
-        let b = g.agent2[k].base;
-        BasePose {
-            x: b.origin.x,
-            y: b.origin.y,
-            yaw: b.yaw,
+    let base_of = |k: usize| match &g {
+        Some(g) => {
+            let b = g.agent2[k].base;
+            BasePose {
+                x: b.origin.x,
+                y: b.origin.y,
+                yaw: b.yaw,
+            }
         }
+        None => standby,
     };
+    let angles_of =
+        |k: usize, arm: usize| -> Option<[f64; 4]> { g.as_ref().map(|g| g.agent2[k].angles[arm]) };
 
     let b = Baxter::load()?;
     let geometry = RobotGeometry::baxter(&b)?;
@@ -236,14 +255,17 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
                 (&b.right, &b.right_capsules)
             };
             let scene = Scene::for_arm(&all, arm, disabled, human_caps.clone());
-            let desired = desired_from_arm_angles(g.agent2[k].angles[i]);
+            let (desired, mode) = match angles_of(k, i) {
+                Some(a) => (desired_from_arm_angles(a), Mode::MotionMimicking),
+                None => (crate::NEUTRAL, Mode::Static),
+            };
             let req = Request {
                 chain,
                 arm,
                 previous: &q[i],
                 desired: &desired,
                 hand_target: None,
-                weights: Mode::MotionMimicking.weights(),
+                weights: mode.weights(),
                 dt: opts.period,
             };
             let cmd = solver.solve(&req, &scene);
@@ -270,9 +292,11 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
             closest = Some(Closest { t, between: [a, c] });
         }
         for i in 0..2 {
-            for j in 0..4 {
-                diff_sum += angle_diff(q[i][j], g.agent2[k].angles[i][j]).abs();
-                diff_n += 1;
+            if let Some(a) = angles_of(k, i) {
+                for j in 0..4 {
+                    diff_sum += angle_diff(q[i][j], a[j]).abs();
+                    diff_n += 1;
+                }
             }
         }
         let hands = [
@@ -375,6 +399,29 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
         source: seq.meta.name.clone(),
     };
     Ok(Replay { summary, steps })
+}
+
+/// Where the robot stands without an agent 2: 1.2 m from agent 1's first
+/// pelvis towards the sensor (the world origin), facing agent 1.
+fn standby_pose(seq: &Sequence) -> Result<BasePose, SimError> {
+    let pelvis = seq
+        .agent1
+        .iter()
+        .find_map(|s| s.get(Joint::SpineBase).or_else(|| s.get(Joint::SpineMid)))
+        .filter(|p| p.is_finite())
+        .ok_or_else(|| SimError::Input(format!("{}: agent 1 is never seen", seq.meta.name)))?;
+    let to_sensor = glam::DVec2::new(-pelvis.x, -pelvis.y);
+    let dir = if to_sensor.length() > 1e-6 {
+        to_sensor.normalize()
+    } else {
+        glam::DVec2::NEG_X
+    };
+    let at = glam::DVec2::new(pelvis.x, pelvis.y) + 1.2 * dir;
+    Ok(BasePose {
+        x: at.x,
+        y: at.y,
+        yaw: (-dir.y).atan2(-dir.x),
+    })
 }
 
 /// `a - b` wrapped to `(-pi, pi]`.

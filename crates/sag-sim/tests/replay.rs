@@ -142,3 +142,32 @@ fn a_damaged_recording_line_is_named_with_its_field() {
     assert!(err.contains("string \"soon\""), "{err}");
     assert!(run.steps.len() > 3);
 }
+
+#[test]
+fn without_an_agent_2_the_robot_stands_by_and_the_difference_is_null() {
+    let mut seq = sag_skeleton::read_any(&fixture("synth/wave-hands-s2-000.sagseq")).unwrap();
+    for s in &mut seq.agent2 {
+        for j in sag_skeleton::Joint::ALL {
+            s.clear(j);
+        }
+    }
+    let run = replay(&seq, &ReplayOptions::default(), &out("no-agent-2")).unwrap();
+    assert_eq!(run.summary.mean_joint_angle_difference, None);
+    let json = serde_json::to_value(&run.summary).unwrap();
+    assert!(json["mean_joint_angle_difference"].is_null());
+    // It stands still, facing agent 1, 1.2 m away.
+    let first = &run.steps[0].robot.base;
+    let last = &run.steps.last().unwrap().robot.base;
+    assert!((first[0] - last[0]).abs() < 1e-9 && (first[1] - last[1]).abs() < 1e-9);
+    let pelvis = seq.agent1[0].get(sag_skeleton::Joint::SpineBase).unwrap();
+    let d = glam::DVec2::new(pelvis.x - first[0], pelvis.y - first[1]);
+    assert!((d.length() - 1.2).abs() < 1e-9);
+    assert!(
+        sag_sim_angle(d.y.atan2(d.x) - first[2]).abs() < 1e-9,
+        "faces agent 1"
+    );
+}
+
+fn sag_sim_angle(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
