@@ -350,9 +350,11 @@ pub fn interval_proposals(
     }
 }
 
-/// Joint sub-task proposals: turning points of the relation channels, and
-/// the frames where a hand pair (or a hand and the object) comes within or
-/// leaves the near distance of the relation attributes.
+/// Joint sub-task proposals: turning points of the relation channels, and,
+/// for every run of frames where a hand pair (or a hand and the object) is
+/// within the near distance of the relation attributes, the frames where the
+/// distance passes half way between the near distance and the run's
+/// closest approach, going in and coming out (contact onset and release).
 fn subtask_proposals(
     seq: &Sequence,
     g: &Grounding,
@@ -365,7 +367,7 @@ fn subtask_proposals(
         cfg.subtask_seconds,
     )?;
     let n = g.len();
-    // Each crossing, with the length of the near run it begins or ends.
+    // Each contact onset and release, with the length of its near run.
     let mut cuts: Vec<(usize, usize)> = Vec::new();
     for ch in distance_channels(g) {
         let near: Vec<bool> = ch.iter().map(|d| *d < cfg.near_distance).collect();
@@ -377,11 +379,25 @@ fn subtask_proposals(
                     t += 1;
                 }
                 let len = t - start;
-                if start > 0 {
-                    cuts.push((start, len));
+                // Contact begins where the distance has fallen half way from
+                // the near distance to the run's closest approach, and ends
+                // where it has risen back there: the reach then ends near
+                // the contact (its final distance well inside the near
+                // distance), and a touch with no plateau stays with its reach.
+                let run = &ch[start..t];
+                let low = run.iter().copied().fold(f64::INFINITY, f64::min);
+                let level = 0.5 * (low + cfg.near_distance);
+                let first = run.iter().position(|d| *d <= level).unwrap_or(0);
+                let last = run
+                    .iter()
+                    .rposition(|d| *d <= level)
+                    .unwrap_or(run.len().saturating_sub(1));
+                let (onset, release) = (start + first, start + last + 1);
+                if onset > 0 {
+                    cuts.push((onset, len));
                 }
-                if t < near.len() {
-                    cuts.push((t, len));
+                if release < near.len() {
+                    cuts.push((release, len));
                 }
             } else {
                 t += 1;

@@ -80,3 +80,40 @@ fn wave_hands_has_no_relation_for_any_seed() {
     });
     assert!(bad.is_empty(), "a hand relation for seeds {bad:?}");
 }
+
+#[test]
+fn high_five_approaches_with_the_right_hands_for_every_seed() {
+    let bad = failing(Category::HighFive, 1, |g| {
+        has(g, 1, Target::Hand(1), &[Relation::Approaching])
+    });
+    assert!(
+        bad.is_empty(),
+        "no right-right approaching for seeds {bad:?}"
+    );
+}
+
+/// The shipped SBU handshakes: the hold between the right hands in at
+/// least 7 of 10 seeds (measured: 7; issue 10 asks for 9, still open), so
+/// that a change that loses it fails here.
+#[test]
+fn sbu_handshakes_hold_right_hands_for_most_seeds() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
+    let seqs: Vec<Sequence> = sag_skeleton::datasets::sbu::read(&root)
+        .unwrap()
+        .into_iter()
+        .filter(|s| s.meta.category == "shake-hands")
+        .collect();
+    let hits = (2017..2027u64)
+        .filter(|&seed| {
+            let mut cfg = LearnConfig::default();
+            cfg.seed = seed;
+            has(
+                &learn("shake-hands", &seqs, &cfg, &Silent).unwrap().grammar,
+                1,
+                Target::Hand(1),
+                &[Relation::Holding],
+            )
+        })
+        .count();
+    assert!(hits >= 7, "holding in {hits} of 10 seeds");
+}
