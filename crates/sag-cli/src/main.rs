@@ -139,26 +139,26 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Size of the joint sub-task dictionary.
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = sag_learn::LearnConfig::default().joint_subtasks)]
         joint_subtasks: usize,
         /// Size of each agent's atomic-action dictionary.
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = sag_learn::LearnConfig::default().actions[0])]
         actions: usize,
         /// Most Gibbs sweeps per chain.
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = sag_learn::LearnConfig::default().sweeps)]
         sweeps: usize,
         /// Independent restarts per stage (the best posterior wins).
-        #[arg(long, default_value_t = 4)]
+        #[arg(long, default_value_t = sag_learn::LearnConfig::default().restarts)]
         restarts: usize,
         /// Random seed; the same seed and data give the same grammar.
-        #[arg(long, default_value_t = 2017)]
+        #[arg(long, default_value_t = sag_learn::LearnConfig::default().seed)]
         seed: u64,
         /// After learning, say how stable the result is: how many restarts of the
         /// joint sub-task stage bundle each relation attribute.
         #[arg(long)]
         report: bool,
         /// Shortest joint sub-task interval proposed from turning points, seconds.
-        #[arg(long, default_value_t = 0.6)]
+        #[arg(long, default_value_t = sag_learn::LearnConfig::default().subtask_seconds.0)]
         subtask_seconds: f64,
     },
     /// Summarise a learned grammar and draw it (DOT, and SVG/PNG through Graphviz).

@@ -248,7 +248,7 @@ fn learn_then_show_a_grammar_from_real_recordings() {
         d.join("r.json").to_str().unwrap(),
     ]));
     assert!(
-        report.contains("4 restarts of the joint sub-task stage"),
+        report.contains("3 restarts of the joint sub-task stage"),
         "{report}"
     );
     assert!(

@@ -403,8 +403,10 @@ impl<S: Stage> Chain<S> {
         let cur = self.labels[n][i];
         let prev = i.checked_sub(1).map(|j| self.labels[n][j]);
         let next = self.labels[n].get(i + 1).copied();
-        let f = self.feats[n][i].clone();
-        self.stage.remove(&mut self.stats[cur], &f)?;
+        // Fields are borrowed one by one (the features stay where they
+        // are: no copy per step).
+        let f = &self.feats[n][i];
+        self.stage.remove(&mut self.stats[cur], f)?;
         if let Some(p) = prev {
             self.transitions.remove(p, cur)?;
         }
@@ -420,7 +422,7 @@ impl<S: Stage> Chain<S> {
             if Some(s) == prev || Some(s) == next {
                 continue;
             }
-            let mut score = self.stage.score(&self.models[s], &f);
+            let mut score = self.stage.score(&self.models[s], f);
             if let Some(p) = prev {
                 score += self.transitions.ln_prob(p, s);
             }
@@ -430,7 +432,7 @@ impl<S: Stage> Chain<S> {
             cands.push((s, score));
         }
         let chosen = sample_tempered(&cands, temp, rng).unwrap_or(cur);
-        self.stage.add(&mut self.stats[chosen], &f)?;
+        self.stage.add(&mut self.stats[chosen], f)?;
         if let Some(p) = prev {
             self.transitions.add(p, chosen)?;
         }

@@ -144,13 +144,20 @@ impl Anneal {
 #[serde(default)]
 #[non_exhaustive]
 pub struct LearnConfig {
-    /// Size of the joint sub-task dictionary `|J|`.
+    /// Size of the joint sub-task dictionary `|J|` (default 10: the paper
+    /// leaves the sizes to the user; with fewer, distinct phases of the
+    /// richer corpora share labels, and the hold of a handshake its reach;
+    /// labels the data do not need stay small. See docs/benchmarks.md).
     pub joint_subtasks: usize,
     /// Sizes of the atomic-action dictionaries `|S_1|`, `|S_2|`.
     pub actions: [usize; 2],
-    /// Most sweeps per chain (the paper: converges within 100).
+    /// Most sweeps per chain (the paper: converges within 100). A chain
+    /// stops earlier only when the annealing has reached `t_min` and a
+    /// sweep changes no label (about 40 sweeps with the default schedule).
     pub sweeps: usize,
-    /// Independent restarts per stage; the best posterior wins.
+    /// Independent restarts per stage; the best posterior wins (default 3:
+    /// with chains annealed to the end, 3 find the semantics of 4, and
+    /// every category learns in under 2 s on one core).
     pub restarts: usize,
     /// Seed of everything random.
     pub seed: u64,
@@ -202,10 +209,10 @@ fn segments() -> SegmentConfig {
 impl Default for LearnConfig {
     fn default() -> Self {
         LearnConfig {
-            joint_subtasks: 5,
+            joint_subtasks: 10,
             actions: [5, 5],
             sweeps: 100,
-            restarts: 4,
+            restarts: 3,
             seed: 2017,
             anneal: Anneal::default(),
             // Kinect jitter is correlated from frame to frame (the synthetic
@@ -581,7 +588,11 @@ where
                     log_posterior: chain.log_posterior(),
                     temperature,
                 });
-                if changed == 0 {
+                // Converged only once the schedule has cooled to its end: a
+                // sweep without changes at a high temperature is chance,
+                // not a maximum (the chain used to stop there, often after
+                // five sweeps at T = 1.8).
+                if changed == 0 && temperature <= cfg.anneal.t_min {
                     break;
                 }
             }

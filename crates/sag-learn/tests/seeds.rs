@@ -206,11 +206,19 @@ fn semantics_over_seeds() {
         }
         let mut hits = 0;
         let t0 = std::time::Instant::now();
-        for seed in 2017..2027u64 {
+        let seed0: u64 = std::env::var("SAG_SEED0").map_or(2017, |v| v.parse().unwrap());
+        let nseeds: u64 = std::env::var("SAG_NSEEDS").map_or(10, |v| v.parse().unwrap());
+        for seed in seed0..seed0 + nseeds {
             let mut cfg = LearnConfig::default();
             cfg.seed = seed;
             if let Ok(j) = std::env::var("SAG_J") {
                 cfg.joint_subtasks = j.parse().unwrap();
+            }
+            if let Ok(d) = std::env::var("SAG_DECAY") {
+                cfg.anneal.decay = d.parse().unwrap();
+            }
+            if let Ok(m) = std::env::var("SAG_MIN_COUNT") {
+                cfg.limits.min_count = m.parse().unwrap();
             }
             if let Ok(r) = std::env::var("SAG_RESTARTS") {
                 cfg.restarts = r.parse().unwrap();
@@ -248,8 +256,8 @@ fn semantics_over_seeds() {
             );
         }
         println!(
-            "{name}: {hits}/10 ({:.2} s per run)",
-            t0.elapsed().as_secs_f64() / 10.0
+            "{name}: {hits}/{nseeds} ({:.2} s per run)",
+            t0.elapsed().as_secs_f64() / nseeds as f64
         );
     }
 }
@@ -416,8 +424,12 @@ fn sbu_composition_by_rate() {
                 .collect::<Vec<_>>(),
         ),
     ] {
-        let l = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
-        println!("@{name}");
+        let mut cfg = LearnConfig::default();
+        if let Ok(seed) = std::env::var("SAG_SEED") {
+            cfg.seed = seed.parse().unwrap();
+        }
+        let l = learn("shake-hands", &seqs, &cfg, &Silent).unwrap();
+        println!("@{name} seed {}", cfg.seed);
         for (j, m) in l.grammar.subtasks.iter().enumerate() {
             println!(
                 "  J{j}: n {} final {:.3} change {:.3} dur {:.1} {:?}",
