@@ -1,7 +1,10 @@
 //! The learned semantics over many seeds (issue 10's table), as a
 //! diagnostic: `cargo test --release -p sag-learn --test seeds -- --ignored --nocapture`.
-//! `SAG_J`, `SAG_RESTARTS` override the joint dictionary and the restarts of
-//! the table; `SAG_SETS=a,b` keeps the rows whose names contain `a` or `b`.
+//! `SAG_J`, `SAG_RESTARTS`, `SAG_DECAY`, `SAG_MIN_COUNT` override the joint
+//! dictionary, the restarts, the annealing decay and the fit's minimum count
+//! of the table; `SAG_SEED0`, `SAG_NSEEDS` its seeds (2017 and 10);
+//! `SAG_SETS=a,b` keeps the rows whose names contain `a` or `b`; `SAG_SEED`
+//! the seed of `sbu_composition_by_rate`.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
