@@ -337,3 +337,24 @@ fn a_replay_source_releases_frames_at_their_own_timestamps() {
     }
     assert_eq!(k, n, "as fast as asked: every frame at once");
 }
+
+#[test]
+fn a_scripted_synthetic_person_is_a_real_time_source() {
+    let mut src =
+        sag_sim::scripted_person(sag_synth::Category::ShakeHands, 1, 0, 2017, 10.0).unwrap();
+    assert!(
+        src.poll(9.99).unwrap().is_none(),
+        "nothing before its start"
+    );
+    let clock = SimClock::starting_at(10.0);
+    let mut n = 0;
+    let mut last = f64::NEG_INFINITY;
+    while let Some(f) = src.wait(&clock, 100.0).unwrap() {
+        assert!(f.t >= 10.0 && f.t > last);
+        assert!(sag_sim::world::human_points(&f.skeleton).is_some() || n > 0);
+        last = f.t;
+        n += 1;
+    }
+    assert_eq!(n, src.sequence().len());
+    assert!((last - 10.0 - src.duration()).abs() < 1e-9);
+}
