@@ -495,3 +495,18 @@ fn contact_profiles() {
         }
     }
 }
+
+#[test]
+#[ignore = "diagnostic: interval counts per label, parse against grammar"]
+fn label_counts() {
+    let seqs = sbu("shake-hands");
+    let l = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
+    let mut counts = vec![0usize; l.grammar.subtasks.len()];
+    for p in &l.parses {
+        for iv in sag_aog::intervals_of(&p.j) {
+            counts[iv.label] += 1;
+        }
+    }
+    let model: Vec<usize> = l.grammar.subtasks.iter().map(|m| m.count).collect();
+    println!("parse {counts:?}\nmodel {model:?}");
+}
