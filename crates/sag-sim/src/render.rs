@@ -362,8 +362,16 @@ pub fn animation(
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
-    let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), pw as u16, ph as u16, &[])
-        .map_err(|e| SimError::Render(e.to_string()))?;
+    let palette: Vec<u8> = (0..216u16)
+        .flat_map(|i| [i / 36, (i / 6) % 6, i % 6].map(|c| (c * 51) as u8))
+        .collect();
+    let mut enc = gif::Encoder::new(
+        std::io::BufWriter::new(file),
+        pw as u16,
+        ph as u16,
+        &palette,
+    )
+    .map_err(|e| SimError::Render(e.to_string()))?;
     enc.set_repeat(gif::Repeat::Infinite)
         .map_err(|e| SimError::Render(e.to_string()))?;
     let delay = (100.0 / fps.max(1.0)).round() as u16;
@@ -412,8 +420,24 @@ pub fn animation(
                 line(&mut pm, p, p, 0.08 * fit.scale, [39, 174, 96]);
             }
         }
-        let mut rgba = pm.data().to_vec();
-        let mut frame = gif::Frame::from_rgba_speed(pw as u16, ph as u16, &mut rgba, 20);
+        // One fixed palette for every frame (a 6 x 6 x 6 colour cube):
+        // the drawing has a handful of colours and their anti-aliased
+        // edges, so per-frame quantisation would buy nothing and cost three
+        // quarters of a replay.
+        let indices: Vec<u8> = pm
+            .data()
+            .chunks_exact(4)
+            .map(|p| {
+                let q = |c: u8| (u16::from(c) * 5 + 127) / 255;
+                (36 * q(p[0]) + 6 * q(p[1]) + q(p[2])) as u8
+            })
+            .collect();
+        let mut frame = gif::Frame {
+            width: pw as u16,
+            height: ph as u16,
+            buffer: std::borrow::Cow::Owned(indices),
+            ..gif::Frame::default()
+        };
         frame.delay = delay;
         enc.write_frame(&frame)
             .map_err(|e| SimError::Render(e.to_string()))?;
