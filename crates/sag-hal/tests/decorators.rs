@@ -449,3 +449,26 @@ fn a_reach_into_the_human_is_shortened_to_the_last_safe_point() {
     d.drain_interventions(&mut log);
     assert_eq!(log.len(), 7);
 }
+
+#[test]
+fn a_watchdog_ticking_as_slowly_as_its_timeout_still_passes_fresh_commands() {
+    let b = baxter();
+    let clock = SimClock::starting_at(0.0);
+    let beat = Heartbeat::new();
+    let mut d = Watchdog::new(dummy(&b), &clock, beat.clone(), 0.2, 0.2);
+    let go = [0.1, -0.5, 0.0, 0.8, 0.0, 1.2, 0.0];
+    for k in 0..5 {
+        let t = k as f64 * 0.2;
+        clock.set(t);
+        beat.beat(t);
+        d.tick(t).unwrap();
+        d.command_joints(&JointCommand::new(
+            ArmSide::Right,
+            b.right.joint_names(),
+            &go,
+        ))
+        .unwrap();
+        assert!(!d.is_holding(), "held at {t} with a frame just in");
+    }
+    assert_eq!(d.inner.state.arms[1].position, go.to_vec());
+}

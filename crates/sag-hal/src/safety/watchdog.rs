@@ -61,10 +61,12 @@ impl<D: RobotDriver, C: Clock> Watchdog<D, C> {
         self.holding.is_some()
     }
 
-    /// Silence that triggers a hold (a nanosecond less, so that ticks on a
-    /// grid of `period` are not missed by rounding).
+    /// Silence that triggers a hold: `timeout - period`, but never less than
+    /// half the timeout (a loop slower than that cannot keep the promise,
+    /// and a zero limit would hold for ever); a nanosecond less, so that
+    /// ticks on a grid of `period` are not missed by rounding.
     fn limit(&self) -> f64 {
-        (self.timeout - self.period).max(0.0) - 1e-9
+        (self.timeout - self.period).max(0.5 * self.timeout) - 1e-9
     }
 
     fn skeleton_stale(&self, now: f64) -> bool {
