@@ -247,6 +247,13 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
             .get()
             .map(|h| geometry.human_in_base(&h, &state.base))
             .unwrap_or_default();
+        // Eq. 13's theta_prev is the previous command: the targets the robot
+        // last received, after the decorators (the measured joints lag them
+        // by the servo's time constant).
+        let commanded: [Vec<f64>; 2] = {
+            let sim = &robot.inner.inner.inner.inner;
+            ArmSide::BOTH.map(|s| sim.commanded(s).1.to_vec())
+        };
         for side in ArmSide::BOTH {
             let i = side.index();
             let (chain, arm) = if side == ArmSide::Left {
@@ -262,7 +269,7 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
             let req = Request {
                 chain,
                 arm,
-                previous: &q[i],
+                previous: &commanded[i],
                 desired: &desired,
                 hand_target: None,
                 weights: mode.weights(),
