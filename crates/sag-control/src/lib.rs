@@ -101,7 +101,8 @@ pub struct Request<'a> {
     /// ([`sag_kinematics::CollisionModel::arm`]; Baxter's are
     /// `Baxter::left_capsules` and `right_capsules`).
     pub arm: &'a ArmCapsules,
-    /// The previous command `theta_prev` (the current joint positions).
+    /// The previous command `theta_prev`: the targets last sent to the arm
+    /// (the measured joint positions when there was none).
     pub previous: &'a [f64],
     /// Desired joint angles `theta_hat`; [`desired_from_arm_angles`] builds
     /// them from grounded arm angles with the wrists at 0.
