@@ -14,6 +14,17 @@
 //!   are and stops the base, within the timeout; resumes when data returns.
 //!
 //! Every change is logged as an [`Intervention`](crate::Intervention).
+//!
+//! Any order type-checks and each decorator keeps its own promise, but
+//! each sees only what the decorators outside it let through, and the robot
+//! receives what the innermost one sends. Put the collision guard next to
+//! the robot, so that the configuration it checks is the one sent (a
+//! limiter inside it could clip a checked target into an unchecked one),
+//! and the watchdog outermost, so that its hold passes through every limit:
+//!
+//! ```text
+//! Watchdog(JointVelocityLimiter(JointPositionLimiter(CollisionGuard(robot))))
+//! ```
 
 mod collision;
 mod limits;
