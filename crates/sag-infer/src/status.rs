@@ -1,0 +1,197 @@
+//! The robot status sampler of Sec. VII-B.
+
+use glam::{DQuat, DVec2, DVec3};
+use rand::Rng;
+use sag_aog::{Grammar, Motion, Relation, Target};
+use sag_control::{Mode, desired_from_arm_angles};
+use sag_kinematics::BasePose;
+use sag_skeleton::grounding::BaseFrame;
+
+use crate::InferError;
+
+/// Agent 1 now, in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Agent1 {
+    /// Agent 1's base frame (pelvis on the floor, facing).
+    pub base: BaseFrame,
+    /// `[left, right]` hand positions.
+    pub hands: [DVec3; 2],
+    /// The object's centre, if one is seen.
+    pub object: Option<DVec3>,
+}
+
+/// What one arm should do.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmTarget {
+    /// Desired joint angles `theta_hat` (s0, s1, e0, e1 sampled, wrists 0).
+    pub desired: [f64; 7],
+    /// Desired hand position `h_hat`, world frame: the target of an
+    /// approaching or holding attribute, else sampled from the action.
+    pub hand: DVec3,
+    /// The control mode (Sec. VII-A).
+    pub mode: Mode,
+}
+
+/// A sampled robot status: where the base goes and what each arm does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotStatus {
+    /// The base position relative to agent 1 (agent 1's base frame), metres.
+    pub relative_position: DVec2,
+    /// The facing relative to agent 1's, radians.
+    pub relative_facing: f64,
+    /// The same in the world.
+    pub base: BasePose,
+    /// `[left, right]`.
+    pub arms: [ArmTarget; 2],
+}
+
+/// The sampler's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct StatusConfig {
+    /// Least likelihood (density, per square metre) of the base position
+    /// (the paper: 0.05).
+    pub position_threshold: f64,
+    /// Least likelihood (density, per radian) of the facing (the paper: 0.3).
+    pub facing_threshold: f64,
+    /// Draws tried before falling back on the most likely value.
+    pub max_draws: usize,
+}
+
+impl Default for StatusConfig {
+    fn default() -> Self {
+        StatusConfig {
+            position_threshold: 0.05,
+            facing_threshold: 0.3,
+            max_draws: 64,
+        }
+    }
+}
+
+/// Samples the robot status for joint sub-task `j` and robot action `s2`
+/// of `grammar`, with agent 1 at `agent1` and the previous status
+/// `previous` (Sec. VII-B):
+///
+/// 1. The base: the previous relative position and facing are kept while
+///    their likelihoods under `j`'s relation terms still reach the
+///    thresholds; otherwise each is drawn from its term until it does (at
+///    most `max_draws` times; then the most likely value, the term's mean).
+/// 2. Each arm `l`: the desired angles drawn from `s2`'s final-angle term
+///    (wrists 0) and the hand from its final-hand term, placed by the new
+///    base; if `j` bundles approaching or holding between agent 2's hand `l`
+///    and a target, the hand is the target (agent 1's hand or the object)
+///    and the mode is hand moving; else a static limb of `s2` is static and
+///    a moving one motion mimicking.
+pub fn sample_status<R: Rng + ?Sized>(
+    grammar: &Grammar,
+    j: usize,
+    s2: usize,
+    agent1: &Agent1,
+    previous: Option<&RobotStatus>,
+    cfg: &StatusConfig,
+    rng: &mut R,
+) -> Result<RobotStatus, InferError> {
+    let subtask = grammar.subtasks.get(j).ok_or(InferError::NoSuchLabel {
+        category: grammar.category.clone(),
+        what: "joint sub-task",
+        index: j,
+        count: grammar.subtasks.len(),
+    })?;
+    let action = grammar.actions[1].get(s2).ok_or(InferError::NoSuchLabel {
+        category: grammar.category.clone(),
+        what: "atomic action of agent 2",
+        index: s2,
+        count: grammar.actions[1].len(),
+    })?;
+    let finite = agent1.base.origin.is_finite()
+        && agent1.base.yaw.is_finite()
+        && agent1.hands.iter().all(|h| h.is_finite())
+        && agent1.object.is_none_or(|o| o.is_finite());
+    if !finite {
+        return Err(InferError::NonFinite("agent 1"));
+    }
+    // 1. The base.
+    let position_ok = |x: DVec2| subtask.base.ln_pdf(x.to_array()) >= cfg.position_threshold.ln();
+    let facing_ok = |o: f64| subtask.facing.ln_pdf(o) >= cfg.facing_threshold.ln();
+    let relative_position = match previous.map(|p| p.relative_position) {
+        Some(x) if x.is_finite() && position_ok(x) => x,
+        _ => draw(
+            || DVec2::from_array(subtask.base.sample(rng)),
+            position_ok,
+            DVec2::from_array(subtask.base.mean()),
+            cfg.max_draws,
+        ),
+    };
+    let relative_facing = match previous.map(|p| p.relative_facing) {
+        Some(o) if o.is_finite() && facing_ok(o) => o,
+        _ => draw(
+            || subtask.facing.sample(rng),
+            facing_ok,
+            subtask.facing.mu(),
+            cfg.max_draws,
+        ),
+    };
+    let rot = DQuat::from_rotation_z(agent1.base.yaw);
+    let origin = agent1.base.origin + rot * relative_position.extend(0.0);
+    let base = BasePose {
+        x: origin.x,
+        y: origin.y,
+        yaw: sag_dist::wrap_angle(agent1.base.yaw + relative_facing),
+    };
+    let robot_frame = BaseFrame {
+        origin: DVec3::new(base.x, base.y, 0.0),
+        yaw: base.yaw,
+    };
+    // 2. The arms.
+    let mut arms = [ArmTarget {
+        desired: [0.0; 7],
+        hand: DVec3::ZERO,
+        mode: Mode::Static,
+    }; 2];
+    for (l, arm) in arms.iter_mut().enumerate() {
+        let limb = &action.limbs[l];
+        arm.desired = desired_from_arm_angles(limb.final_angles.sample(rng));
+        arm.hand = robot_frame.to_world(limb.final_hand.sample(rng));
+        // The attribute of this hand with the shortest mean distance.
+        let attr = subtask
+            .relations
+            .iter()
+            .filter(|r| {
+                r.hand == l && matches!(r.relation, Relation::Approaching | Relation::Holding)
+            })
+            .min_by(|a, b| a.mean_distance.total_cmp(&b.mean_distance));
+        arm.mode = match attr {
+            Some(r) => {
+                arm.hand = match r.target {
+                    Target::Hand(h) => agent1.hands[h.min(1)],
+                    Target::Object => agent1.object.ok_or(InferError::NoObject(j))?,
+                };
+                Mode::HandMoving
+            }
+            None if action.motion[l] == Motion::Static => Mode::Static,
+            None => Mode::MotionMimicking,
+        };
+    }
+    Ok(RobotStatus {
+        relative_position,
+        relative_facing,
+        base,
+        arms,
+    })
+}
+
+/// Draws until `ok`, at most `tries` times; else `fallback`.
+fn draw<T: Copy>(
+    mut sample: impl FnMut() -> T,
+    ok: impl Fn(T) -> bool,
+    fallback: T,
+    tries: usize,
+) -> T {
+    for _ in 0..tries {
+        let x = sample();
+        if ok(x) {
+            return x;
+        }
+    }
+    fallback
+}

@@ -1,0 +1,237 @@
+//! The robot status sampler of Sec. VII-B on learned grammars.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::sync::OnceLock;
+
+use glam::{DVec2, DVec3};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use sag_aog::{Grammar, Motion, Relation, Target};
+use sag_control::Mode;
+use sag_infer::{Agent1, InferError, StatusConfig, sample_status};
+use sag_learn::{LearnConfig, Silent, learn};
+use sag_skeleton::grounding::BaseFrame;
+use sag_synth::{Category, SynthConfig, generate};
+
+fn grammar(c: Category) -> Grammar {
+    let seqs: Vec<_> = (0..8)
+        .map(|i| generate(c, 1, i, 2017, &SynthConfig::default()).unwrap())
+        .collect();
+    let mut cfg = LearnConfig::default();
+    cfg.restarts = 1;
+    learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar
+}
+
+fn shake() -> &'static Grammar {
+    static G: OnceLock<Grammar> = OnceLock::new();
+    G.get_or_init(|| grammar(Category::ShakeHands))
+}
+
+fn agent1() -> Agent1 {
+    Agent1 {
+        base: BaseFrame {
+            origin: DVec3::new(2.0, -1.0, 0.0),
+            yaw: 2.5,
+        },
+        hands: [DVec3::new(1.8, -1.1, 1.0), DVec3::new(1.7, -0.8, 1.05)],
+        object: None,
+    }
+}
+
+fn rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+#[test]
+fn a_holding_hand_targets_agent_1s_hand_in_hand_moving_mode() {
+    let g = shake();
+    let (j, attr) = g
+        .subtasks
+        .iter()
+        .enumerate()
+        .find_map(|(j, m)| {
+            m.relations
+                .iter()
+                .find(|r| r.relation == Relation::Holding)
+                .map(|r| (j, *r))
+        })
+        .expect("the grammar holds hands");
+    let Target::Hand(h) = attr.target else {
+        panic!("a hand-hand relation")
+    };
+    let a = agent1();
+    for s2 in 0..g.actions[1].len() {
+        let st = sample_status(g, j, s2, &a, None, &StatusConfig::default(), &mut rng(1)).unwrap();
+        let arm = &st.arms[attr.hand];
+        assert_eq!(arm.mode, Mode::HandMoving);
+        assert_eq!(arm.hand, a.hands[h]);
+        assert_eq!(&arm.desired[4..], &[0.0; 3], "wrists at 0");
+    }
+}
+
+#[test]
+fn limbs_without_a_relation_follow_the_actions_motion_attribute() {
+    let g = shake();
+    let a = agent1();
+    let mut seen = [false; 2];
+    for (j, m) in g.subtasks.iter().enumerate() {
+        for s2 in 0..g.actions[1].len() {
+            let st =
+                sample_status(g, j, s2, &a, None, &StatusConfig::default(), &mut rng(2)).unwrap();
+            for l in 0..2 {
+                if m.relations.iter().any(|r| r.hand == l) {
+                    continue;
+                }
+                let want = match g.actions[1][s2].motion[l] {
+                    Motion::Static => Mode::Static,
+                    Motion::Moving => Mode::MotionMimicking,
+                };
+                assert_eq!(st.arms[l].mode, want, "j {j} s2 {s2} limb {l}");
+                seen[usize::from(want == Mode::Static)] = true;
+                // The sampled hand is placed by the sampled base.
+                assert!(st.arms[l].hand.is_finite());
+            }
+        }
+    }
+    assert!(
+        seen[0] && seen[1],
+        "both modes occur in this grammar: {seen:?}"
+    );
+}
+
+#[test]
+fn the_base_meets_the_thresholds_and_is_kept_while_it_does() {
+    let g = shake();
+    let cfg = StatusConfig::default();
+    let a = agent1();
+    for (j, m) in g.subtasks.iter().enumerate() {
+        let mean = DVec2::from_array(m.base.mean());
+        let feasible = m.base.ln_pdf(mean.to_array()) >= cfg.position_threshold.ln()
+            && m.facing.ln_pdf(m.facing.mu()) >= cfg.facing_threshold.ln();
+        let first = sample_status(g, j, 0, &a, None, &cfg, &mut rng(3)).unwrap();
+        if feasible {
+            assert!(
+                m.base.ln_pdf(first.relative_position.to_array()) >= cfg.position_threshold.ln()
+            );
+            assert!(m.facing.ln_pdf(first.relative_facing) >= cfg.facing_threshold.ln());
+        }
+        // Placed in the world from agent 1's frame.
+        let (s, c) = a.base.yaw.sin_cos();
+        let x = first.relative_position;
+        assert!((first.base.x - (a.base.origin.x + c * x.x - s * x.y)).abs() < 1e-12);
+        assert!((first.base.y - (a.base.origin.y + s * x.x + c * x.y)).abs() < 1e-12);
+        assert!(
+            sag_dist::angle_diff(first.base.yaw, a.base.yaw + first.relative_facing).abs() < 1e-12
+        );
+        // Kept while it meets the thresholds, with another seed.
+        let again = sample_status(g, j, 1, &a, Some(&first), &cfg, &mut rng(4)).unwrap();
+        if feasible {
+            assert_eq!(again.relative_position, first.relative_position, "j {j}");
+            assert_eq!(again.relative_facing, first.relative_facing, "j {j}");
+        }
+        // Not kept once it fails them.
+        let mut far = first;
+        far.relative_position = mean + DVec2::new(50.0, 0.0);
+        far.relative_facing = sag_dist::wrap_angle(m.facing.mu() + std::f64::consts::PI);
+        let moved = sample_status(g, j, 1, &a, Some(&far), &cfg, &mut rng(4)).unwrap();
+        assert_ne!(moved.relative_position, far.relative_position);
+        if m.facing.ln_pdf(far.relative_facing) < cfg.facing_threshold.ln() {
+            assert_ne!(moved.relative_facing, far.relative_facing);
+        }
+    }
+}
+
+/// Without a previous status, the facing is the relation term's von Mises
+/// restricted to where its density is at least 0.3, which is symmetric
+/// about its mean: the circular mean of 2000 draws lies within 4 standard
+/// errors of it (a failure rate below 1e-4 for a correct sampler).
+#[test]
+fn sampled_facings_centre_on_the_terms_mean() {
+    let g = shake();
+    let cfg = StatusConfig::default();
+    let a = agent1();
+    let mut r = rng(5);
+    for (j, m) in g.subtasks.iter().enumerate() {
+        if m.facing.ln_pdf(m.facing.mu()) < cfg.facing_threshold.ln() {
+            continue;
+        }
+        let n = 2000;
+        let (mut sx, mut sy, mut syy) = (0.0, 0.0, 0.0);
+        for _ in 0..n {
+            let o = sample_status(g, j, 0, &a, None, &cfg, &mut r)
+                .unwrap()
+                .relative_facing;
+            let d = sag_dist::angle_diff(o, m.facing.mu());
+            sx += d.cos();
+            sy += d.sin();
+            syy += d.sin() * d.sin();
+        }
+        let nf = n as f64;
+        let mean = sy.atan2(sx);
+        // Delta method: the mean angle's standard error is sd(sin d) over
+        // mean(cos d) and the square root of n.
+        let sd = (syy / nf - (sy / nf).powi(2)).max(0.0).sqrt();
+        let se = sd / (sx / nf).max(1e-3) / nf.sqrt();
+        assert!(
+            mean.abs() < 4.0 * se + 1e-9,
+            "j {j}: mean offset {mean}, se {se}"
+        );
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_status() {
+    let g = shake();
+    let a = agent1();
+    let cfg = StatusConfig::default();
+    let one = sample_status(g, 0, 0, &a, None, &cfg, &mut rng(9)).unwrap();
+    let two = sample_status(g, 0, 0, &a, None, &cfg, &mut rng(9)).unwrap();
+    assert_eq!(one, two);
+}
+
+#[test]
+fn bad_labels_and_inputs_are_errors_that_say_what() {
+    let g = shake();
+    let cfg = StatusConfig::default();
+    let a = agent1();
+    let e = sample_status(g, 99, 0, &a, None, &cfg, &mut rng(1)).unwrap_err();
+    assert!(
+        matches!(e, InferError::NoSuchLabel { index: 99, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("joint sub-task 99"), "{e}");
+    let e = sample_status(g, 0, 99, &a, None, &cfg, &mut rng(1)).unwrap_err();
+    assert!(e.to_string().contains("atomic action of agent 2 99"), "{e}");
+    let mut bad = a;
+    bad.hands[1].x = f64::NAN;
+    assert!(matches!(
+        sample_status(g, 0, 0, &bad, None, &cfg, &mut rng(1)),
+        Err(InferError::NonFinite(_))
+    ));
+}
+
+#[test]
+fn a_cup_relation_needs_a_seen_cup() {
+    let g = grammar(Category::HandOver);
+    let j = g
+        .subtasks
+        .iter()
+        .position(|m| m.relations.iter().any(|r| r.target == Target::Object))
+        .expect("hand over relates a hand to the cup");
+    let cfg = StatusConfig::default();
+    let mut a = agent1();
+    assert!(matches!(
+        sample_status(&g, j, 0, &a, None, &cfg, &mut rng(1)),
+        Err(InferError::NoObject(_))
+    ));
+    a.object = Some(DVec3::new(1.5, -0.9, 1.0));
+    let st = sample_status(&g, j, 0, &a, None, &cfg, &mut rng(1)).unwrap();
+    let hand = g.subtasks[j]
+        .relations
+        .iter()
+        .find(|r| r.target == Target::Object)
+        .unwrap()
+        .hand;
+    assert_eq!(st.arms[hand].hand, a.object.unwrap());
+    assert_eq!(st.arms[hand].mode, Mode::HandMoving);
+}
