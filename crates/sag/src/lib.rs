@@ -17,6 +17,7 @@
 //! | [`learn`] | `sag-learn` | Gibbs learning of the grammar |
 //! | [`kinematics`] | `sag-kinematics` | URDF arms, FK, Jacobians, collision models |
 //! | [`control`] | `sag-control` | the collision-aware arm controller |
+//! | [`infer`] | `sag-infer` | real-time inference (Alg. 1), in progress: the robot status sampler |
 //! | [`hal`] | `sag-hal` | skeleton source, robot driver and clock traits, safety decorators |
 //! | [`sim`] | `sag-sim` | the kinematic Baxter simulator, recorder, pictures, `replay` |
 //!
@@ -120,6 +121,7 @@ pub use sag_aog as aog;
 pub use sag_control as control;
 pub use sag_dist as dist;
 pub use sag_hal as hal;
+pub use sag_infer as infer;
 pub use sag_kinematics as kinematics;
 pub use sag_learn as learn;
 pub use sag_segment as segment;
@@ -158,6 +160,9 @@ pub enum Error {
     /// From `sag-hal`.
     #[error(transparent)]
     Hal(#[from] sag_hal::HalError),
+    /// From `sag-infer`.
+    #[error(transparent)]
+    Infer(#[from] sag_infer::InferError),
     /// From `sag-sim`.
     #[error(transparent)]
     Sim(#[from] sag_sim::SimError),
