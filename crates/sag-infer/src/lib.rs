@@ -13,6 +13,8 @@
 //!   desired joint angles and hand position from `s2`'s motion terms (wrists
 //!   0), the hand target of an approaching or holding attribute, and the
 //!   control mode those attributes give.
+//! - [`candidates`]: the pairs `(j, s2)` compatible with agent 1's atomic
+//!   action under the pruned edges, given what the previous step executed.
 //!
 //! Depends on: `sag-aog` (the grammar), `sag-dist` (its potentials),
 //! `sag-control` (control modes), `sag-kinematics` (base poses),
@@ -20,8 +22,10 @@
 //! Must never depend on: `sag-sim`, a ROS crate or any concrete backend; it
 //! will talk to robots only through `sag-hal`.
 
+pub mod candidates;
 pub mod status;
 
+pub use candidates::{Previous, compatible};
 pub use status::{Agent1, ArmTarget, RobotStatus, StatusConfig, sample_status};
 
 /// What can go wrong inferring.
