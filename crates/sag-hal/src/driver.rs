@@ -28,6 +28,14 @@ impl ArmSide {
         }
     }
 
+    /// The other arm.
+    pub fn other(self) -> ArmSide {
+        match self {
+            ArmSide::Left => ArmSide::Right,
+            ArmSide::Right => ArmSide::Left,
+        }
+    }
+
     /// `"left"` or `"right"`.
     pub fn name(self) -> &'static str {
         match self {
@@ -105,6 +113,13 @@ impl RobotState {
     pub fn arm(&self, side: ArmSide) -> &ArmState {
         &self.arms[side.index()]
     }
+
+    /// The measured position of a named joint of an arm.
+    pub fn joint(&self, side: ArmSide, name: &str) -> Result<f64, HalError> {
+        self.arm(side)
+            .get(name)
+            .ok_or_else(|| HalError::unknown_joint(side, name))
+    }
 }
 
 /// Position targets for some named joints of one arm.
@@ -142,10 +157,7 @@ impl JointCommand {
                 names
                     .iter()
                     .position(|m| m == n)
-                    .ok_or_else(|| HalError::UnknownJoint {
-                        arm: self.arm.name(),
-                        joint: n.clone(),
-                    })
+                    .ok_or_else(|| HalError::unknown_joint(self.arm, n))
             })
             .collect()
     }

@@ -39,3 +39,13 @@ pub enum HalError {
     #[error("the skeleton source is finished")]
     Finished,
 }
+
+impl HalError {
+    /// [`HalError::UnknownJoint`] for a joint of an arm.
+    pub fn unknown_joint(arm: crate::ArmSide, joint: &str) -> Self {
+        HalError::UnknownJoint {
+            arm: arm.name(),
+            joint: joint.to_owned(),
+        }
+    }
+}

@@ -39,16 +39,10 @@ impl RobotGeometry {
 
     /// The arm's joint positions in chain order, from a state.
     pub fn arm_q(&self, state: &RobotState, side: ArmSide) -> Result<Vec<f64>, HalError> {
-        let arm = state.arm(side);
         self.chains[side.index()]
             .joint_names()
             .iter()
-            .map(|n| {
-                arm.get(n).ok_or_else(|| HalError::UnknownJoint {
-                    arm: side.name(),
-                    joint: n.clone(),
-                })
-            })
+            .map(|n| state.joint(side, n))
             .collect()
     }
 
@@ -233,27 +227,14 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
         cmd.validate()?;
         let state = self.inner.state()?;
         let side = cmd.arm;
-        let names = self.geometry.chains[side.index()].joint_names().to_vec();
+        let names = self.geometry.chains[side.index()].joint_names();
+        let idx = cmd.indices(names)?;
         let cur = self.geometry.arm_q(&state, side)?;
         let mut cand = cur.clone();
-        for (n, p) in cmd.names.iter().zip(&cmd.positions) {
-            let i = names
-                .iter()
-                .position(|m| m == n)
-                .ok_or_else(|| HalError::UnknownJoint {
-                    arm: side.name(),
-                    joint: n.clone(),
-                })?;
+        for (&i, p) in idx.iter().zip(&cmd.positions) {
             cand[i] = *p;
         }
-        let other = self.geometry.arm_q(
-            &state,
-            if side == ArmSide::Left {
-                ArmSide::Right
-            } else {
-                ArmSide::Left
-            },
-        )?;
+        let other = self.geometry.arm_q(&state, side.other())?;
         let human = self.human_at(&state.base);
         let at = |alpha: f64| -> Vec<f64> {
             cur.iter()
@@ -289,22 +270,20 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
         }
         let q = at(alpha);
         let mut out = cmd.clone();
-        for (n, p) in out.names.iter().zip(out.positions.iter_mut()) {
-            if let Some(i) = names.iter().position(|m| m == n) {
-                self.log.push(Intervention {
-                    t: self.now,
-                    by: "collision_guard".into(),
-                    what: n.clone(),
-                    requested: Some(*p),
-                    sent: Some(q[i]),
-                    reason: format!(
-                        "the target comes closer than {:.3} m; {:.0} % of the way sent",
-                        self.d_safe,
-                        alpha * 100.0
-                    ),
-                });
-                *p = q[i];
-            }
+        for ((n, p), &i) in out.names.iter().zip(out.positions.iter_mut()).zip(&idx) {
+            self.log.push(Intervention {
+                t: self.now,
+                by: "collision_guard".into(),
+                what: n.clone(),
+                requested: Some(*p),
+                sent: Some(q[i]),
+                reason: format!(
+                    "the target comes closer than {:.3} m; {:.0} % of the way sent",
+                    self.d_safe,
+                    alpha * 100.0
+                ),
+            });
+            *p = q[i];
         }
         self.inner.command_joints(&out)
     }

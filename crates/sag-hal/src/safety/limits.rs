@@ -40,10 +40,7 @@ impl<D: RobotDriver> RobotDriver for JointPositionLimiter<D> {
         cmd.validate()?;
         let mut out = cmd.clone();
         for (n, p) in out.names.iter().zip(out.positions.iter_mut()) {
-            let l = self.limits.get(n).ok_or_else(|| HalError::UnknownJoint {
-                arm: cmd.arm.name(),
-                joint: n.clone(),
-            })?;
+            let l = self.limits.require(cmd.arm, n)?;
             let c = p.clamp(l.lower, l.upper);
             if c != *p {
                 self.log.push(Intervention {
@@ -125,19 +122,11 @@ impl<D: RobotDriver> RobotDriver for JointVelocityLimiter<D> {
         let mut out = cmd.clone();
         let mut sent = Vec::with_capacity(out.names.len());
         for (n, p) in out.names.iter().zip(out.positions.iter_mut()) {
-            let l = self.limits.get(n).ok_or_else(|| HalError::UnknownJoint {
-                arm: cmd.arm.name(),
-                joint: n.clone(),
-            })?;
-            let from = match self.last.get(n) {
-                Some(v) => *v,
-                None => state
-                    .as_ref()
-                    .and_then(|s| s.arm(cmd.arm).get(n))
-                    .ok_or_else(|| HalError::UnknownJoint {
-                        arm: cmd.arm.name(),
-                        joint: n.clone(),
-                    })?,
+            let l = self.limits.require(cmd.arm, n)?;
+            let from = match (self.last.get(n), &state) {
+                (Some(v), _) => *v,
+                (None, Some(s)) => s.joint(cmd.arm, n)?,
+                (None, None) => return Err(HalError::unknown_joint(cmd.arm, n)),
             };
             let step = (l.velocity * self.period).max(0.0);
             let c = p.clamp(from - step, from + step);

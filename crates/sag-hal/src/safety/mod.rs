@@ -36,6 +36,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 use sag_kinematics::geometry::HumanPoints;
 use sag_kinematics::{Chain, JointLimits};
 
+use crate::{ArmSide, HalError};
+
 pub use collision::{CollisionGuard, RobotGeometry};
 pub use limits::{JointPositionLimiter, JointVelocityLimiter};
 pub use watchdog::Watchdog;
@@ -61,6 +63,12 @@ impl LimitTable {
     /// A joint's limits, if it has any here.
     pub fn get(&self, name: &str) -> Option<&JointLimits> {
         self.limits.get(name)
+    }
+
+    /// A joint's limits, or the error that the arm has no such joint.
+    pub fn require(&self, arm: ArmSide, name: &str) -> Result<&JointLimits, HalError> {
+        self.get(name)
+            .ok_or_else(|| HalError::unknown_joint(arm, name))
     }
 }
 
