@@ -39,7 +39,6 @@ pub struct FaultySource<S> {
     pub inner: S,
     faults: Vec<Fault>,
     count: usize,
-    held: Option<HumanFrame>,
 }
 
 impl<S: SkeletonSource> FaultySource<S> {
@@ -49,7 +48,6 @@ impl<S: SkeletonSource> FaultySource<S> {
             inner,
             faults,
             count: 0,
-            held: None,
         }
     }
 
@@ -89,17 +87,8 @@ impl<S: SkeletonSource> FaultySource<S> {
 impl<S: SkeletonSource> SkeletonSource for FaultySource<S> {
     fn poll(&mut self, now: f64) -> Result<Option<HumanFrame>, HalError> {
         let delay = self.delay();
-        loop {
-            if self.held.is_none() {
-                // A frame the inner source releases at `now - delay` arrives now.
-                match self.inner.poll(now - delay)? {
-                    Some(f) => self.held = Some(f),
-                    None => return Ok(None),
-                }
-            }
-            let Some(mut f) = self.held.take() else {
-                return Ok(None);
-            };
+        // A frame the inner source releases at `now - delay` arrives now.
+        while let Some(mut f) = self.inner.poll(now - delay)? {
             let k = self.count;
             self.count += 1;
             if self.lost(f.t + delay, k) {
@@ -108,11 +97,12 @@ impl<S: SkeletonSource> SkeletonSource for FaultySource<S> {
             self.corrupt(&mut f);
             return Ok(Some(f));
         }
+        Ok(None)
     }
     fn next_due(&self) -> Option<f64> {
         self.inner.next_due().map(|t| t + self.delay())
     }
     fn is_finished(&self) -> bool {
-        self.held.is_none() && self.inner.is_finished()
+        self.inner.is_finished()
     }
 }

@@ -26,7 +26,7 @@
 //! - [`scripted_person`]: a synthetic person of `sag-synth` as a source.
 //!
 //! Depends on: `sag-hal` (the traits it implements), `sag-kinematics`,
-//! `sag-skeleton`, `sag-control` (the controller [`replay`] drives),
+//! `sag-skeleton`, `sag-dist` (angles), `sag-control` (the controller [`replay`] drives),
 //! `sag-synth` (scripted people), `tiny-skia`, `gif`, `serde`.
 //! Must never depend on: the grammar crates (`sag-aog`, `sag-learn`) or a
 //! middleware.

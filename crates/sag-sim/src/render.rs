@@ -132,15 +132,14 @@ impl Frame {
             w: DVec3::Z.cross(towards),
         }
     }
-    /// Side view: `u` right, up up.
-    fn side(&self, p: DVec3) -> (f64, f64) {
+    /// A point in a view, before scaling: side view `u` right and up up;
+    /// top view `u` right and `w` up.
+    fn project(&self, view: View, p: DVec3) -> (f64, f64) {
         let d = p - self.origin;
-        (d.dot(self.u), -d.z)
-    }
-    /// Top view: `u` right, `w` up.
-    fn top(&self, p: DVec3) -> (f64, f64) {
-        let d = p - self.origin;
-        (d.dot(self.u), -d.dot(self.w))
+        match view {
+            View::Side => (d.dot(self.u), -d.z),
+            View::Top => (d.dot(self.u), -d.dot(self.w)),
+        }
     }
 }
 
@@ -213,20 +212,14 @@ struct Viewport {
 
 impl Viewport {
     fn to(&self, p: DVec3) -> (f64, f64) {
-        self.fit.to(match self.view {
-            View::Side => self.frame.side(p),
-            View::Top => self.frame.top(p),
-        })
+        self.fit.to(self.frame.project(self.view, p))
     }
 }
 
 fn viewports(steps: &[Step], scenes: &[Scene], w: f64, h: f64, top_y: f64) -> [Viewport; 2] {
     let frame = Frame::of(steps);
     [View::Side, View::Top].map(|view| {
-        let pr = |p: DVec3| match view {
-            View::Side => frame.side(p),
-            View::Top => frame.top(p),
-        };
+        let pr = |p: DVec3| frame.project(view, p);
         let mut pts = Vec::new();
         for s in scenes {
             for (a, b, _) in &s.robot {
@@ -247,8 +240,8 @@ fn viewports(steps: &[Step], scenes: &[Scene], w: f64, h: f64, top_y: f64) -> [V
     })
 }
 
-/// The still: side view (x forward, z up) and top view (x forward, y
-/// left): the robot at the start, the middle and the end (darker later),
+/// The still: side view (from the robot towards the human, z up) and top
+/// view: the robot at the start, the middle and the end (darker later),
 /// the human at the same moments, the robot's and the human's hand paths
 /// and the cup's.
 pub fn still(b: &Baxter, steps: &[Step]) -> Result<String, SimError> {

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use sag_control::{
     ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, desired_from_arm_angles,
 };
+use sag_dist::angle_diff;
 use sag_hal::{
     ArmSide, BaseCommand, Clock, CollisionGuard, Heartbeat, Intervention, JointCommand,
     JointPositionLimiter, JointVelocityLimiter, LimitTable, Pace, RobotDriver, RobotGeometry,
@@ -281,17 +282,10 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
         robot.command_base(&BaseCommand::Goal(base_of(k)))?;
         robot.tick(t)?;
         // What happened.
+        // Commands move the robot only in `advance`: `state`, `q` and the
+        // human's capsules read above still hold.
         let mut interventions: Vec<Intervention> = Vec::new();
         robot.drain_interventions(&mut interventions);
-        let state = robot.state()?;
-        let q = [
-            geometry.arm_q(&state, ArmSide::Left)?,
-            geometry.arm_q(&state, ArmSide::Right)?,
-        ];
-        let human_caps = human
-            .get()
-            .map(|h| geometry.human_in_base(&h, &state.base))
-            .unwrap_or_default();
         if let Some((d, a, c)) = geometry.closest([&q[0], &q[1]], &ArmSide::BOTH, &human_caps)?
             && d < min_clearance
         {
@@ -429,14 +423,4 @@ fn standby_pose(seq: &Sequence) -> Result<BasePose, SimError> {
         y: at.y,
         yaw: (-dir.y).atan2(-dir.x),
     })
-}
-
-/// `a - b` wrapped to `(-pi, pi]`.
-fn angle_diff(a: f64, b: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let mut w = (a - b).rem_euclid(t);
-    if w > std::f64::consts::PI {
-        w -= t;
-    }
-    w
 }

@@ -2,6 +2,7 @@
 
 use std::sync::Arc;
 
+use sag_dist::wrap_angle;
 use sag_hal::{
     ArmSide, ArmState, BaseCommand, BaseVelocity, Clock, HalError, JointCommand, RobotDriver,
     RobotState, SimClock,
@@ -215,16 +216,6 @@ impl SimBaxter {
             Ok(())
         }
     }
-}
-
-/// An angle wrapped to `(-pi, pi]`.
-fn wrap_angle(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let mut w = a.rem_euclid(t);
-    if w > std::f64::consts::PI {
-        w -= t;
-    }
-    w
 }
 
 impl RobotDriver for SimBaxter {
