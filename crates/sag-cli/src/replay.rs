@@ -19,21 +19,18 @@ pub(crate) fn run(file: &Path, out: &Path, stall: Option<(f64, f64)>) -> Result<
     let run = replay(&seq, &opts, out).map_err(|e| e.to_string())?;
     let b = Baxter::load().map_err(|e| e.to_string())?;
     let svg = render::still(&b, &run.steps).map_err(|e| e.to_string())?;
-    write_atomic(&out.join("run.svg"), svg.as_bytes())?;
+    write_atomic(&out.join("run.svg"), |p| {
+        std::fs::write(p, svg.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
+    })?;
     let every = ((0.1 / opts.period).round() as usize).max(1);
-    let gif = out.join("run.gif");
-    let partial = out.join("run.gif.partial");
-    render::animation(
-        &b,
-        &run.steps,
-        every,
-        1.0 / (every as f64 * opts.period),
-        &partial,
-    )
-    .map_err(|e| e.to_string())?;
-    std::fs::rename(&partial, &gif).map_err(|e| format!("{}: {e}", gif.display()))?;
+    write_atomic(&out.join("run.gif"), |p| {
+        render::animation(&b, &run.steps, every, 1.0 / (every as f64 * opts.period), p)
+            .map_err(|e| e.to_string())
+    })?;
     let json = serde_json::to_string_pretty(&run.summary).map_err(|e| e.to_string())?;
-    write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    write_atomic(&out.join("summary.json"), |p| {
+        std::fs::write(p, json.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
+    })?;
     let s = &run.summary;
     say!(
         "{}: {} steps over {:.2} s",
@@ -78,8 +75,20 @@ pub(crate) fn run(file: &Path, out: &Path, stall: Option<(f64, f64)>) -> Result<
     Ok(())
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let partial = path.with_extension("partial");
-    std::fs::write(&partial, bytes).map_err(|e| format!("{}: {e}", partial.display()))?;
-    std::fs::rename(&partial, path).map_err(|e| format!("{}: {e}", path.display()))
+/// Writes `path` through `write` into `NAME.partial` and renames it; on
+/// failure the partial file is removed, so nothing half-written is left.
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial");
+    let partial = std::path::PathBuf::from(name);
+    let done = write(&partial).and_then(|()| {
+        std::fs::rename(&partial, path).map_err(|e| format!("{}: {e}", path.display()))
+    });
+    if done.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    done
 }

@@ -37,13 +37,15 @@ pub struct Step {
 }
 
 /// Writes steps to a JSON-lines file. The file appears under its name only
-/// when [`Recorder::finish`] succeeds: until then it is `NAME.partial`, so an
-/// interrupted run leaves nothing that looks complete.
+/// when [`Recorder::finish`] succeeds: until then it is `NAME.partial`, and a
+/// recorder dropped unfinished (a run that failed) removes it, so nothing
+/// half-written is left.
 #[derive(Debug)]
 pub struct Recorder {
     out: BufWriter<std::fs::File>,
     partial: PathBuf,
     path: PathBuf,
+    finished: bool,
 }
 
 impl Recorder {
@@ -55,6 +57,7 @@ impl Recorder {
             out: BufWriter::new(file),
             partial,
             path: path.to_owned(),
+            finished: false,
         })
     }
 
@@ -70,7 +73,17 @@ impl Recorder {
     /// Flushes and moves the file to its name.
     pub fn finish(mut self) -> Result<(), SimError> {
         self.out.flush().map_err(|e| io(&self.partial, e))?;
-        std::fs::rename(&self.partial, &self.path).map_err(|e| io(&self.path, e))
+        std::fs::rename(&self.partial, &self.path).map_err(|e| io(&self.path, e))?;
+        self.finished = true;
+        Ok(())
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        if !self.finished {
+            let _ = std::fs::remove_file(&self.partial);
+        }
     }
 }
 

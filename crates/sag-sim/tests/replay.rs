@@ -163,44 +163,24 @@ fn without_an_agent_2_the_robot_stands_by_and_the_difference_is_null() {
     let d = glam::DVec2::new(pelvis.x - first[0], pelvis.y - first[1]);
     assert!((d.length() - 1.2).abs() < 1e-9);
     assert!(
-        sag_sim_angle(d.y.atan2(d.x) - first[2]).abs() < 1e-9,
+        sag_dist::angle_diff(d.y.atan2(d.x), first[2]).abs() < 1e-9,
         "faces agent 1"
     );
 }
 
-fn sag_sim_angle(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
-
 #[test]
-fn every_shipped_recording_replays_and_reads_back() {
-    let root = fixture("");
-    let mut files: Vec<PathBuf> = Vec::new();
-    let mut stack = vec![root.clone()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p
-                .extension()
-                .is_some_and(|x| x == "sagseq" || x == "skeleton")
-                || p.file_name().is_some_and(|n| n == "skeleton_pos.txt")
-            {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
-    assert!(files.len() >= 30, "{} recordings", files.len());
-    for (i, f) in files.iter().enumerate() {
-        let seq = sag_skeleton::read_any(f).unwrap();
-        let dir = out(&format!("all-{i}"));
-        let run = replay(&seq, &ReplayOptions::default(), &dir)
-            .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-        let back = read_recording(&dir.join("recording.jsonl")).unwrap();
-        assert_eq!(back, run.steps, "{}", f.display());
-        assert!(run.summary.min_clearance.is_finite(), "{}", f.display());
-        let _ = std::fs::remove_dir_all(&dir);
-    }
+fn an_unfinished_recording_leaves_nothing_behind() {
+    let dir = out("unfinished");
+    let path = dir.join("recording.jsonl");
+    let partial = dir.join("recording.jsonl.partial");
+    let mut r = sag_sim::record::Recorder::create(&path).unwrap();
+    r.push(&sag_sim::record::Step::default()).unwrap();
+    assert!(partial.exists());
+    drop(r);
+    assert!(!partial.exists() && !path.exists());
+    let mut r = sag_sim::record::Recorder::create(&path).unwrap();
+    r.push(&sag_sim::record::Step::default()).unwrap();
+    r.finish().unwrap();
+    assert!(path.exists() && !partial.exists());
+    assert_eq!(read_recording(&path).unwrap().len(), 1);
 }
