@@ -2,23 +2,12 @@
 //! read one by one.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use proptest::prelude::*;
-use sag_aog::{Edge, Grammar};
-use sag_infer::{Previous, compatible};
-use sag_learn::{LearnConfig, Silent, learn};
-use sag_synth::{Category, SynthConfig, generate};
+mod common;
 
-fn grammar() -> &'static Grammar {
-    static G: std::sync::OnceLock<Grammar> = std::sync::OnceLock::new();
-    G.get_or_init(|| {
-        let seqs: Vec<_> = (0..6)
-            .map(|i| generate(Category::ShakeHands, 1, i, 2017, &SynthConfig::default()).unwrap())
-            .collect();
-        let mut cfg = LearnConfig::default();
-        cfg.restarts = 1;
-        learn("shake-hands", &seqs, &cfg, &Silent).unwrap().grammar
-    })
-}
+use common::shake as grammar;
+use proptest::prelude::*;
+use sag_aog::Edge;
+use sag_infer::{Previous, compatible};
 
 fn has(edges: &[Edge], from: usize, to: usize) -> bool {
     edges.iter().any(|e| e.from == from && e.to == to)

@@ -1,31 +1,17 @@
 //! The robot status sampler of Sec. VII-B on learned grammars.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::sync::OnceLock;
+mod common;
 
+use common::{grammar, shake};
 use glam::{DVec2, DVec3};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use sag_aog::{Grammar, Motion, Relation, Target};
+use sag_aog::{Motion, Relation, Target};
 use sag_control::Mode;
 use sag_infer::{Agent1, InferError, StatusConfig, sample_status};
-use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::grounding::BaseFrame;
-use sag_synth::{Category, SynthConfig, generate};
-
-fn grammar(c: Category) -> Grammar {
-    let seqs: Vec<_> = (0..8)
-        .map(|i| generate(c, 1, i, 2017, &SynthConfig::default()).unwrap())
-        .collect();
-    let mut cfg = LearnConfig::default();
-    cfg.restarts = 1;
-    learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar
-}
-
-fn shake() -> &'static Grammar {
-    static G: OnceLock<Grammar> = OnceLock::new();
-    G.get_or_init(|| grammar(Category::ShakeHands))
-}
+use sag_synth::Category;
 
 fn agent1() -> Agent1 {
     Agent1 {

@@ -6,6 +6,9 @@ use std::collections::HashMap;
 
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+mod common;
+
+use common::{has, sbu};
 use sag_aog::{Relation, Target};
 use sag_learn::metrics::adjusted_rand_index;
 use sag_learn::{LearnConfig, Learned, Silent, learn};
@@ -106,14 +109,6 @@ fn baselines(
         ..learned.clone()
     };
     (scores(seqs, &random), scores(seqs, &single))
-}
-
-fn has(g: &sag_aog::Grammar, hand: usize, target: Target, relations: &[Relation]) -> bool {
-    g.subtasks.iter().any(|m| {
-        m.relations
-            .iter()
-            .any(|r| r.hand == hand && r.target == target && relations.contains(&r.relation))
-    })
 }
 
 /// Recovery and semantics on the synthetic corpus, every category.
@@ -306,16 +301,11 @@ fn same_seed_same_grammar_bit_for_bit() {
 
 /// The real SBU handshakes (9 recordings of 1 to 3 s at 15 fps), with the
 /// default settings (the README's main job): holding between the right
-/// hands. Their holds last 0.6 to 1.7 s; the near-distance cuts give them
-/// intervals of their own.
+/// hands, and an agreement report that matches the grammar. Their holds
+/// last 0.6 to 1.7 s; the contact cuts give them intervals of their own.
 #[test]
 fn sbu_handshakes_hold_right_hands() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
-    let seqs: Vec<Sequence> = sag_skeleton::datasets::sbu::read(&root)
-        .unwrap()
-        .into_iter()
-        .filter(|s| s.meta.category == "shake-hands")
-        .collect();
+    let seqs = sbu("shake-hands");
     assert_eq!(seqs.len(), 9);
     let learned = learn("shake-hands", &seqs, &LearnConfig::default(), &Silent).unwrap();
     let g = &learned.grammar;

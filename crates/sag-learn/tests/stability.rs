@@ -5,6 +5,9 @@
 //! `tests/seeds.rs` prints the whole table (see docs/benchmarks.md).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+
+use common::{has, resample, sbu};
 use sag_aog::{Grammar, Relation, Target};
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
@@ -19,14 +22,6 @@ fn corpus(c: Category, scenario: u8) -> Vec<Sequence> {
     (0..n)
         .map(|i| generate(c, scenario, i, 2017, &SynthConfig::default()).unwrap())
         .collect()
-}
-
-fn has(g: &Grammar, hand: usize, target: Target, relations: &[Relation]) -> bool {
-    g.subtasks.iter().any(|m| {
-        m.relations
-            .iter()
-            .any(|r| r.hand == hand && r.target == target && relations.contains(&r.relation))
-    })
 }
 
 /// The seeds for which `holds` fails.
@@ -99,13 +94,9 @@ fn high_five_approaches_with_the_right_hands_for_every_seed() {
 /// 10; on seeds 3000-3019, 18 and 19 of 20).
 #[test]
 fn sbu_handshakes_hold_right_hands_for_nine_seeds_in_ten_at_15_and_30_fps() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
-    let seqs: Vec<Sequence> = sag_skeleton::datasets::sbu::read(&root)
-        .unwrap()
-        .into_iter()
-        .filter(|s| s.meta.category == "shake-hands")
-        .collect();
-    let doubled: Vec<Sequence> = seqs.iter().map(at_twice_the_rate).collect();
+    let seqs = sbu("shake-hands");
+    // A midpoint between every two frames: the clips at twice their rate.
+    let doubled: Vec<Sequence> = seqs.iter().map(|s| resample(s, 1, 2)).collect();
     for (rate, set) in [("15 fps", &seqs), ("30 fps", &doubled)] {
         let hits = (2017..2027u64)
             .filter(|&seed| {
@@ -121,37 +112,6 @@ fn sbu_handshakes_hold_right_hands_for_nine_seeds_in_ten_at_15_and_30_fps() {
             .count();
         assert!(hits >= 9, "{rate}: holding in {hits} of 10 seeds");
     }
-}
-
-/// A midpoint between every two frames: the clip at twice its frame rate
-/// (as `tests/seeds.rs` measures it).
-fn at_twice_the_rate(s: &Sequence) -> Sequence {
-    let mut out = s.clone();
-    out.object = None;
-    out.labels = None;
-    out.timestamps.clear();
-    out.agent1.clear();
-    out.agent2.clear();
-    let n = s.len();
-    for i in 0..n {
-        let j = (i + 1).min(n - 1);
-        for k in 0..if i + 1 == n { 1 } else { 2 } {
-            let w = k as f64 / 2.0;
-            let mix = |a: &sag_skeleton::Skeleton, b: &sag_skeleton::Skeleton| {
-                let mut m = *a;
-                for (x, y) in m.joints.iter_mut().zip(&b.joints) {
-                    x.position = x.position.lerp(y.position, w);
-                }
-                m
-            };
-            out.timestamps
-                .push(s.timestamps[i] + w * (s.timestamps[j] - s.timestamps[i]));
-            out.agent1.push(mix(&s.agent1[i], &s.agent1[j]));
-            out.agent2.push(mix(&s.agent2[i], &s.agent2[j]));
-        }
-    }
-    out.fps = s.fps * 2.0;
-    out
 }
 
 #[test]
