@@ -6,7 +6,7 @@ use std::ops::Range;
 use glam::DVec3;
 use sag_dist::{SphericalPoint, UnitAngle};
 use sag_skeleton::Agent;
-use sag_skeleton::grounding::Grounding;
+use sag_skeleton::grounding::{AgentFrame, Grounding, RelationFrame};
 use serde::{Deserialize, Serialize};
 
 /// One limb over an atomic-action interval (eq. 2).
@@ -79,18 +79,54 @@ pub fn action_features(g: &Grounding, agent: Agent, range: Range<usize>) -> Acti
         };
     }
     let (a, e) = ends(range, frames.len());
-    let (fa, fe) = (&frames[a], &frames[e]);
-    let limb = |l: usize| LimbFeatures {
-        angle_change: std::array::from_fn(|k| {
-            sag_dist::angle_diff(fe.angles[l][k], fa.angles[l][k])
-        }),
-        final_angles: fe.angles[l],
-        hand_move: fe.hands[l] - fa.hands[l],
-        final_hand: fe.hands[l],
-    };
-    ActionFeatures {
-        limbs: [limb(0), limb(1)],
-        frames: e + 1 - a,
+    ActionFeatures::between(&frames[a], &frames[e], e + 1 - a)
+}
+
+impl ActionFeatures {
+    /// The features of an interval of `frames` frames that begins at
+    /// `first` and ends at `last` (what online inference scores as frames
+    /// arrive).
+    pub fn between(first: &AgentFrame, last: &AgentFrame, frames: usize) -> ActionFeatures {
+        let limb = |l: usize| LimbFeatures {
+            angle_change: std::array::from_fn(|k| {
+                sag_dist::angle_diff(last.angles[l][k], first.angles[l][k])
+            }),
+            final_angles: last.angles[l],
+            hand_move: last.hands[l] - first.hands[l],
+            final_hand: last.hands[l],
+        };
+        ActionFeatures {
+            limbs: [limb(0), limb(1)],
+            frames,
+        }
+    }
+}
+
+/// The object terms of one frame of the relation grounding
+/// ([`RelationFrame::object`]): `[agent][hand]`, the object minus the hand.
+pub type ObjectVectors = [[DVec3; 2]; 2];
+
+impl SubtaskFeatures {
+    /// The features of a joint sub-task interval of `frames` frames that
+    /// begins at `first` and ends at `last`; `object` is the object terms
+    /// of the interval's first and last frames where the object was seen.
+    pub fn between(
+        first: &RelationFrame,
+        last: &RelationFrame,
+        object: Option<(ObjectVectors, ObjectVectors)>,
+        frames: usize,
+    ) -> SubtaskFeatures {
+        let change: [[DVec3; 2]; 2] =
+            std::array::from_fn(|l| std::array::from_fn(|lp| last.d[l][lp] - first.d[l][lp]));
+        let object = object.map(|(f, l)| (l[1], [l[1][0] - f[1][0], l[1][1] - f[1][1]]));
+        SubtaskFeatures {
+            facing: last.o,
+            base: [last.x.x, last.x.y],
+            final_distance: last.d,
+            distance_change: change,
+            object,
+            frames,
+        }
     }
 }
 
@@ -109,25 +145,9 @@ pub fn subtask_features(g: &Grounding, range: Range<usize>) -> SubtaskFeatures {
         };
     }
     let (a, e) = ends(range, g.relations.len());
-    let (ra, re) = (&g.relations[a], &g.relations[e]);
-    let change: [[DVec3; 2]; 2] =
-        std::array::from_fn(|l| std::array::from_fn(|lp| re.d[l][lp] - ra.d[l][lp]));
-    let seen: Vec<[[DVec3; 2]; 2]> = (a..=e).filter_map(|f| g.relations[f].object).collect();
-    let object = match (seen.first(), seen.last()) {
-        (Some(first), Some(last)) => Some((
-            last[1],
-            [last[1][0] - first[1][0], last[1][1] - first[1][1]],
-        )),
-        _ => None,
-    };
-    SubtaskFeatures {
-        facing: re.o,
-        base: [re.x.x, re.x.y],
-        final_distance: re.d,
-        distance_change: change,
-        object,
-        frames: e + 1 - a,
-    }
+    let seen = || (a..=e).filter_map(|f| g.relations[f].object);
+    let object = seen().next().zip(seen().next_back());
+    SubtaskFeatures::between(&g.relations[a], &g.relations[e], object, e + 1 - a)
 }
 
 /// [`LimbFeatures`] prepared for scoring (see [`sag_dist::UnitAngle`]).

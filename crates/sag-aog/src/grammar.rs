@@ -175,6 +175,23 @@ pub struct Provenance {
     pub log_posterior: f64,
     /// Free text: learner version and configuration.
     pub notes: String,
+    /// Frame rate of the training sequences (their mean), frames per
+    /// second: the unit of the duration priors. 0 in grammars written
+    /// before it was recorded (readers then assume 15, the rate of SBU and
+    /// of the synthetic corpus).
+    #[serde(default)]
+    pub frame_rate: f64,
+}
+
+impl Provenance {
+    /// [`Provenance::frame_rate`], or 15 when it was not recorded.
+    pub fn frame_rate_or_default(&self) -> f64 {
+        if self.frame_rate > 0.0 && self.frame_rate.is_finite() {
+            self.frame_rate
+        } else {
+            15.0
+        }
+    }
 }
 
 /// The ST-AOG of one interaction category.

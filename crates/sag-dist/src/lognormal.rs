@@ -84,6 +84,26 @@ impl LogNormal {
         -lx - self.ln_sigma - LN_SQRT_2PI - 0.5 * z * z
     }
 
+    /// ln of the survival function `P(X >= x)` (0 for `x <= 0`): what a
+    /// duration prior gives an interval still open after `x`. Computed from
+    /// `erfc`, accurate far into the upper tail.
+    pub fn ln_survival(&self, x: f64) -> f64 {
+        if x.is_nan() {
+            return f64::NAN;
+        }
+        if !(x > 0.0) {
+            return 0.0;
+        }
+        let z = (x.ln() - self.mu) / self.sigma;
+        let s = 0.5 * libm::erfc(z * std::f64::consts::FRAC_1_SQRT_2);
+        if s > 0.0 {
+            s.ln()
+        } else {
+            // Mills' ratio: ln S ~ ln phi(z) - ln z for large z.
+            -0.5 * z * z - LN_SQRT_2PI - z.ln()
+        }
+    }
+
     /// [`LogNormal::ln_pdf`] at `x > 0` given `ln x`; `-inf` for a
     /// non-finite log (`x` zero or infinite).
     pub fn ln_pdf_log(&self, ln_x: f64) -> f64 {

@@ -203,6 +203,41 @@ fn log_normal_sampler_matches_its_density() {
         .unwrap();
 }
 
+#[test]
+fn log_normal_survival_is_one_minus_its_integrated_density() {
+    // ln S(x) against 1 - the numerically integrated density, where the
+    // survival is not tiny; and the fraction of draws at least x against
+    // S(x) (binomial, 5 standard errors).
+    runner(64)
+        .run(
+            &(-3.0f64..3.0, 0.05f64..2.0, -2.5f64..2.5, any::<u64>()),
+            |(mu, sigma, z, seed)| {
+                let d = LogNormal::new(mu, sigma).unwrap();
+                let cdf = NumericCdf::new(
+                    move |u| (d.ln_pdf(u.exp()) + u).exp(),
+                    mu - 12.0 * sigma,
+                    mu + 12.0 * sigma,
+                    4_000,
+                );
+                let x = (mu + z * sigma).exp();
+                let s = d.ln_survival(x).exp();
+                prop_assert!((s - (1.0 - cdf.eval(x.ln()))).abs() < 1e-6, "{s}");
+                let mut r = rng(seed);
+                let above = (0..N).filter(|_| d.sample(&mut r) >= x).count() as f64 / N as f64;
+                let se = (s * (1.0 - s) / N as f64).sqrt().max(1e-3);
+                prop_assert!((above - s).abs() < 5.0 * se, "{above} vs {s}");
+                Ok(())
+            },
+        )
+        .unwrap();
+    let d = LogNormal::new(0.0, 1.0).unwrap();
+    assert_eq!(d.ln_survival(0.0), 0.0);
+    // Far in the tail (z = 40) the value is finite and falls like -z^2/2.
+    let far = d.ln_survival(40f64.exp());
+    assert!(far.is_finite() && (far + 800.0).abs() < 10.0, "{far}");
+    assert!(d.ln_survival(2.0) > d.ln_survival(3.0));
+}
+
 fn covariance() -> impl Strategy<Value = ([f64; 2], [[f64; 2]; 2])> {
     (
         -5.0f64..5.0,

@@ -820,6 +820,7 @@ pub fn learn(
         sequences: seqs.len(),
         seed: cfg.seed,
         log_posterior: total,
+        frame_rate: seqs.iter().map(|s| s.fps).sum::<f64>() / seqs.len().max(1) as f64,
         notes: format!(
             "sag-learn {}: {} sequences skipped, |J| {}, |S| {:?}, {} restarts, sweeps run {:?}, anneal t0 {} decay {} t_min {}",
             env!("CARGO_PKG_VERSION"),

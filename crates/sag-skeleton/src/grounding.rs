@@ -162,6 +162,8 @@ pub enum FacingSource {
     Hips,
     /// The normal of the shoulder line.
     Shoulders,
+    /// A robot's base pose (a robot grounded as agent 2).
+    Robot,
 }
 
 /// Parameters of [`ground`].
@@ -285,6 +287,75 @@ fn body_facing(s: &Skeleton) -> Option<(f64, FacingSource)> {
     normal_yaw(l, r).map(|y| (y, FacingSource::Shoulders))
 }
 
+/// One agent at one frame, given its pelvis velocity (m/s, horizontal) when
+/// known, and its previous arm angles (for singular poses).
+fn agent_frame(
+    s: &Skeleton,
+    f: usize,
+    agent: usize,
+    velocity: Option<DVec2>,
+    prev: &mut [Option<ArmAngles>; 2],
+    cfg: &GroundingConfig,
+) -> Result<AgentFrame, SkeletonError> {
+    let p = pelvis(s).ok_or(SkeletonError::MissingJoint {
+        frame: f,
+        agent,
+        joint: Joint::SpineBase.name(),
+    })?;
+    // Facing: the moving direction when walking (and not walking backwards).
+    let (body_yaw, body_src) = body_facing(s).ok_or(SkeletonError::MissingJoint {
+        frame: f,
+        agent,
+        joint: Joint::ShoulderLeft.name(),
+    })?;
+    let mut facing = (body_yaw, body_src);
+    if let Some(v) = velocity
+        && v.length() > cfg.walking_speed
+    {
+        let yaw = v.y.atan2(v.x);
+        if wrap_angle(yaw - body_yaw).abs() < std::f64::consts::FRAC_PI_2 {
+            facing = (yaw, FacingSource::Moving);
+        }
+    }
+    let base = BaseFrame {
+        origin: DVec3::new(p.x, p.y, 0.0),
+        yaw: facing.0,
+    };
+    // Torso frame: z up, x the forward normal of the shoulders.
+    let sl = need(s, Joint::ShoulderLeft, f, agent)?;
+    let sr = need(s, Joint::ShoulderRight, f, agent)?;
+    let torso_yaw = normal_yaw(sl, sr).ok_or(SkeletonError::MissingJoint {
+        frame: f,
+        agent,
+        joint: Joint::ShoulderLeft.name(),
+    })?;
+    let to_torso = DQuat::from_rotation_z(-torso_yaw);
+    let mut angles = [[0.0; 4]; 2];
+    let mut hands = [DVec3::ZERO; 2];
+    for arm in Arm::BOTH {
+        let (sh, el, wr, ha) = arm.joints();
+        let shoulder = need(s, sh, f, agent)?;
+        let elbow = need(s, el, f, agent)?;
+        let hand = need(s, ha, f, agent)?;
+        let wrist = s.get(wr).unwrap_or(hand);
+        let a = arm_angles(
+            arm,
+            to_torso * (elbow - shoulder),
+            to_torso * (wrist - elbow),
+            prev[arm.index()],
+        );
+        prev[arm.index()] = Some(a);
+        angles[arm.index()] = a;
+        hands[arm.index()] = base.to_local(hand);
+    }
+    Ok(AgentFrame {
+        angles,
+        hands,
+        base,
+        facing: facing.1,
+    })
+}
+
 fn ground_agent(
     seq: &Sequence,
     frames: &[Skeleton],
@@ -306,12 +377,7 @@ fn ground_agent(
     let mut out = Vec::with_capacity(n);
     let mut prev: [Option<ArmAngles>; 2] = [None, None];
     for (f, s) in frames.iter().enumerate() {
-        // Facing: the moving direction when walking (and not walking backwards).
-        let (body_yaw, body_src) = body_facing(s).ok_or(SkeletonError::MissingJoint {
-            frame: f,
-            agent,
-            joint: Joint::ShoulderLeft.name(),
-        })?;
+        // The base velocity: a central difference over the window.
         let t = seq.timestamps[f];
         let lo = (0..=f)
             .rev()
@@ -321,56 +387,97 @@ fn ground_agent(
             .find(|&g| seq.timestamps[g] - t >= cfg.velocity_window)
             .unwrap_or(n - 1);
         let dt = seq.timestamps[hi] - seq.timestamps[lo];
-        let mut facing = (body_yaw, body_src);
-        if dt > 0.0 {
-            let v = (pelvises[hi] - pelvises[lo]).truncate() / dt;
-            if v.length() > cfg.walking_speed {
-                let yaw = v.y.atan2(v.x);
-                if wrap_angle(yaw - body_yaw).abs() < std::f64::consts::FRAC_PI_2 {
-                    facing = (yaw, FacingSource::Moving);
-                }
-            }
-        }
-        let p = pelvises[f];
-        let base = BaseFrame {
-            origin: DVec3::new(p.x, p.y, 0.0),
-            yaw: facing.0,
-        };
-        // Torso frame: z up, x the forward normal of the shoulders.
-        let sl = need(s, Joint::ShoulderLeft, f, agent)?;
-        let sr = need(s, Joint::ShoulderRight, f, agent)?;
-        let torso_yaw = normal_yaw(sl, sr).ok_or(SkeletonError::MissingJoint {
-            frame: f,
-            agent,
-            joint: Joint::ShoulderLeft.name(),
-        })?;
-        let to_torso = DQuat::from_rotation_z(-torso_yaw);
-        let mut angles = [[0.0; 4]; 2];
-        let mut hands = [DVec3::ZERO; 2];
-        for arm in Arm::BOTH {
-            let (sh, el, wr, ha) = arm.joints();
-            let shoulder = need(s, sh, f, agent)?;
-            let elbow = need(s, el, f, agent)?;
-            let hand = need(s, ha, f, agent)?;
-            let wrist = s.get(wr).unwrap_or(hand);
-            let a = arm_angles(
-                arm,
-                to_torso * (elbow - shoulder),
-                to_torso * (wrist - elbow),
-                prev[arm.index()],
-            );
-            prev[arm.index()] = Some(a);
-            angles[arm.index()] = a;
-            hands[arm.index()] = base.to_local(hand);
-        }
-        out.push(AgentFrame {
-            angles,
-            hands,
-            base,
-            facing: facing.1,
-        });
+        let velocity = (dt > 0.0).then(|| (pelvises[hi] - pelvises[lo]).truncate() / dt);
+        out.push(agent_frame(s, f, agent, velocity, &mut prev, cfg)?);
     }
     Ok(out)
+}
+
+/// The relations of the pair at one frame (see [`RelationFrame`]), from
+/// both agents' frames and the object's centre when it is seen.
+pub fn relation_frame(a1: &AgentFrame, a2: &AgentFrame, object: Option<DVec3>) -> RelationFrame {
+    let b1 = a1.base;
+    let world_hands = |a: &AgentFrame| [a.base.to_world(a.hands[0]), a.base.to_world(a.hands[1])];
+    let (h1, h2) = (world_hands(a1), world_hands(a2));
+    let mut d = [[DVec3::ZERO; 2]; 2];
+    for (l, row) in d.iter_mut().enumerate() {
+        for (lp, v) in row.iter_mut().enumerate() {
+            *v = b1.dir_to_local(h2[lp] - h1[l]);
+        }
+    }
+    let object = object.map(|p| {
+        [
+            [b1.dir_to_local(p - h1[0]), b1.dir_to_local(p - h1[1])],
+            [b1.dir_to_local(p - h2[0]), b1.dir_to_local(p - h2[1])],
+        ]
+    });
+    RelationFrame {
+        o: wrap_angle(a2.base.yaw - b1.yaw),
+        x: b1.to_local(a2.base.origin).truncate(),
+        d,
+        object,
+    }
+}
+
+/// The grounding of one agent frame by frame, as frames arrive: what online
+/// inference needs, at a constant cost per frame. It equals [`ground`]'s
+/// except for the walking test, which can only look back: the base
+/// velocity is the difference over the last `2 * velocity_window` seconds
+/// (the span of [`ground`]'s central difference) instead of the window
+/// either side of the frame.
+#[derive(Debug, Clone)]
+pub struct OnlineGrounder {
+    cfg: GroundingConfig,
+    agent: usize,
+    frames: usize,
+    prev: [Option<ArmAngles>; 2],
+    /// `(t, pelvis)` of the frames within the velocity span, oldest first.
+    pelvises: std::collections::VecDeque<(f64, DVec3)>,
+}
+
+impl OnlineGrounder {
+    /// A grounder for agent `agent` (1 or 2, used in errors).
+    pub fn new(agent: usize, cfg: GroundingConfig) -> Self {
+        OnlineGrounder {
+            cfg,
+            agent,
+            frames: 0,
+            prev: [None, None],
+            pelvises: std::collections::VecDeque::new(),
+        }
+    }
+
+    /// Frames grounded so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Grounds the next frame, taken at `t` seconds. A frame that cannot be
+    /// grounded (a joint missing) is an error naming the frame and the
+    /// joint, and leaves the grounder as it was.
+    pub fn push(&mut self, t: f64, s: &Skeleton) -> Result<AgentFrame, SkeletonError> {
+        let f = self.frames;
+        let p = pelvis(s).ok_or(SkeletonError::MissingJoint {
+            frame: f,
+            agent: self.agent,
+            joint: Joint::SpineBase.name(),
+        })?;
+        let span = 2.0 * self.cfg.velocity_window;
+        // The oldest pelvis at least `span` back (or the oldest there is).
+        while self.pelvises.len() > 1 && t - self.pelvises[1].0 >= span {
+            self.pelvises.pop_front();
+        }
+        let velocity = self.pelvises.front().and_then(|&(t0, p0)| {
+            let dt = t - t0;
+            (dt > 0.0).then(|| (p - p0).truncate() / dt)
+        });
+        let mut prev = self.prev;
+        let frame = agent_frame(s, f, self.agent, velocity, &mut prev, &self.cfg)?;
+        self.prev = prev;
+        self.pelvises.push_back((t, p));
+        self.frames += 1;
+        Ok(frame)
+    }
 }
 
 /// Grounds a whole sequence. Needs, in every frame and for both agents, the
@@ -381,32 +488,12 @@ pub fn ground(seq: &Sequence, cfg: &GroundingConfig) -> Result<Grounding, Skelet
     seq.validate()?;
     let agent1 = ground_agent(seq, &seq.agent1, 1, cfg)?;
     let agent2 = ground_agent(seq, &seq.agent2, 2, cfg)?;
-    let mut relations = Vec::with_capacity(seq.len());
-    for f in 0..seq.len() {
-        let (a1, a2) = (&agent1[f], &agent2[f]);
-        let b1 = a1.base;
-        let world_hands =
-            |a: &AgentFrame| [a.base.to_world(a.hands[0]), a.base.to_world(a.hands[1])];
-        let (h1, h2) = (world_hands(a1), world_hands(a2));
-        let mut d = [[DVec3::ZERO; 2]; 2];
-        for (l, row) in d.iter_mut().enumerate() {
-            for (lp, v) in row.iter_mut().enumerate() {
-                *v = b1.dir_to_local(h2[lp] - h1[l]);
-            }
-        }
-        let object = seq.object.as_ref().and_then(|o| o[f]).map(|p| {
-            [
-                [b1.dir_to_local(p - h1[0]), b1.dir_to_local(p - h1[1])],
-                [b1.dir_to_local(p - h2[0]), b1.dir_to_local(p - h2[1])],
-            ]
-        });
-        relations.push(RelationFrame {
-            o: wrap_angle(a2.base.yaw - b1.yaw),
-            x: b1.to_local(a2.base.origin).truncate(),
-            d,
-            object,
-        });
-    }
+    let relations = (0..seq.len())
+        .map(|f| {
+            let object = seq.object.as_ref().and_then(|o| o[f]);
+            relation_frame(&agent1[f], &agent2[f], object)
+        })
+        .collect();
     Ok(Grounding {
         agent1,
         agent2,

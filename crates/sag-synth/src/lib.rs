@@ -235,6 +235,38 @@ pub fn table1() -> Vec<(Category, u8, usize)> {
         .collect()
 }
 
+/// One recording of the corpus: `(category, scenario, index)`.
+pub type RecordingId = (Category, u8, usize);
+
+/// Sec. VIII's protocol for one category: training on the first 3/4
+/// (rounded) of scenario 1 (scenario 2 for Wave Hands, which has no
+/// scenario 1), testing on every other recording of the category.
+/// Returns `(train, test)`; the two never share a recording.
+pub fn protocol_split(category: Category) -> (Vec<RecordingId>, Vec<RecordingId>) {
+    let train_scenario = if category == Category::WaveHands {
+        2
+    } else {
+        1
+    };
+    let mut train = Vec::new();
+    let mut test = Vec::new();
+    for &(scenario, n) in category.table1() {
+        let cut = if scenario == train_scenario {
+            (n as f64 * 0.75).round() as usize
+        } else {
+            0
+        };
+        for i in 0..n {
+            if i < cut {
+                train.push((category, scenario, i));
+            } else {
+                test.push((category, scenario, i));
+            }
+        }
+    }
+    (train, test)
+}
+
 /// The whole corpus of Table I: 224 sequences.
 pub fn corpus(seed: u64, cfg: &SynthConfig) -> Result<Vec<Sequence>, SynthError> {
     let mut out = Vec::new();
