@@ -174,6 +174,14 @@ pub struct Settings {
     pub activation: f64,
     /// Levenberg-Marquardt damping added to the QP's Hessian.
     pub damping: f64,
+    /// Metres the linearised clearance rows ask beyond each pair's floor:
+    /// the distance between capsules is not linear in the joints, so a
+    /// step that the linear model keeps exactly at `d_safe` ends a little
+    /// inside it, and the line search would refuse every step of an arm
+    /// sliding along an obstacle. With the rows tightened the step keeps
+    /// clear by the curvature's error, and the exact check stays at
+    /// `d_safe`.
+    pub buffer: f64,
 }
 
 impl Default for Settings {
@@ -184,6 +192,7 @@ impl Default for Settings {
             tolerance: 1e-9,
             activation: 0.3,
             damping: 1e-3,
+            buffer: 0.005,
         }
     }
 }
@@ -567,7 +576,7 @@ impl ArmSolver for ClarabelSqp {
             for (pair, d, grad) in &cl.rows {
                 let target = floors.get(*pair).copied().unwrap_or(settings.d_safe);
                 a_rows.push(grad.iter().map(|x| -x).collect());
-                b.push(d - target);
+                b.push(d - target - settings.buffer.max(0.0));
             }
             let box_lo: Vec<f64> = (0..n).map(|i| lo[i] - q[i]).collect();
             let box_hi: Vec<f64> = (0..n).map(|i| hi[i] - q[i]).collect();

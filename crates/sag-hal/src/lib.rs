@@ -21,6 +21,9 @@
 //! [`JointPositionLimiter`], [`JointVelocityLimiter`], [`CollisionGuard`]
 //! and [`Watchdog`]. Each logs what it changed as [`Intervention`]s, which
 //! [`RobotDriver::drain_interventions`] collects through the whole stack.
+//! [`SafetyStack`] is the four in the recommended order, in one call.
+//! [`human_points`] turns a skeleton into the points of the human's
+//! capsules, which the guard and the controller keep clear of.
 //! [`DummySource`] and [`DummyDriver`] are the smallest implementations,
 //! for tests and examples.
 //!
@@ -33,6 +36,7 @@
 mod clock;
 mod driver;
 mod error;
+mod human;
 pub mod safety;
 mod source;
 
@@ -42,8 +46,9 @@ pub use driver::{
     RobotDriver, RobotState,
 };
 pub use error::HalError;
+pub use human::{human_points, human_points_or, is_valid};
 pub use safety::{
     CollisionGuard, Heartbeat, JointPositionLimiter, JointVelocityLimiter, LimitTable,
-    RobotGeometry, SharedHuman, Watchdog,
+    RobotGeometry, SafetySettings, SafetyStack, SharedHuman, Watchdog,
 };
 pub use source::{DummySource, HumanFrame, Pace, SequenceSource, SkeletonSource};

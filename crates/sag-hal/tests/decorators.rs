@@ -114,28 +114,28 @@ proptest! {
             let q: Vec<f64> = b.right.limits().iter().zip(f).map(|(l, f)| at(l, *f)).collect();
             d.command_joints(&JointCommand::new(ArmSide::Right, b.right.joint_names(), &q)).unwrap();
             let after = clearance(&d.inner.state);
-            // What the target would give, at it and at the points a quarter,
-            // half and three quarters of the way (the guard's documented path).
+            // What the target would give, at it and at the points every
+            // eighth of the way (the guard's documented path).
             let mut wanted = f64::INFINITY;
-            for k in 1..=4 {
+            for k in 1..=8 {
                 let mut asked = before.clone();
                 asked.arms[1].position = before.arms[1]
                     .position
                     .iter()
                     .zip(&q)
-                    .map(|(a, b)| a + (b - a) * k as f64 / 4.0)
+                    .map(|(a, b)| a + (b - a) * k as f64 / 8.0)
                     .collect();
                 wanted = wanted.min(clearance(&asked));
             }
-            // The path to what was sent, at the guard's four points.
+            // The path to what was sent, at the guard's eight points.
             let mut path = f64::INFINITY;
-            for k in 1..=4 {
+            for k in 1..=8 {
                 let mut s = before.clone();
                 s.arms[1].position = before.arms[1]
                     .position
                     .iter()
                     .zip(&d.inner.state.arms[1].position)
-                    .map(|(a, b)| a + (b - a) * k as f64 / 4.0)
+                    .map(|(a, b)| a + (b - a) * k as f64 / 8.0)
                     .collect();
                 path = path.min(clearance(&s));
             }
@@ -233,7 +233,51 @@ fn the_guard_slows_a_base_driving_into_the_human_and_stops_a_goal_inside_them() 
         *d.inner.base_commands.last().unwrap(),
         BaseCommand::Velocity(back)
     );
-    // A goal on the person is replaced by a stop.
+    // A goal on the person is moved back along the way to the last pose
+    // that keeps d_safe: short of the goal, clear of the person, and not
+    // far short of clear (the bisection's resolution is 1 / 4096).
+    d.command_base(&BaseCommand::Goal(BasePose {
+        x: 0.9,
+        y: 0.0,
+        yaw: 0.0,
+    }))
+    .unwrap();
+    let BaseCommand::Goal(stop) = *d.inner.base_commands.last().unwrap() else {
+        panic!("a goal with a safe part of the way stays a goal");
+    };
+    assert!(stop.x > 0.0 && stop.x < 0.9 && stop.y == 0.0, "{stop:?}");
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let q = [NEUTRAL.to_vec(), NEUTRAL.to_vec()];
+    let person = standing(0.9, 0.0);
+    let clear = |x: f64| {
+        let pose = BasePose {
+            x,
+            y: 0.0,
+            yaw: 0.0,
+        };
+        geometry
+            .clearance([&q[0], &q[1]], &[], &geometry.human_in_base(&person, &pose))
+            .unwrap()
+    };
+    assert!(
+        clear(stop.x) >= 0.05,
+        "the shortened goal is {} m away",
+        clear(stop.x)
+    );
+    assert!(
+        clear(stop.x + 0.9 / 256.0) < 0.05,
+        "stopped further back than needed"
+    );
+    // From a pose already too close, a goal further in is replaced by a stop.
+    let close = (1..=90)
+        .map(|k| k as f64 / 100.0)
+        .find(|&x| clear(x) < 0.03)
+        .unwrap();
+    d.inner.state.base = BasePose {
+        x: close,
+        y: 0.0,
+        yaw: 0.0,
+    };
     d.command_base(&BaseCommand::Goal(BasePose {
         x: 0.9,
         y: 0.0,
@@ -246,7 +290,7 @@ fn the_guard_slows_a_base_driving_into_the_human_and_stops_a_goal_inside_them() 
     );
     let mut log = Vec::new();
     d.drain_interventions(&mut log);
-    assert_eq!(log.len(), 2, "{log:?}");
+    assert_eq!(log.len(), 3, "{log:?}");
     assert!(
         log.iter()
             .all(|i| i.by == "collision_guard" && i.what == "base")

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use sag_hal::Intervention;
+use sag_hal::{ArmSide, HumanFrame, Intervention, RobotState};
+use sag_skeleton::Joint;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
@@ -21,6 +22,46 @@ pub struct RobotRecord {
     pub base: [f64; 3],
 }
 
+impl RobotRecord {
+    /// The record of `state`, with the targets `sim` last received.
+    pub fn of(state: &RobotState, sim: &crate::SimBaxter) -> Self {
+        let mut commanded = BTreeMap::new();
+        for side in ArmSide::BOTH {
+            let (names, targets) = sim.commanded(side);
+            for (n, v) in names.iter().zip(targets) {
+                commanded.insert(n.clone(), *v);
+            }
+        }
+        RobotRecord {
+            joints: state
+                .arms
+                .iter()
+                .flat_map(|a| a.names.iter().cloned().zip(a.position.iter().copied()))
+                .collect(),
+            commanded,
+            base: [state.base.x, state.base.y, state.base.yaw],
+        }
+    }
+}
+
+/// The human's joints by name, world frame, from the latest frame (empty
+/// while none is seen): [`Step::human`].
+pub fn human_record(frame: Option<&HumanFrame>) -> BTreeMap<String, [f64; 3]> {
+    frame
+        .map(|f| {
+            Joint::ALL
+                .iter()
+                .filter_map(|&j| {
+                    f.skeleton
+                        .get(j)
+                        .filter(|p| p.is_finite())
+                        .map(|p| (j.name().to_owned(), p.to_array()))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
 /// One step of a run.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Step {
@@ -34,6 +75,12 @@ pub struct Step {
     pub cup: Option<[f64; 3]>,
     /// What the safety decorators changed at this step.
     pub interventions: Vec<Intervention>,
+    /// What the controller that drove the run decided at this step, as it
+    /// reports it (`sag run` writes Alg. 1's choice: `j`, `s1`, `s2`,
+    /// `mode`, `log_posterior`, ..., or `hold` with the reason). Absent in
+    /// replays and between decisions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choice: Option<serde_json::Value>,
 }
 
 /// Writes steps to a JSON-lines file. The file appears under its name only

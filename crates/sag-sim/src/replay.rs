@@ -12,18 +12,18 @@ use sag_control::{
 };
 use sag_dist::angle_diff;
 use sag_hal::{
-    ArmSide, BaseCommand, Clock, CollisionGuard, Heartbeat, Intervention, JointCommand,
-    JointPositionLimiter, JointVelocityLimiter, LimitTable, Pace, RobotDriver, RobotGeometry,
-    SequenceSource, SharedHuman, SimClock, SkeletonSource, Watchdog,
+    ArmSide, BaseCommand, Clock, Heartbeat, Intervention, JointCommand, LimitTable, Pace,
+    RobotDriver, RobotGeometry, SafetySettings, SafetyStack, SequenceSource, SharedHuman, SimClock,
+    SkeletonSource,
 };
 use sag_kinematics::{BasePose, Baxter};
 use sag_skeleton::clean::{CleanConfig, clean};
-use sag_skeleton::grounding::{GroundingConfig, ground};
+use sag_skeleton::grounding::{Grounding, GroundingConfig, ground};
 use sag_skeleton::{Joint, Sequence};
 use serde::{Deserialize, Serialize};
 
 use crate::faults::{Fault, FaultySource};
-use crate::record::{Recorder, RobotRecord, Step};
+use crate::record::{Recorder, RobotRecord, Step, human_record};
 use crate::world::{Cup, human_points_or, is_valid};
 use crate::{SimBaxter, SimConfig, SimError};
 
@@ -121,30 +121,11 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     if seq.is_empty() {
         return Err(SimError::Input(format!("{}: no frames", seq.meta.name)));
     }
-    let mut cleaned = seq.clone();
-    clean(&mut cleaned, &CleanConfig::default())
-        .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?;
     // Agent 2's plan, if there is an agent 2; without one the robot stands
     // 1.2 m from agent 1, towards the sensor, in its neutral pose.
-    let has_agent2 = seq
-        .agent2
-        .iter()
-        .any(|s| s.joints.iter().any(|j| j.tracking.is_present()));
-    let g = if has_agent2 {
-        Some(
-            ground(&cleaned, &GroundingConfig::default())
-                .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?,
-        )
-    } else {
-        None
-    };
+    let g = agent2_grounding(seq)?;
     let standby = standby_pose(seq)?;
-    let t0 = seq.timestamps.first().copied().unwrap_or(0.0);
-    let last = seq.len() - 1;
-    let frame_at = |t: f64| -> usize {
-        let k = seq.timestamps.partition_point(|&s| s - t0 <= t + 1e-9);
-        k.saturating_sub(1).min(last)
-    };
+    let frame_at = |t: f64| frame_at(seq, t);
     let base_of = |k: usize| match &g {
         Some(g) => {
             let b = g.agent2[k].base;
@@ -166,28 +147,14 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     let limits = LimitTable::from_chains(&[&b.left, &b.right]);
     let heartbeat = Heartbeat::new();
     let human = SharedHuman::new();
-    // The stack, outermost first: the watchdog, the velocity and position
-    // limiters, and the collision guard next to the robot, so that the
-    // configuration the guard checks is the one the robot is sent.
-    let mut robot = Watchdog::new(
-        JointVelocityLimiter::new(
-            JointPositionLimiter::new(
-                CollisionGuard::new(
-                    sim,
-                    geometry.clone(),
-                    human.clone(),
-                    opts.settings.d_safe,
-                    opts.period,
-                ),
-                limits.clone(),
-            ),
-            limits,
-            opts.period,
-        ),
-        clock.clone(),
+    let mut robot = SafetyStack::new(
+        sim,
+        geometry.clone(),
+        limits,
+        human.clone(),
         heartbeat.clone(),
-        opts.timeout,
-        opts.period,
+        clock.clone(),
+        SafetySettings::new(opts.settings.d_safe, opts.period).with_timeout(opts.timeout),
     );
     let faults = opts
         .stalls
@@ -252,7 +219,7 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
         // last received, after the decorators (the measured joints lag them
         // by the servo's time constant).
         let commanded: [Vec<f64>; 2] = {
-            let sim = &robot.inner.inner.inner.inner;
+            let sim = robot.driver();
             ArmSide::BOTH.map(|s| sim.commanded(s).1.to_vec())
         };
         for side in ArmSide::BOTH {
@@ -310,47 +277,19 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
             let seen = latest.as_ref().and_then(|f: &sag_hal::HumanFrame| f.object);
             c.update(t, seen, hands).to_array()
         });
-        let sim = &robot.inner.inner.inner.inner;
-        let mut commanded = std::collections::BTreeMap::new();
-        for side in ArmSide::BOTH {
-            let (names, targets) = sim.commanded(side);
-            for (n, v) in names.iter().zip(targets) {
-                commanded.insert(n.clone(), *v);
-            }
-        }
         let step = Step {
             t,
-            robot: RobotRecord {
-                joints: state
-                    .arms
-                    .iter()
-                    .flat_map(|a| a.names.iter().cloned().zip(a.position.iter().copied()))
-                    .collect(),
-                commanded,
-                base: [state.base.x, state.base.y, state.base.yaw],
-            },
-            human: latest
-                .as_ref()
-                .map(|f| {
-                    Joint::ALL
-                        .iter()
-                        .filter_map(|&j| {
-                            f.skeleton
-                                .get(j)
-                                .filter(|p| p.is_finite())
-                                .map(|p| (j.name().to_owned(), p.to_array()))
-                        })
-                        .collect()
-                })
-                .unwrap_or_default(),
+            robot: RobotRecord::of(&state, robot.driver()),
+            human: human_record(latest.as_ref()),
             cup: cup_at,
             interventions,
+            choice: None,
         };
         recorder.push(&step)?;
         steps.push(step);
         // Servo step by servo step, so that a hold is timed to the step the
         // robot stood still in.
-        let sim = &mut robot.inner.inner.inner.inner;
+        let sim = robot.driver_mut();
         let substeps = (opts.period * SimConfig::default().servo_rate)
             .ceil()
             .max(1.0) as usize;
@@ -402,9 +341,35 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     Ok(Replay { summary, steps })
 }
 
+/// The motion grounding of a recording (cleaned first) when it has an
+/// agent 2, `None` when it has not: what a run compares the robot with.
+pub fn agent2_grounding(seq: &Sequence) -> Result<Option<Grounding>, SimError> {
+    let has_agent2 = seq
+        .agent2
+        .iter()
+        .any(|s| s.joints.iter().any(|j| j.tracking.is_present()));
+    if !has_agent2 {
+        return Ok(None);
+    }
+    let mut cleaned = seq.clone();
+    clean(&mut cleaned, &CleanConfig::default())
+        .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))?;
+    ground(&cleaned, &GroundingConfig::default())
+        .map(Some)
+        .map_err(|e| SimError::Input(format!("{}: {e}", seq.meta.name)))
+}
+
+/// The index of the frame of `seq` shown at `t` seconds from its start
+/// (the last one at or before `t`).
+pub fn frame_at(seq: &Sequence, t: f64) -> usize {
+    let t0 = seq.timestamps.first().copied().unwrap_or(0.0);
+    let k = seq.timestamps.partition_point(|&s| s - t0 <= t + 1e-9);
+    k.saturating_sub(1).min(seq.len().saturating_sub(1))
+}
+
 /// Where the robot stands without an agent 2: 1.2 m from agent 1's first
 /// pelvis towards the sensor (the world origin), facing agent 1.
-fn standby_pose(seq: &Sequence) -> Result<BasePose, SimError> {
+pub fn standby_pose(seq: &Sequence) -> Result<BasePose, SimError> {
     let pelvis = seq
         .agent1
         .iter()

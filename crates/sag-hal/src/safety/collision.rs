@@ -72,8 +72,20 @@ impl RobotGeometry {
         moving: &[ArmSide],
         human: &[Capsule],
     ) -> Result<f64, HalError> {
+        self.clearance_allowing(q, moving, human, &[])
+    }
+
+    /// [`RobotGeometry::clearance`] without the (robot capsule, human
+    /// capsule) pairs in `allowed` (see [`SharedHuman::allow_contact`]).
+    pub fn clearance_allowing(
+        &self,
+        q: [&[f64]; 2],
+        moving: &[ArmSide],
+        human: &[Capsule],
+        allowed: &[(String, String)],
+    ) -> Result<f64, HalError> {
         Ok(self
-            .closest(q, moving, human)?
+            .closest_allowing(q, moving, human, allowed)?
             .map_or(f64::INFINITY, |c| c.0))
     }
 
@@ -85,6 +97,58 @@ impl RobotGeometry {
         moving: &[ArmSide],
         human: &[Capsule],
     ) -> Result<Option<(f64, String, String)>, HalError> {
+        self.closest_allowing(q, moving, human, &[])
+    }
+
+    /// [`RobotGeometry::closest`] without the pairs in `allowed`.
+    pub fn closest_allowing(
+        &self,
+        q: [&[f64]; 2],
+        moving: &[ArmSide],
+        human: &[Capsule],
+        allowed: &[(String, String)],
+    ) -> Result<Option<(f64, String, String)>, HalError> {
+        let (caps, pairs) = self.pairs(q, moving, human, allowed)?;
+        let best = pairs.into_iter().min_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(best.map(|(d, i, j)| {
+            let other = match caps.get(j) {
+                Some(c) => c.name.clone(),
+                None => human
+                    .get(j - caps.len())
+                    .map_or_else(String::new, |h| format!("human {}", h.name)),
+            };
+            (d, caps[i].name.clone(), other)
+        }))
+    }
+
+    /// The distance of every pair [`RobotGeometry::closest_allowing`]
+    /// checks, in an order fixed by the capsules (the same for every
+    /// configuration of the same robot and human).
+    pub fn pair_distances(
+        &self,
+        q: [&[f64]; 2],
+        moving: &[ArmSide],
+        human: &[Capsule],
+        allowed: &[(String, String)],
+    ) -> Result<Vec<f64>, HalError> {
+        Ok(self
+            .pairs(q, moving, human, allowed)?
+            .1
+            .into_iter()
+            .map(|p| p.0)
+            .collect())
+    }
+
+    /// The robot's capsules at `q` and the checked pairs `(distance, i,
+    /// j)`: `j` past the robot's capsules indexes `human`.
+    #[allow(clippy::type_complexity)]
+    fn pairs(
+        &self,
+        q: [&[f64]; 2],
+        moving: &[ArmSide],
+        human: &[Capsule],
+        allowed: &[(String, String)],
+    ) -> Result<(Vec<Capsule>, Vec<(f64, usize, usize)>), HalError> {
         let caps = self
             .collision
             .capsules(&[(&self.chains[0], q[0]), (&self.chains[1], q[1])])
@@ -93,12 +157,7 @@ impl RobotGeometry {
         let moves = |c: &Capsule| moving.is_empty() || moving.iter().any(|&s| on(c, s));
         let same_arm =
             |a: &Capsule, b: &Capsule| ArmSide::BOTH.iter().any(|&s| on(a, s) && on(b, s));
-        let mut best: Option<(f64, usize, usize)> = None;
-        let mut keep = |d: f64, i: usize, j: usize| {
-            if best.is_none_or(|b| d < b.0) {
-                best = Some((d, i, j));
-            }
-        };
+        let mut out = Vec::new();
         for (i, a) in caps.iter().enumerate() {
             if !moves(a) {
                 continue;
@@ -112,41 +171,51 @@ impl RobotGeometry {
                 {
                     continue;
                 }
-                keep(a.distance(b).0, i, j);
+                out.push((a.distance(b).0, i, j));
             }
             for (j, h) in human.iter().enumerate() {
-                keep(a.distance(h).0, i, caps.len() + j);
+                if allowed.iter().any(|(r, x)| r == &a.name && x == &h.name) {
+                    continue;
+                }
+                out.push((a.distance(h).0, i, caps.len() + j));
             }
         }
-        Ok(best.map(|(d, i, j)| {
-            let other = match caps.get(j) {
-                Some(c) => c.name.clone(),
-                None => human
-                    .get(j - caps.len())
-                    .map_or_else(String::new, |h| format!("human {}", h.name)),
-            };
-            (d, caps[i].name.clone(), other)
-        }))
+        Ok((caps, out))
+    }
+}
+
+/// An angle wrapped into `(-pi, pi]`.
+fn sag_dist_wrap(a: f64) -> f64 {
+    let w = a.rem_euclid(std::f64::consts::TAU);
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
     }
 }
 
 /// Points checked along a joint command's path from the measured configuration.
-const PATH_SAMPLES: usize = 4;
+const PATH_SAMPLES: usize = 8;
 
 /// Refuses or shortens a command that would bring the robot closer than
-/// `d_safe` to itself or to the latest human ([`SharedHuman`]).
+/// `d_safe` to itself or to the latest human ([`SharedHuman`]), except
+/// for the pairs the human's [`SharedHuman::allow_contact`] allows to
+/// touch (a hand shaking a hand).
 ///
 /// A joint command for one arm is checked at the configuration it asks
-/// for and at three points on the straight line in joint space to it from
-/// the measured configuration (the other arm where it is measured): the moving arm's capsules
-/// against the body, the other arm and the human. If that is closer than
-/// `d_safe`, the guard sends the furthest point of the straight line from
-/// the measured configuration that keeps `d_safe` (found by bisection); if
-/// the measured configuration itself is closer already, it passes only a
-/// command that increases the clearance and otherwise holds. A base
+/// for and at seven points on the straight line in joint space to it from
+/// the measured configuration (the other arm where it is measured and
+/// where it was last sent): the moving arm's capsules against the body,
+/// the other arm and the human. If that is closer than `d_safe`, the guard
+/// sends the furthest point of the straight line from the measured
+/// configuration that keeps `d_safe` (found by bisection); a pair that is
+/// closer than `d_safe` already may get no closer (each pair its own floor,
+/// so that one pair that starts close does not license another to close
+/// in). A base
 /// velocity is checked at the pose one `period` ahead and scaled down the
-/// same way; a base goal whose pose would be too close is replaced by a
-/// stop.
+/// same way; a base goal whose pose would be too close is moved back along
+/// the straight line from the current pose to the furthest safe point (a
+/// stop when there is none).
 #[derive(Debug, Clone)]
 pub struct CollisionGuard<D> {
     /// The driver wrapped.
@@ -157,6 +226,9 @@ pub struct CollisionGuard<D> {
     period: f64,
     log: Vec<Intervention>,
     now: f64,
+    /// The joint targets last sent per arm, chain order: a base command is
+    /// checked with the arms where they are and where they are going.
+    targets: [Option<Vec<f64>>; 2],
 }
 
 impl<D: RobotDriver> CollisionGuard<D> {
@@ -177,12 +249,24 @@ impl<D: RobotDriver> CollisionGuard<D> {
             period,
             log: Vec::new(),
             now: 0.0,
+            targets: [None, None],
         }
     }
 
     /// The required clearance, metres.
     pub fn d_safe(&self) -> f64 {
         self.d_safe
+    }
+
+    /// What the guard knows of the robot's shape.
+    pub fn geometry(&self) -> &RobotGeometry {
+        &self.geometry
+    }
+
+    /// The joint targets last sent to an arm, chain order (after any
+    /// shortening), if one was.
+    pub fn sent(&self, side: ArmSide) -> Option<&[f64]> {
+        self.targets[side.index()].as_deref()
     }
 
     fn human_at(&self, base: &BasePose) -> Vec<Capsule> {
@@ -192,28 +276,36 @@ impl<D: RobotDriver> CollisionGuard<D> {
             .unwrap_or_default()
     }
 
-    /// The largest `alpha` in `[0, 1]` whose clearance keeps `d_safe`, if
-    /// `clear(0)` does; `None` if it does not.
+    /// The largest `alpha` in `[0, 1]` at which every pair distance of
+    /// `dists(alpha)` stays at least `d_safe`, or, for a pair closer than
+    /// that at `alpha = 0`, no closer than it was (a pair that starts too
+    /// close may part, never close in; it does not lower the floor of the
+    /// others). 0 when no motion keeps that.
     fn furthest_safe(
         &self,
-        clear: impl Fn(f64) -> Result<f64, HalError>,
-    ) -> Result<Option<f64>, HalError> {
-        if clear(1.0)? >= self.d_safe {
-            return Ok(Some(1.0));
-        }
-        if clear(0.0)? < self.d_safe {
-            return Ok(None);
+        dists: impl Fn(f64) -> Result<Vec<f64>, HalError>,
+    ) -> Result<f64, HalError> {
+        let floors: Vec<f64> = dists(0.0)?
+            .into_iter()
+            .map(|d| d.min(self.d_safe))
+            .collect();
+        let ok = |alpha: f64| -> Result<bool, HalError> {
+            let d = dists(alpha)?;
+            Ok(d.len() == floors.len() && d.iter().zip(&floors).all(|(x, f)| *x >= *f - 1e-12))
+        };
+        if ok(1.0)? {
+            return Ok(1.0);
         }
         let (mut lo, mut hi) = (0.0, 1.0);
         for _ in 0..12 {
             let mid = 0.5 * (lo + hi);
-            if clear(mid)? >= self.d_safe {
+            if ok(mid)? {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
-        Ok(Some(lo))
+        Ok(lo)
     }
 }
 
@@ -236,39 +328,62 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
         }
         let other = self.geometry.arm_q(&state, side.other())?;
         let human = self.human_at(&state.base);
+        let allowed = self.human.contacts();
         let at = |alpha: f64| -> Vec<f64> {
             cur.iter()
                 .zip(&cand)
                 .map(|(a, b)| a + alpha * (b - a))
                 .collect()
         };
-        let clear_at = |alpha: f64| -> Result<f64, HalError> {
+        // The other arm where it is and where it was last sent: both arms
+        // move at once.
+        let other_going = match &self.targets[side.other().index()] {
+            Some(t) if t.len() == other.len() && *t != other => Some(t.clone()),
+            _ => None,
+        };
+        let dists_at = |alpha: f64, out: &mut Vec<f64>| -> Result<(), HalError> {
             let q = at(alpha);
-            let both: [&[f64]; 2] = if side == ArmSide::Left {
-                [&q, &other]
-            } else {
-                [&other, &q]
-            };
-            self.geometry.clearance(both, &[side], &human)
-        };
-        // The clearance along the way, not only at its end: the servo moves
-        // the arm along the straight line in joint space.
-        let clear = |alpha: f64| -> Result<f64, HalError> {
-            let mut c = f64::INFINITY;
-            for k in 1..=PATH_SAMPLES {
-                c = c.min(clear_at(alpha * k as f64 / PATH_SAMPLES as f64)?);
+            for o in std::iter::once(&other).chain(other_going.as_ref()) {
+                let both: [&[f64]; 2] = if side == ArmSide::Left {
+                    [&q, o]
+                } else {
+                    [o, &q]
+                };
+                out.extend(
+                    self.geometry
+                        .pair_distances(both, &[side], &human, &allowed)?,
+                );
             }
-            Ok(c)
+            Ok(())
         };
-        let alpha = match self.furthest_safe(clear)? {
-            Some(a) => a,
-            None if clear(1.0)? >= clear(0.0)? => 1.0,
-            None => 0.0,
+        // Along the way, not only at its end: the servo moves the arm
+        // along the straight line in joint space.
+        let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
+            let mut out = Vec::new();
+            for k in 1..=PATH_SAMPLES {
+                dists_at(alpha * k as f64 / PATH_SAMPLES as f64, &mut out)?;
+            }
+            Ok(out)
         };
+        let alpha = self.furthest_safe(path)?;
         if alpha >= 1.0 {
+            self.targets[side.index()] = Some(cand);
             return self.inner.command_joints(cmd);
         }
+        // The pair that stopped it, for the log.
+        let full = at(1.0);
+        let both: [&[f64]; 2] = if side == ArmSide::Left {
+            [&full, &other]
+        } else {
+            [&other, &full]
+        };
+        let pair = self
+            .geometry
+            .closest_allowing(both, &[side], &human, &allowed)?
+            .map(|(_, a, b)| format!(" ({a} - {b})"))
+            .unwrap_or_default();
         let q = at(alpha);
+        self.targets[side.index()] = Some(q.clone());
         let mut out = cmd.clone();
         for ((n, p), &i) in out.names.iter().zip(out.positions.iter_mut()).zip(&idx) {
             self.log.push(Intervention {
@@ -278,7 +393,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 requested: Some(*p),
                 sent: Some(q[i]),
                 reason: format!(
-                    "the target comes closer than {:.3} m; {:.0} % of the way sent",
+                    "the target comes closer than {:.3} m{pair}; {:.0} % of the way sent",
                     self.d_safe,
                     alpha * 100.0
                 ),
@@ -297,9 +412,29 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             self.geometry.arm_q(&state, ArmSide::Left)?,
             self.geometry.arm_q(&state, ArmSide::Right)?,
         ];
-        let clear_at = |pose: &BasePose| -> Result<f64, HalError> {
-            self.geometry
-                .clearance([&q[0], &q[1]], &[], &self.human_at(pose))
+        // The arms where they are and where they were last sent (the base
+        // and the arms move together); targets of another length than the
+        // chain (none yet) count as where the arm is.
+        let going: [Vec<f64>; 2] = [0, 1].map(|i| match &self.targets[i] {
+            Some(t) if t.len() == q[i].len() => t.clone(),
+            _ => q[i].clone(),
+        });
+        let allowed = self.human.contacts();
+        let dists_at = |pose: &BasePose, out: &mut Vec<f64>| -> Result<(), HalError> {
+            let human = self.human_at(pose);
+            out.extend(
+                self.geometry
+                    .pair_distances([&q[0], &q[1]], &[], &human, &allowed)?,
+            );
+            if going != q {
+                out.extend(self.geometry.pair_distances(
+                    [&going[0], &going[1]],
+                    &[],
+                    &human,
+                    &allowed,
+                )?);
+            }
+            Ok(())
         };
         match cmd {
             BaseCommand::Velocity(v) => {
@@ -313,12 +448,14 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                         yaw: b.yaw + v.wz * dt,
                     }
                 };
-                let clear = |alpha: f64| clear_at(&ahead(alpha));
-                let alpha = match self.furthest_safe(clear)? {
-                    Some(a) => a,
-                    None if clear(1.0)? >= clear(0.0)? => 1.0,
-                    None => 0.0,
+                let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
+                    let mut out = Vec::new();
+                    for k in 1..=PATH_SAMPLES {
+                        dists_at(&ahead(alpha * k as f64 / PATH_SAMPLES as f64), &mut out)?;
+                    }
+                    Ok(out)
                 };
+                let alpha = self.furthest_safe(path)?;
                 if alpha >= 1.0 {
                     return self.inner.command_base(cmd);
                 }
@@ -341,18 +478,51 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 self.inner.command_base(&BaseCommand::Velocity(scaled))
             }
             BaseCommand::Goal(goal) => {
-                let (now, then) = (clear_at(&state.base)?, clear_at(goal)?);
-                if then >= self.d_safe || then >= now {
+                // The base drives straight to the goal, the yaw turning
+                // with it: checked along the way, not only at its end.
+                let b = state.base;
+                let along = |alpha: f64| BasePose {
+                    x: b.x + alpha * (goal.x - b.x),
+                    y: b.y + alpha * (goal.y - b.y),
+                    yaw: b.yaw + alpha * sag_dist_wrap(goal.yaw - b.yaw),
+                };
+                let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
+                    let mut out = Vec::new();
+                    for k in 1..=PATH_SAMPLES {
+                        dists_at(&along(alpha * k as f64 / PATH_SAMPLES as f64), &mut out)?;
+                    }
+                    Ok(out)
+                };
+                // The furthest pose on the way that keeps d_safe: a goal
+                // next to the person is approached as far as is safe.
+                let alpha = self.furthest_safe(path)?;
+                if alpha >= 1.0 {
                     return self.inner.command_base(cmd);
+                }
+                if alpha > 1e-3 {
+                    let stop = along(alpha);
+                    self.log.push(Intervention {
+                        t: self.now,
+                        by: "collision_guard".into(),
+                        what: "base".into(),
+                        requested: Some((goal.x - b.x).hypot(goal.y - b.y)),
+                        sent: Some((stop.x - b.x).hypot(stop.y - b.y)),
+                        reason: format!(
+                            "the goal is closer than {:.3} m to the human; {:.0} % of the way sent",
+                            self.d_safe,
+                            alpha * 100.0
+                        ),
+                    });
+                    return self.inner.command_base(&BaseCommand::Goal(stop));
                 }
                 self.log.push(Intervention {
                     t: self.now,
                     by: "collision_guard".into(),
                     what: "base".into(),
-                    requested: None,
+                    requested: Some((goal.x - b.x).hypot(goal.y - b.y)),
                     sent: Some(0.0),
                     reason: format!(
-                        "the goal is closer than {:.3} m to the human; stopped",
+                        "the goal is closer than {:.3} m to the human and no part of the way is clear; stopped",
                         self.d_safe
                     ),
                 });

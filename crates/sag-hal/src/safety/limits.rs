@@ -92,6 +92,18 @@ impl<D: RobotDriver> JointVelocityLimiter<D> {
     pub fn reset(&mut self) {
         self.last.clear();
     }
+
+    /// Takes `positions` of the named joints as the targets last passed:
+    /// for a stack whose inner decorators change what this one passes (a
+    /// collision guard that shortens a command), so that the next command
+    /// is measured from what the robot was sent.
+    pub fn sync(&mut self, names: &[String], positions: &[f64]) {
+        for (n, p) in names.iter().zip(positions) {
+            if p.is_finite() {
+                self.last.insert(n.clone(), *p);
+            }
+        }
+    }
 }
 
 impl<D: RobotDriver> RobotDriver for JointVelocityLimiter<D> {

@@ -25,9 +25,12 @@
 //! ```text
 //! Watchdog(JointVelocityLimiter(JointPositionLimiter(CollisionGuard(robot))))
 //! ```
+//!
+//! [`SafetyStack`] builds exactly that in one call.
 
 mod collision;
 mod limits;
+mod stack;
 mod watchdog;
 
 use std::collections::HashMap;
@@ -40,6 +43,7 @@ use crate::{ArmSide, HalError};
 
 pub use collision::{CollisionGuard, RobotGeometry};
 pub use limits::{JointPositionLimiter, JointVelocityLimiter};
+pub use stack::{SafetySettings, SafetyStack};
 pub use watchdog::Watchdog;
 
 /// Joint limits by URDF joint name.
@@ -102,6 +106,7 @@ impl Heartbeat {
 #[derive(Debug, Clone, Default)]
 pub struct SharedHuman {
     body: Arc<Mutex<Option<HumanPoints>>>,
+    contacts: Arc<Mutex<Vec<(String, String)>>>,
 }
 
 impl SharedHuman {
@@ -112,6 +117,20 @@ impl SharedHuman {
     /// The human is now here (world frame).
     pub fn set(&self, body: Option<HumanPoints>) {
         *self.body.lock().unwrap_or_else(PoisonError::into_inner) = body;
+    }
+    /// Allows contact between these (robot capsule, human capsule) pairs,
+    /// by name (`right_hand`, `human_left_hand`): the hand that is to shake,
+    /// hold or take may touch its target; every other pair keeps `d_safe`.
+    /// Replaces the pairs allowed before; an empty list allows none.
+    pub fn allow_contact(&self, pairs: Vec<(String, String)>) {
+        *self.contacts.lock().unwrap_or_else(PoisonError::into_inner) = pairs;
+    }
+    /// The pairs allowed to touch.
+    pub fn contacts(&self) -> Vec<(String, String)> {
+        self.contacts
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
     }
     /// The latest body.
     pub fn get(&self) -> Option<HumanPoints> {
