@@ -516,3 +516,43 @@ fn a_watchdog_ticking_as_slowly_as_its_timeout_still_passes_fresh_commands() {
     }
     assert_eq!(d.inner.state.arms[1].position, go.to_vec());
 }
+
+#[test]
+fn allowed_contacts_are_left_out_of_the_clearance_and_nothing_else() {
+    // The right arm reaching across a person 0.7 m away: whatever pair of
+    // a robot capsule and a human capsule is closest, allowing it to touch
+    // leaves it out of the clearance (the next pair is reported, no
+    // closer) and leaves every other pair in.
+    let b = baxter();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let person = standing(0.7, -0.2);
+    let human = geometry.human_in_base(&person, &BasePose::default());
+    let q = [NEUTRAL.to_vec(), vec![0.3, -0.2, 0.0, 0.6, 0.0, 0.9, 0.0]];
+    let (d, a, h) = geometry
+        .closest([&q[0], &q[1]], &[ArmSide::Right], &human)
+        .unwrap()
+        .unwrap();
+    let name = h
+        .strip_prefix("human ")
+        .expect("the closest is a human capsule");
+    let allowed = vec![(a.clone(), name.to_owned())];
+    let (d2, a2, h2) = geometry
+        .closest_allowing([&q[0], &q[1]], &[ArmSide::Right], &human, &allowed)
+        .unwrap()
+        .unwrap();
+    assert!(
+        (a2.clone(), h2.clone()) != (a.clone(), h.clone()) && d2 >= d,
+        "{d} {a} {h} / {d2} {a2} {h2}"
+    );
+    let all = geometry
+        .pair_distances([&q[0], &q[1]], &[ArmSide::Right], &human, &[])
+        .unwrap();
+    let some = geometry
+        .pair_distances([&q[0], &q[1]], &[ArmSide::Right], &human, &allowed)
+        .unwrap();
+    assert_eq!(
+        some.len() + 1,
+        all.len(),
+        "exactly the one pair is left out"
+    );
+}

@@ -186,3 +186,50 @@ fn missing_joints_are_named() {
         "{e}"
     );
 }
+
+#[test]
+fn online_grounding_equals_the_batch_grounding_frame_by_frame() {
+    use sag_skeleton::grounding::{FacingSource, GroundingConfig, OnlineGrounder, ground};
+    // Real recordings in which people walk (approaching, class 01 is not
+    // shipped; the exchanges, class 07, have steps) and stand (05).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sbu");
+    let mut compared = 0usize;
+    let mut yaw_compared = 0usize;
+    for pair in ["s01s02", "s03s02", "s04s03"] {
+        for class in ["05", "07"] {
+            let file = root
+                .join(pair)
+                .join(class)
+                .join("001")
+                .join("skeleton_pos.txt");
+            if !file.exists() {
+                continue;
+            }
+            let mut seq = sag_skeleton::read_any(&file).unwrap();
+            sag_skeleton::clean::clean(&mut seq, &sag_skeleton::clean::CleanConfig::default())
+                .unwrap();
+            let batch = ground(&seq, &GroundingConfig::default()).unwrap();
+            let mut online = OnlineGrounder::new(1, GroundingConfig::default());
+            for (k, s) in seq.agent1.iter().enumerate() {
+                let f = online.push(seq.timestamps[k], s).unwrap();
+                let b = &batch.agent1[k];
+                // The arm angles and the base position do not depend on the
+                // facing: equal to the last bit.
+                assert_eq!(f.angles, b.angles, "{pair}/{class} frame {k}");
+                assert_eq!(f.base.origin, b.base.origin);
+                // Where neither walks, the facing and so the hands agree.
+                if f.facing != FacingSource::Moving && b.facing != FacingSource::Moving {
+                    assert_eq!(f.base.yaw, b.base.yaw);
+                    assert_eq!(f.hands, b.hands);
+                    yaw_compared += 1;
+                }
+                compared += 1;
+            }
+            assert_eq!(online.frames(), seq.len());
+        }
+    }
+    assert!(
+        compared > 100 && yaw_compared > 100,
+        "{compared} {yaw_compared}"
+    );
+}
