@@ -2,7 +2,7 @@
 
 use glam::{DQuat, DVec2, DVec3};
 use rand::Rng;
-use sag_aog::{Grammar, Motion, Relation, Target};
+use sag_aog::{Grammar, Motion, Relation, RelationAttr, SubtaskModel, Target};
 use sag_control::{Mode, desired_from_arm_angles};
 use sag_kinematics::BasePose;
 use sag_skeleton::grounding::BaseFrame;
@@ -28,6 +28,17 @@ pub struct ArmTarget {
     /// Desired hand position `h_hat`, world frame: the target of an
     /// approaching or holding attribute, else sampled from the action.
     pub hand: DVec3,
+    /// The hand position sampled from the action's final-hand term, in the
+    /// robot's base frame (what `hand` is, placed by the new base, when no
+    /// attribute gives a target).
+    pub hand_local: DVec3,
+    /// For a hand with a target: where the hand ends relative to it, world
+    /// frame, drawn from the sub-task's final hand-distance (or
+    /// hand-object) term. The controller aims at the target itself; the
+    /// posterior scores the hand at `hand + offset`, the state the
+    /// sub-task's relation term describes (a hand shaking another ends a
+    /// few centimetres from its centre, not on it).
+    pub offset: DVec3,
     /// The control mode (Sec. VII-A).
     pub mode: Mode,
 }
@@ -146,26 +157,34 @@ pub fn sample_status<R: Rng + ?Sized>(
     let mut arms = [ArmTarget {
         desired: [0.0; 7],
         hand: DVec3::ZERO,
+        hand_local: DVec3::ZERO,
+        offset: DVec3::ZERO,
         mode: Mode::Static,
     }; 2];
     for (l, arm) in arms.iter_mut().enumerate() {
         let limb = &action.limbs[l];
         arm.desired = desired_from_arm_angles(limb.final_angles.sample(rng));
-        arm.hand = robot_frame.to_world(limb.final_hand.sample(rng));
-        // The attribute of this hand with the shortest mean distance.
-        let attr = subtask
-            .relations
-            .iter()
-            .filter(|r| {
-                r.hand == l && matches!(r.relation, Relation::Approaching | Relation::Holding)
-            })
-            .min_by(|a, b| a.mean_distance.total_cmp(&b.mean_distance));
+        arm.hand_local = limb.final_hand.sample(rng);
+        arm.hand = robot_frame.to_world(arm.hand_local);
+        let attr = hand_attribute(subtask, l);
         arm.mode = match attr {
             Some(r) => {
-                arm.hand = match r.target {
-                    Target::Hand(h) => agent1.hands[h.min(1)],
-                    Target::Object => agent1.object.ok_or(InferError::NoObject(j))?,
-                };
+                let to_world = DQuat::from_rotation_z(agent1.base.yaw);
+                match r.target {
+                    Target::Hand(h) => {
+                        let h = h.min(1);
+                        arm.hand = agent1.hands[h];
+                        // d[h][l]: agent 2's hand l minus agent 1's hand h.
+                        arm.offset = to_world * subtask.final_distance[h][l].sample(rng);
+                    }
+                    Target::Object => {
+                        arm.hand = agent1.object.ok_or(InferError::NoObject(j))?;
+                        // The object minus agent 2's hand l.
+                        if let Some((fin, _)) = &subtask.object {
+                            arm.offset = -(to_world * fin[l].sample(rng));
+                        }
+                    }
+                }
                 Mode::HandMoving
             }
             None if action.motion[l] == Motion::Static => Mode::Static,
@@ -178,6 +197,16 @@ pub fn sample_status<R: Rng + ?Sized>(
         base,
         arms,
     })
+}
+
+/// The approaching or holding attribute of agent 2's hand `l` in a joint
+/// sub-task, the one of shortest mean distance when there are several.
+pub(crate) fn hand_attribute(subtask: &SubtaskModel, l: usize) -> Option<&RelationAttr> {
+    subtask
+        .relations
+        .iter()
+        .filter(|r| r.hand == l && matches!(r.relation, Relation::Approaching | Relation::Holding))
+        .min_by(|a, b| a.mean_distance.total_cmp(&b.mean_distance))
 }
 
 /// Draws until `ok`, at most `tries` times; else `fallback`.

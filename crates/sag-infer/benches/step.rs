@@ -1,0 +1,99 @@
+//! Benches: one whole decision of Alg. 1 (every compatible pair sampled
+//! and scored, eq. 13 solved for both arms of the pair executed) for each
+//! interaction, at 40 % of a held-out recording, the robot where the
+//! recorded agent 2 is; and one frame of agent 1's recogniser.
+#![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
+
+use std::hint::black_box;
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use sag_control::{ClarabelSqp, desired_from_arm_angles};
+use sag_hal::{RobotGeometry, human_points};
+use sag_infer::{Inference, InferenceConfig, Observation, RobotNow};
+use sag_kinematics::{BasePose, Baxter};
+use sag_learn::{LearnConfig, Silent, learn};
+use sag_skeleton::clean::{CleanConfig, clean};
+use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder, ground};
+use sag_synth::{Category, SynthConfig, generate, protocol_split};
+
+fn bench(c: &mut Criterion) {
+    let b = Baxter::load().unwrap();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    for cat in Category::ALL {
+        let (train, test) = protocol_split(cat);
+        let seqs: Vec<_> = train
+            .iter()
+            .map(|&(c, s, i)| generate(c, s, i, 2017, &SynthConfig::default()).unwrap())
+            .collect();
+        let grammar = learn(cat.name(), &seqs, &LearnConfig::default(), &Silent)
+            .unwrap()
+            .grammar;
+        let (c2, s, i) = test[0];
+        let mut seq = generate(c2, s, i, 2017, &SynthConfig::default()).unwrap();
+        clean(&mut seq, &CleanConfig::default()).unwrap();
+        let batch = ground(&seq, &GroundingConfig::default()).unwrap();
+        let k = seq.len() * 2 / 5;
+        let mut grounder = OnlineGrounder::new(1, GroundingConfig::default());
+        let a1: Vec<AgentFrame> = (0..=k)
+            .map(|f| grounder.push(seq.timestamps[f], &seq.agent1[f]).unwrap())
+            .collect();
+        let mut inference = Inference::new(
+            grammar.clone(),
+            geometry.clone(),
+            ClarabelSqp::default(),
+            InferenceConfig::default(),
+        )
+        .unwrap();
+        let t = &seq.timestamps;
+        let object = |f: usize| seq.object.as_ref().and_then(|o| o[f]);
+        inference.initialise(
+            [t[0], t[1]],
+            [a1[0], a1[1]],
+            [batch.agent2[0], batch.agent2[1]],
+            [object(0), object(1)],
+        );
+        for f in 2..=k {
+            inference.observe(t[f], a1[f]);
+        }
+        let a2 = batch.agent2[k];
+        let q = [0, 1].map(|i| desired_from_arm_angles(a2.angles[i]).to_vec());
+        let robot = RobotNow {
+            base: BasePose {
+                x: a2.base.origin.x,
+                y: a2.base.origin.y,
+                yaw: a2.base.yaw,
+            },
+            measured: q.clone(),
+            commanded: q,
+        };
+        let obs = Observation {
+            t: t[k],
+            agent1: a1[k],
+            object: object(k),
+            body: human_points(&seq.agent1[k]),
+        };
+        let rng = Xoshiro256PlusPlus::seed_from_u64(2017);
+        c.bench_function(&format!("decision {}", cat.name()), |bch| {
+            bch.iter_batched(
+                || (inference.clone(), rng.clone()),
+                |(mut inf, mut r)| black_box(inf.step(&obs, &robot, &mut r).unwrap()),
+                BatchSize::SmallInput,
+            )
+        });
+        if cat == Category::ShakeHands {
+            let rec = inference.recognizer().clone();
+            c.bench_function("recogniser frame shake-hands", |bch| {
+                bch.iter_batched(
+                    || rec.clone(),
+                    |mut r| black_box(r.push(&grammar, t[k + 1], a1[k])),
+                    BatchSize::SmallInput,
+                )
+            });
+        }
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,235 @@
+//! Recognising agent 1's atomic action as frames arrive (the first line of
+//! Alg. 1's loop): `s1 = argmax_s p(PG(t-1) + s | Gamma')`.
+
+use std::collections::VecDeque;
+
+use sag_aog::{ActionFeatures, Grammar};
+use sag_skeleton::Agent;
+use sag_skeleton::grounding::AgentFrame;
+
+/// The recogniser's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct RecognizerConfig {
+    /// The longest interval considered, seconds, at most (the bound that
+    /// keeps a frame's cost constant). The bound used is the smaller of this
+    /// and the duration every action's prior exceeds with probability
+    /// below `tail`.
+    pub max_seconds: f64,
+    /// See `max_seconds`.
+    pub tail: f64,
+    /// The shortest interval, seconds: a closed interval must last this
+    /// long, and so must the open one before its label is the answer (the
+    /// learner's shortest atomic action, 0.3 s, by default). Without it the
+    /// answer flickers between actions whose first frames look alike.
+    pub min_seconds: f64,
+}
+
+impl Default for RecognizerConfig {
+    fn default() -> Self {
+        RecognizerConfig {
+            max_seconds: 10.0,
+            tail: 1e-4,
+            min_seconds: 0.3,
+        }
+    }
+}
+
+/// What the recogniser says after a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recognition {
+    /// The most probable atomic action now.
+    pub action: usize,
+    /// Where its interval began (the frame index since the start).
+    pub since: usize,
+    /// Per atomic action, the log score of the best parse of every frame so
+    /// far whose last interval carries it (still open at this frame).
+    pub scores: Vec<f64>,
+}
+
+/// One frame the recogniser keeps.
+#[derive(Debug, Clone)]
+struct Kept {
+    t: f64,
+    frame: AgentFrame,
+    /// `max over s' != s of closed[s'] + ln p(s | s')` of the frame before
+    /// this one, per `s`: the best way into an interval starting here (0 for
+    /// the first frame of all).
+    into: Vec<f64>,
+    /// Per `s`, the best parse up to this frame whose last interval carries
+    /// `s` and closes here.
+    closed: Vec<f64>,
+}
+
+/// The online parse of one agent's atomic actions: a semi-Markov Viterbi
+/// over the grammar's actions, with each interval scored as the grammar
+/// scores it (eq. 3 on the interval's first and last frames, eq. 8's
+/// duration prior and action transitions). The interval that is still
+/// open at the newest frame is scored with the survival function of its
+/// duration prior (it lasts at least this long) instead of the density.
+/// Intervals are at least [`RecognizerConfig::min_seconds`] long (the open
+/// one too, except the very first while the sequence is younger than that).
+/// Intervals longer than a bound (see [`RecognizerConfig`]) are not
+/// considered, so each frame costs `O(bound x actions)`, whatever the length
+/// of the interaction.
+#[derive(Debug, Clone)]
+pub struct ActionRecognizer {
+    agent: Agent,
+    fps: f64,
+    bound: usize,
+    kept: VecDeque<Kept>,
+    pushed: usize,
+    /// The shortest interval, frames at the grammar's rate.
+    min_frames: f64,
+    /// `ln p(s | s')`, `[s'][s]`.
+    ln_trans: Vec<Vec<f64>>,
+    last: Option<Recognition>,
+}
+
+fn ln(p: f64) -> f64 {
+    if p > 0.0 { p.ln() } else { f64::NEG_INFINITY }
+}
+
+impl ActionRecognizer {
+    /// A recogniser of `agent`'s actions under `grammar`, whose durations
+    /// are in frames at `grammar.provenance`'s frame rate.
+    pub fn new(grammar: &Grammar, agent: Agent, cfg: &RecognizerConfig) -> Self {
+        let fps = grammar.provenance.frame_rate_or_default();
+        let actions = &grammar.actions[agent.index()];
+        // Where the survival of the longest-lasting action drops below `tail`.
+        let z = inverse_normal_tail(cfg.tail.clamp(1e-12, 0.5));
+        let longest = actions
+            .iter()
+            .map(|a| (a.duration.mu() + z * a.duration.sigma()).exp())
+            .fold(1.0, f64::max);
+        let cap = (cfg.max_seconds * fps).max(2.0);
+        let bound = longest.min(cap).ceil().max(2.0) as usize;
+        ActionRecognizer {
+            agent,
+            fps,
+            bound,
+            kept: VecDeque::with_capacity(bound + 1),
+            pushed: 0,
+            min_frames: (cfg.min_seconds * fps).round().clamp(1.0, bound as f64),
+            ln_trans: grammar.action_transitions[agent.index()]
+                .iter()
+                .map(|row| row.iter().map(|&p| ln(p)).collect())
+                .collect(),
+            last: None,
+        }
+    }
+
+    /// The longest interval considered, frames.
+    pub fn bound(&self) -> usize {
+        self.bound
+    }
+
+    /// Frames pushed so far.
+    pub fn frames(&self) -> usize {
+        self.pushed
+    }
+
+    /// The latest recognition (`None` before the first frame).
+    pub fn latest(&self) -> Option<&Recognition> {
+        self.last.as_ref()
+    }
+
+    /// Duration in prior units (frames at the grammar's rate) of an interval
+    /// from `t0` to `t1` inclusive.
+    fn frames_between(&self, t0: f64, t1: f64) -> f64 {
+        ((t1 - t0) * self.fps).max(0.0) + 1.0
+    }
+
+    /// Takes the next frame of the agent, grounded, at `t` seconds, and
+    /// returns the recognition.
+    pub fn push(&mut self, grammar: &Grammar, t: f64, frame: AgentFrame) -> Recognition {
+        let actions = &grammar.actions[self.agent.index()];
+        let k = actions.len();
+        // The best way into an interval that starts at this frame.
+        let into = match self.kept.back() {
+            None => vec![0.0; k],
+            Some(prev) => (0..k)
+                .map(|s| {
+                    (0..k)
+                        .filter(|&sp| sp != s)
+                        .map(|sp| prev.closed[sp] + self.ln_trans[sp][s])
+                        .fold(f64::NEG_INFINITY, f64::max)
+                })
+                .collect(),
+        };
+        if self.kept.len() == self.bound {
+            self.kept.pop_front();
+        }
+        self.kept.push_back(Kept {
+            t,
+            frame,
+            into,
+            closed: Vec::new(),
+        });
+        self.pushed += 1;
+        // The intervals ending here, per action: open (survival) and closed
+        // (density), from every kept start.
+        let mut open = vec![f64::NEG_INFINITY; k];
+        let mut closed = vec![f64::NEG_INFINITY; k];
+        let mut since = vec![self.pushed - 1; k];
+        let first_index = self.pushed - self.kept.len();
+        // Until the first interval can be complete, it is the only one.
+        let young = (self.pushed as f64) < self.min_frames;
+        for (i, start) in self.kept.iter().enumerate() {
+            let d = self.frames_between(start.t, t);
+            if d < self.min_frames - 1e-6 && !(young && i == 0) {
+                continue;
+            }
+            let f = ActionFeatures::between(&start.frame, &frame, d.round() as usize).prepare();
+            for (s, a) in actions.iter().enumerate() {
+                let base = start.into[s] + a.ln_likelihood_prepared(&f);
+                let v = base + a.duration.ln_survival(d);
+                if v > open[s] {
+                    open[s] = v;
+                    since[s] = first_index + i;
+                }
+                if d >= self.min_frames - 1e-6 {
+                    closed[s] = closed[s].max(base + a.duration.ln_pdf(d));
+                }
+            }
+        }
+        if let Some(newest) = self.kept.back_mut() {
+            newest.closed = closed;
+        }
+        let action = argmax(&open);
+        let r = Recognition {
+            action,
+            since: since[action],
+            scores: open,
+        };
+        self.last = Some(r.clone());
+        r
+    }
+}
+
+/// The index of the largest value (the first of equals; 0 if all are NaN or
+/// the slice is empty).
+pub(crate) fn argmax(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &x) in v.iter().enumerate() {
+        if x > v[best] || v[best].is_nan() {
+            best = i;
+        }
+    }
+    best
+}
+
+/// `z` with `P(Z > z) = p` for a standard normal, `0 < p <= 0.5`, by
+/// bisection on `erfc` (used once per recogniser).
+fn inverse_normal_tail(p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if 0.5 * libm::erfc(mid * std::f64::consts::FRAC_1_SQRT_2) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

@@ -1,0 +1,254 @@
+//! Agent 1's online action recogniser against exact enumeration of every
+//! parse, and against the learner's own parses of its training recordings.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use sag_aog::{ActionFeatures, Grammar};
+use sag_infer::{ActionRecognizer, RecognizerConfig};
+use sag_learn::{LearnConfig, Silent, learn};
+use sag_skeleton::Agent;
+use sag_skeleton::clean::{CleanConfig, clean};
+use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder, ground};
+use sag_synth::{Category, SynthConfig, generate, protocol_split};
+
+fn ln(p: f64) -> f64 {
+    if p > 0.0 { p.ln() } else { f64::NEG_INFINITY }
+}
+
+/// The best score of every parse of `frames` (at 1 / fps apart) whose last
+/// interval carries each label, by enumerating every segmentation and
+/// labelling: closed intervals by their likelihood and duration density,
+/// the open last one by its likelihood and duration survival, transitions
+/// between consecutive intervals.
+fn enumerate(g: &Grammar, t: &[f64], frames: &[AgentFrame]) -> Vec<f64> {
+    let fps = g.provenance.frame_rate_or_default();
+    let actions = &g.actions[0];
+    let k = actions.len();
+    let n = frames.len();
+    let mut best = vec![f64::NEG_INFINITY; k];
+    // Every composition of n into interval lengths.
+    fn compositions(n: usize) -> Vec<Vec<usize>> {
+        if n == 0 {
+            return vec![vec![]];
+        }
+        let mut out = Vec::new();
+        for first in 1..=n {
+            for mut rest in compositions(n - first) {
+                rest.insert(0, first);
+                out.push(rest);
+            }
+        }
+        out
+    }
+    for lengths in compositions(n) {
+        let mut bounds = Vec::new();
+        let mut at = 0;
+        for l in &lengths {
+            bounds.push((at, at + l - 1));
+            at += l;
+        }
+        // Every labelling with no two neighbours equal.
+        let m = bounds.len();
+        let mut labels = vec![0usize; m];
+        loop {
+            if labels.windows(2).all(|w| w[0] != w[1]) {
+                let mut s = 0.0;
+                for (i, &(a, e)) in bounds.iter().enumerate() {
+                    let d = (t[e] - t[a]) * fps + 1.0;
+                    let f = ActionFeatures::between(&frames[a], &frames[e], e - a + 1);
+                    let model = &actions[labels[i]];
+                    s += model.ln_likelihood(&f);
+                    s += if i + 1 == m {
+                        model.duration.ln_survival(d)
+                    } else {
+                        model.duration.ln_pdf(d)
+                    };
+                    if i > 0 {
+                        s += ln(g.action_transitions[0][labels[i - 1]][labels[i]]);
+                    }
+                }
+                let last = labels[m - 1];
+                best[last] = best[last].max(s);
+            }
+            // Next labelling.
+            let mut i = 0;
+            loop {
+                if i == m {
+                    return_or_continue(&mut best);
+                    break;
+                }
+                labels[i] += 1;
+                if labels[i] < k {
+                    break;
+                }
+                labels[i] = 0;
+                i += 1;
+            }
+            if i == m {
+                break;
+            }
+        }
+    }
+    best
+}
+
+fn return_or_continue(_: &mut [f64]) {}
+
+fn agent1_frames(c: Category, index: usize, n: usize) -> (Vec<f64>, Vec<AgentFrame>) {
+    let mut seq = generate(c, 1, index, 2017, &SynthConfig::default()).unwrap();
+    clean(&mut seq, &CleanConfig::default()).unwrap();
+    let mut grounder = OnlineGrounder::new(1, GroundingConfig::default());
+    let mut t = Vec::new();
+    let mut f = Vec::new();
+    // Frames from the middle of the interaction, where actions change.
+    let start = seq.len() / 3;
+    for k in start..start + n {
+        f.push(grounder.push(seq.timestamps[k], &seq.agent1[k]).unwrap());
+        t.push(seq.timestamps[k]);
+    }
+    (t, f)
+}
+
+#[test]
+fn recognition_equals_exact_enumeration_of_every_parse() {
+    let g = common::shake();
+    assert!(g.actions[0].len() >= 3, "a grammar with a choice to make");
+    for index in [0, 3] {
+        let (t, frames) = agent1_frames(Category::ShakeHands, index, 5);
+        // Intervals of any length, as the enumeration has them.
+        let mut cfg = RecognizerConfig::default();
+        cfg.min_seconds = 0.0;
+        let mut r = ActionRecognizer::new(g, Agent::One, &cfg);
+        assert!(r.bound() >= 5);
+        for m in 1..=frames.len() {
+            let got = r.push(g, t[m - 1], frames[m - 1]);
+            let want = enumerate(g, &t[..m], &frames[..m]);
+            for (s, (a, b)) in got.scores.iter().zip(&want).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.abs().max(1.0) || (a.is_infinite() && a == b),
+                    "frame {m}, action {s}: recogniser {a}, enumeration {b}"
+                );
+            }
+            let best = want
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .unwrap()
+                .0;
+            assert_eq!(got.action, best, "frame {m}");
+        }
+    }
+}
+
+#[test]
+fn intervals_longer_than_the_bound_are_not_considered() {
+    // With a bound of 2 frames, the recogniser's scores equal enumeration
+    // over parses whose intervals have at most 2 frames.
+    let g = common::shake();
+    let (t, frames) = agent1_frames(Category::ShakeHands, 1, 4);
+    let mut cfg = RecognizerConfig::default();
+    cfg.min_seconds = 0.0;
+    cfg.max_seconds = 1.0 / g.provenance.frame_rate_or_default();
+    let mut r = ActionRecognizer::new(g, Agent::One, &cfg);
+    assert_eq!(r.bound(), 2);
+    let mut last = None;
+    for k in 0..frames.len() {
+        last = Some(r.push(g, t[k], frames[k]));
+    }
+    let last = last.unwrap();
+    let unbounded = enumerate(g, &t, &frames);
+    // Some parse needs an interval of 3 or 4 frames to be best, so the two
+    // differ somewhere; and the bounded scores are never above.
+    for (a, b) in last.scores.iter().zip(&unbounded) {
+        assert!(*a <= *b + 1e-9, "{a} > {b}");
+    }
+    assert!(
+        last.scores
+            .iter()
+            .zip(&unbounded)
+            .any(|(a, b)| (a - b).abs() > 1e-6),
+        "the bound made no difference: the test does not test it"
+    );
+}
+
+/// The fraction of training frames at which the online recogniser agrees
+/// with the learner's parse, over the whole training split of a category.
+fn agreement(c: Category) -> (f64, f64, f64) {
+    let (train, _) = protocol_split(c);
+    let seqs: Vec<_> = train
+        .iter()
+        .map(|&(c, s, i)| generate(c, s, i, 2017, &SynthConfig::default()).unwrap())
+        .collect();
+    let learned = learn(c.name(), &seqs, &LearnConfig::default(), &Silent).unwrap();
+    let g = &learned.grammar;
+    let (mut same, mut all, mut near) = (0usize, 0usize, 0usize);
+    let mut counts = vec![0usize; g.actions[0].len()];
+    for (seq, pg) in seqs.iter().zip(&learned.parses) {
+        let mut cleaned = seq.clone();
+        clean(&mut cleaned, &CleanConfig::default()).unwrap();
+        let batch = ground(&cleaned, &GroundingConfig::default()).unwrap();
+        assert_eq!(batch.len(), pg.len());
+        let mut grounder = OnlineGrounder::new(1, GroundingConfig::default());
+        let mut r = ActionRecognizer::new(g, Agent::One, &RecognizerConfig::default());
+        for k in 0..cleaned.len() {
+            let f = grounder
+                .push(cleaned.timestamps[k], &cleaned.agent1[k])
+                .unwrap();
+            let s = r.push(g, cleaned.timestamps[k], f).action;
+            same += usize::from(s == pg.s1[k]);
+            all += 1;
+            counts[pg.s1[k]] += 1;
+            let lo = k.saturating_sub(5);
+            near += usize::from(pg.s1[lo..=k].contains(&s));
+        }
+    }
+    let majority = counts.iter().copied().max().unwrap_or(0);
+    (
+        same as f64 / all as f64,
+        near as f64 / all as f64,
+        majority as f64 / all as f64,
+    )
+}
+
+#[test]
+fn online_recognition_agrees_with_the_learned_parses_well_above_chance() {
+    // Measured (seed 2017, the default learner, the training split of each
+    // category): agreement with the learner's parse 0.45-0.53 frame by
+    // frame (0.56-0.67 when the learner's label of any of the last five
+    // frames counts: the online answer lags a boundary), against 0.24-0.26
+    // for always answering the most frequent label. The recogniser sees
+    // only the frames so far; the learner's parse saw the whole recording.
+    for c in Category::ALL {
+        let (a, near, chance) = agreement(c);
+        assert!(
+            a >= 0.4 && a >= 1.6 * chance && near >= a,
+            "{}: online recognition agrees on {a:.3} (chance {chance:.3})",
+            c.name()
+        );
+    }
+}
+
+#[test]
+fn the_answer_is_an_action_that_has_lasted_the_shortest_interval() {
+    // With the default 0.3 s, the interval of the answer holds at least
+    // 0.3 s of frames (counted inclusively) once the sequence is that old.
+    let g = common::shake();
+    let (t, frames) = agent1_frames(Category::ShakeHands, 2, 40);
+    let mut r = ActionRecognizer::new(g, Agent::One, &RecognizerConfig::default());
+    let fps = g.provenance.frame_rate_or_default();
+    let min = (0.3 * fps).round();
+    let mut checked = 0;
+    for k in 0..frames.len() {
+        let got = r.push(g, t[k], frames[k]);
+        if (k + 1) as f64 >= min {
+            let since = got.since;
+            assert!(
+                ((k - since) as f64 + 1.0) >= min - 1e-9,
+                "frame {k}: the answer's interval began at {since} ({min} frames needed)"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 20);
+}

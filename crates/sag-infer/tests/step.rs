@@ -1,0 +1,271 @@
+//! One step of Alg. 1 against a brute-force evaluation of every
+//! compatible pair, and seeded reproducibility.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use sag_aog::{ActionFeatures, Grammar, SubtaskFeatures};
+use sag_control::{ClarabelSqp, Mode, desired_from_arm_angles};
+use sag_hal::{RobotGeometry, human_points};
+use sag_infer::{Inference, InferenceConfig, Observation, Outcome, RobotNow, RobotStatus};
+use sag_kinematics::{BasePose, Baxter};
+use sag_skeleton::clean::{CleanConfig, clean};
+use sag_skeleton::grounding::{
+    AgentFrame, BaseFrame, FacingSource, GroundingConfig, OnlineGrounder, ground, relation_frame,
+};
+use sag_synth::{Category, SynthConfig, generate};
+
+fn ln(p: f64) -> f64 {
+    if p > 0.0 { p.ln() } else { f64::NEG_INFINITY }
+}
+
+/// `ln(S(a) - S(b))` from the survival function, directly.
+fn ln_ended(d: &sag_dist::LogNormal, a: f64, b: f64) -> f64 {
+    (d.ln_survival(a).exp() - d.ln_survival(b).exp()).ln()
+}
+
+/// The robot as agent 2 in the state a status asks for.
+fn status_frame(s: &RobotStatus) -> AgentFrame {
+    let base = BaseFrame {
+        origin: DVec3::new(s.base.x, s.base.y, 0.0),
+        yaw: s.base.yaw,
+    };
+    let arm = |i: usize| {
+        let a = &s.arms[i];
+        let hand = if a.mode == Mode::HandMoving {
+            base.to_local(a.hand + a.offset)
+        } else {
+            a.hand_local
+        };
+        (
+            [a.desired[0], a.desired[1], a.desired[2], a.desired[3]],
+            hand,
+        )
+    };
+    AgentFrame {
+        angles: [arm(0).0, arm(1).0],
+        hands: [arm(0).1, arm(1).1],
+        base,
+        facing: FacingSource::Robot,
+    }
+}
+
+struct Case {
+    inference: Inference<ClarabelSqp>,
+    obs: Observation,
+    robot: RobotNow,
+    t0: f64,
+    first: (sag_skeleton::grounding::RelationFrame, AgentFrame),
+    j0: usize,
+    s2_0: usize,
+}
+
+/// A step `k` frames into a Shake Hands recording, after the Sec. VIII
+/// initialisation on its first two frames.
+fn case(index: usize, k: usize, samples: usize) -> Case {
+    let g = common::shake().clone();
+    let mut seq = generate(
+        Category::ShakeHands,
+        1,
+        index,
+        2017,
+        &SynthConfig::default(),
+    )
+    .unwrap();
+    clean(&mut seq, &CleanConfig::default()).unwrap();
+    let batch = ground(&seq, &GroundingConfig::default()).unwrap();
+    let mut grounder = OnlineGrounder::new(1, GroundingConfig::default());
+    let a1: Vec<AgentFrame> = (0..=k)
+        .map(|f| grounder.push(seq.timestamps[f], &seq.agent1[f]).unwrap())
+        .collect();
+    let b = Baxter::load().unwrap();
+    let mut cfg = InferenceConfig::default();
+    cfg.samples = samples;
+    let mut inference = Inference::new(
+        g,
+        RobotGeometry::baxter(&b).unwrap(),
+        ClarabelSqp::default(),
+        cfg,
+    )
+    .unwrap();
+    let t = &seq.timestamps;
+    let a2 = [batch.agent2[0], batch.agent2[1]];
+    let (j0, _, s2_0) = inference.initialise([t[0], t[1]], [a1[0], a1[1]], a2, [None, None]);
+    for f in 2..=k {
+        inference.observe(t[f], a1[f]);
+    }
+    let base = BasePose {
+        x: a2[1].base.origin.x,
+        y: a2[1].base.origin.y,
+        yaw: a2[1].base.yaw,
+    };
+    let q = [0, 1].map(|i| desired_from_arm_angles(a2[1].angles[i]).to_vec());
+    Case {
+        inference,
+        obs: Observation {
+            t: t[k],
+            agent1: a1[k],
+            object: None,
+            body: human_points(&seq.agent1[k]),
+        },
+        robot: RobotNow {
+            base,
+            measured: q.clone(),
+            commanded: q,
+        },
+        t0: t[1],
+        first: (relation_frame(&a1[1], &a2[1], None), a2[1]),
+        j0,
+        s2_0,
+    }
+}
+
+/// Every pair compatible with `s1` after `(j0, s2_0)`, read off the edge
+/// lists directly: concurrency edges to `s1` and to `s2`, and `j`, `s2`
+/// each the previous one or reached by a transition edge.
+fn brute_pairs(g: &Grammar, s1: usize, prev: Option<(usize, usize)>) -> Vec<(usize, usize)> {
+    let e = &g.edges;
+    let mut out = Vec::new();
+    for j in 0..g.subtasks.len() {
+        for s2 in 0..g.actions[1].len() {
+            let c1 = e.concurrency[0].iter().any(|x| x.from == j && x.to == s1);
+            let c2 = e.concurrency[1].iter().any(|x| x.from == j && x.to == s2);
+            let follows = prev.is_none_or(|(pj, ps)| {
+                (pj == j
+                    || e.subtask_transitions
+                        .iter()
+                        .any(|x| x.from == pj && x.to == j))
+                    && (ps == s2
+                        || e.action_transitions[1]
+                            .iter()
+                            .any(|x| x.from == ps && x.to == s2))
+            });
+            if c1 && c2 && follows {
+                out.push((j, s2));
+            }
+        }
+    }
+    out
+}
+
+/// The step's posterior terms of a candidate, recomputed from the
+/// grammar's models for the first step after initialisation (the open
+/// intervals began at `t0` with the frames `first`).
+fn brute_total(c: &Case, g: &Grammar, j: usize, s1: usize, s2: usize, status: &RobotStatus) -> f64 {
+    let fps = g.provenance.frame_rate_or_default();
+    let robot = status_frame(status);
+    let rel = relation_frame(&c.obs.agent1, &robot, None);
+    let (rel0, robot0) = c.first;
+    let d = (c.obs.t - c.t0) * fps + 1.0;
+    let n = d.round() as usize;
+    let mut total = ln(g.concurrency[j][0][s1]) + ln(g.concurrency[j][1][s2]);
+    let sub = |k: usize| &g.subtasks[k];
+    if j == c.j0 {
+        total += sub(j).ln_likelihood(&SubtaskFeatures::between(&rel0, &rel, None, n))
+            + sub(j).duration.ln_survival(d);
+    } else {
+        total += sub(c.j0).ln_likelihood(&SubtaskFeatures::between(&rel0, &rel0, None, 1))
+            + ln_ended(&sub(c.j0).duration, 1.0, d)
+            + ln(g.subtask_transitions[c.j0][j])
+            + sub(j).ln_likelihood(&SubtaskFeatures::between(&rel0, &rel, None, n))
+            + sub(j).duration.ln_survival(d);
+    }
+    let act = |k: usize| &g.actions[1][k];
+    if s2 == c.s2_0 {
+        total += act(s2).ln_likelihood(&ActionFeatures::between(&robot0, &robot, n))
+            + act(s2).duration.ln_survival(d);
+    } else {
+        total += act(c.s2_0).ln_likelihood(&ActionFeatures::between(&robot0, &robot0, 1))
+            + ln_ended(&act(c.s2_0).duration, 1.0, d)
+            + ln(g.action_transitions[1][c.s2_0][s2])
+            + act(s2).ln_likelihood(&ActionFeatures::between(&robot0, &robot, n))
+            + act(s2).duration.ln_survival(d);
+    }
+    total
+}
+
+#[test]
+fn the_step_executes_the_best_of_every_compatible_pair_by_brute_force() {
+    let mut checked = 0;
+    for (index, k) in [(0, 12), (1, 25), (2, 40), (3, 55), (4, 70)] {
+        let mut c = case(index, k, 2);
+        let g = c.inference.grammar().clone();
+        let s1 = c.inference.recognizer().latest().unwrap().action;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut probe = c.inference.clone();
+        let (cands, resync) = probe
+            .candidates(&c.obs, &c.robot, &mut rng.clone())
+            .unwrap();
+        // The pairs: each compatible one, twice (two samples), in order.
+        let mut want = brute_pairs(&g, s1, Some((c.j0, c.s2_0)));
+        assert_eq!(resync, want.is_empty());
+        if want.is_empty() {
+            want = brute_pairs(&g, s1, None);
+        }
+        let got: Vec<(usize, usize)> = cands.iter().map(|x| (x.j, x.s2)).collect();
+        let doubled: Vec<(usize, usize)> = want.iter().flat_map(|&p| [p, p]).collect();
+        assert_eq!(got, doubled, "frame {k}");
+        // Each candidate's posterior, recomputed from the models.
+        let mut best: Option<(f64, usize, usize)> = None;
+        for x in &cands {
+            let t = brute_total(&c, &g, x.j, s1, x.s2, &x.status);
+            let have = x.terms.total();
+            assert!(
+                (t - have).abs() <= 1e-9 * t.abs().max(1.0) || (t.is_infinite() && t == have),
+                "frame {k}, pair ({}, {}): brute force {t}, step {have}",
+                x.j,
+                x.s2
+            );
+            if best.is_none_or(|b| t > b.0) {
+                best = Some((t, x.j, x.s2));
+            }
+        }
+        // The step, from the same generator state, executes the best.
+        let Outcome::Act(plan) = c.inference.step(&c.obs, &c.robot, &mut rng).unwrap() else {
+            panic!("frame {k}: the step held");
+        };
+        let (t, j, s2) = best.unwrap();
+        assert_eq!((plan.choice.j, plan.choice.s2), (j, s2), "frame {k}");
+        assert!((plan.choice.log_posterior - t).abs() <= 1e-9 * t.abs().max(1.0));
+        assert_eq!(plan.choice.s1, s1);
+        assert_eq!(plan.choice.candidates, want.len());
+        checked += cands.len();
+    }
+    assert!(checked >= 20, "only {checked} candidates compared");
+}
+
+#[test]
+fn a_seeded_step_sequence_is_reproducible_bit_for_bit() {
+    let run = || {
+        let mut c = case(1, 20, 2);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2017);
+        let mut out = Vec::new();
+        for step in 0..6 {
+            let mut obs = c.obs;
+            obs.t += 0.2 * step as f64;
+            match c.inference.step(&obs, &c.robot, &mut rng).unwrap() {
+                Outcome::Act(p) => {
+                    out.push(format!("{:?} {:?}", p.choice, p.q));
+                    c.robot.commanded = p.q.clone();
+                }
+                Outcome::Hold(why) => out.push(why),
+            }
+        }
+        out
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    // And another seed samples other statuses.
+    let other = {
+        let mut c = case(1, 20, 2);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2018);
+        match c.inference.step(&c.obs, &c.robot, &mut rng).unwrap() {
+            Outcome::Act(p) => format!("{:?} {:?}", p.choice, p.q),
+            Outcome::Hold(why) => why,
+        }
+    };
+    assert_ne!(a[0], other);
+}
