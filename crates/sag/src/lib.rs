@@ -17,9 +17,10 @@
 //! | [`learn`] | `sag-learn` | Gibbs learning of the grammar |
 //! | [`kinematics`] | `sag-kinematics` | URDF arms, FK, Jacobians, collision models |
 //! | [`control`] | `sag-control` | the collision-aware arm controller |
-//! | [`infer`] | `sag-infer` | real-time inference (Alg. 1), in progress: the robot status sampler |
+//! | [`infer`] | `sag-infer` | real-time inference (Alg. 1): recognition, status sampling, the posterior, the loop |
 //! | [`hal`] | `sag-hal` | skeleton source, robot driver and clock traits, safety decorators |
 //! | [`sim`] | `sag-sim` | the kinematic Baxter simulator, recorder, pictures, `replay` |
+//! | [`run`] | `sag-run` | Alg. 1 in the simulator against a recorded human, measured |
 //!
 //! ## Learn a grammar from recordings and read it back
 //!
@@ -124,6 +125,7 @@ pub use sag_hal as hal;
 pub use sag_infer as infer;
 pub use sag_kinematics as kinematics;
 pub use sag_learn as learn;
+pub use sag_run as run;
 pub use sag_segment as segment;
 pub use sag_sim as sim;
 pub use sag_skeleton as skeleton;
@@ -166,6 +168,9 @@ pub enum Error {
     /// From `sag-sim`.
     #[error(transparent)]
     Sim(#[from] sag_sim::SimError),
+    /// From `sag-run`.
+    #[error(transparent)]
+    Run(#[from] sag_run::RunError),
 }
 
 /// The types a program needs together: read recordings, learn and read a

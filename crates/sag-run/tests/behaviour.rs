@@ -1,0 +1,201 @@
+//! Alg. 1 in the simulator on held-out synthetic recordings (Sec. VIII's
+//! split): each interaction reaches its purpose, and the robot keeps its
+//! limits and its distance.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use sag_aog::Grammar;
+use sag_kinematics::{BasePose, Baxter};
+use sag_learn::{LearnConfig, Silent, learn};
+use sag_run::{RunOptions, SimRun, run_in_sim};
+use sag_skeleton::Joint;
+use sag_synth::{Category, SynthConfig, generate, protocol_split};
+
+/// The grammar learned from the category's training split.
+fn grammar(c: Category) -> Grammar {
+    let (train, _) = protocol_split(c);
+    let seqs: Vec<_> = train
+        .iter()
+        .map(|&(c, s, i)| generate(c, s, i, 2017, &SynthConfig::default()).unwrap())
+        .collect();
+    learn(c.name(), &seqs, &LearnConfig::default(), &Silent)
+        .unwrap()
+        .grammar
+}
+
+/// Runs five held-out test recordings spread over the test list (every
+/// scenario the list holds).
+fn runs(c: Category) -> Vec<SimRun> {
+    let g = grammar(c);
+    let (train, test) = protocol_split(c);
+    let picks: Vec<_> = (0..5).map(|k| test[k * test.len() / 5]).collect();
+    let dir =
+        std::env::temp_dir().join(format!("sag-behaviour-{}-{}", c.name(), std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = picks
+        .iter()
+        .map(|&(c2, s, i)| {
+            assert!(
+                !train.contains(&(c2, s, i)),
+                "a training recording in the test"
+            );
+            let seq = generate(c2, s, i, 2017, &SynthConfig::default()).unwrap();
+            run_in_sim(&g, &seq, &RunOptions::default(), &dir).unwrap()
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    out
+}
+
+/// Every run stays within the joint limits (measured at every step), the
+/// limiters never had to step in, and the robot's own motion never took a
+/// pair of capsules below d_safe.
+fn safe(c: Category, runs: &[SimRun]) {
+    let b = Baxter::load().unwrap();
+    for r in runs {
+        let s = &r.summary;
+        assert_eq!(s.limit_interventions, 0, "{}: {s:?}", s.source);
+        assert_eq!(s.robot_clearance_violations, 0, "{}: {s:?}", s.source);
+        for step in &r.steps {
+            for chain in [&b.left, &b.right] {
+                for (name, l) in chain.joint_names().iter().zip(chain.limits()) {
+                    let q = step.robot.joints[name];
+                    assert!(
+                        q >= l.lower - 1e-9 && q <= l.upper + 1e-9,
+                        "{}: {name} = {q} at {}",
+                        c.name(),
+                        step.t
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn count(runs: &[SimRun], f: impl Fn(&SimRun) -> bool) -> usize {
+    runs.iter().filter(|r| f(r)).count()
+}
+
+fn report(runs: &[SimRun]) -> String {
+    runs.iter()
+        .map(|r| {
+            let s = &r.summary;
+            format!(
+                "{}: contact {:?} ({:?} s, closest {:?}) cup {:?} mjad {:?}",
+                s.source,
+                s.contact,
+                s.longest_contact_s,
+                s.min_target_distance,
+                s.cup_taken,
+                s.mean_joint_angle_difference
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn shake_hands_holds_the_right_hand() {
+    // Measured: 10 of the first 10 test recordings.
+    let r = runs(Category::ShakeHands);
+    safe(Category::ShakeHands, &r);
+    assert!(
+        count(&r, |r| r.summary.contact == Some(true)) >= 4,
+        "{}",
+        report(&r)
+    );
+    assert!(
+        r.iter()
+            .all(|r| r.summary.contact_targets == ["robot's right hand - agent 1's right hand"])
+    );
+}
+
+#[test]
+fn high_five_reaches_the_raised_hand() {
+    // Approaching: the robot's right hand comes within 0.15 m (the
+    // paper's near threshold) of agent 1's. Measured: 10 of the first 10
+    // test recordings within 0.15 m, 9 within 0.1 m; a high five touches
+    // for less than 0.4 s (the recorded agent 2 stays within 0.1 m for
+    // 0.23-0.83 s), so the 0.4 s contact of holding is not asked.
+    let r = runs(Category::HighFive);
+    safe(Category::HighFive, &r);
+    assert!(
+        count(&r, |r| r
+            .summary
+            .min_target_distance
+            .is_some_and(|d| d < 0.15))
+            >= 4,
+        "{}",
+        report(&r)
+    );
+}
+
+#[test]
+fn hand_over_takes_the_cup() {
+    // Measured: 27 of the 29 test recordings.
+    let r = runs(Category::HandOver);
+    safe(Category::HandOver, &r);
+    assert!(
+        count(&r, |r| r.summary.cup_taken == Some(true)) >= 4,
+        "{}",
+        report(&r)
+    );
+}
+
+#[test]
+fn pull_up_holds_both_hands_of_the_person() {
+    // Measured: 9 of the first 10 test recordings.
+    let r = runs(Category::PullUp);
+    safe(Category::PullUp, &r);
+    assert!(
+        count(&r, |r| r.summary.contact == Some(true)) >= 4,
+        "{}",
+        report(&r)
+    );
+}
+
+#[test]
+fn wave_hands_keeps_its_hands_away_from_the_person() {
+    // No approaching or holding: the robot's hands stay more than 0.5 m
+    // from the person's at every step. (That the right arm waves is not
+    // yet true: the posterior prefers the grammar's static robot actions,
+    // and the right hand moves about 0.1 m relative to the body; see
+    // issue 12.)
+    let r = runs(Category::WaveHands);
+    safe(Category::WaveHands, &r);
+    let b = Baxter::load().unwrap();
+    for run in &r {
+        assert_eq!(run.summary.contact, None);
+        let mut closest = f64::INFINITY;
+        for step in &run.steps {
+            let base = BasePose {
+                x: step.robot.base[0],
+                y: step.robot.base[1],
+                yaw: step.robot.base[2],
+            };
+            for c in [&b.left, &b.right] {
+                let q: Vec<f64> = c
+                    .joint_names()
+                    .iter()
+                    .map(|n| step.robot.joints[n])
+                    .collect();
+                let hand = c
+                    .tip_position_world(&q, &base, Baxter::BASE_HEIGHT)
+                    .unwrap();
+                for name in [Joint::HandLeft.name(), Joint::HandRight.name()] {
+                    if let Some(h) = step.human.get(name) {
+                        closest = closest.min((hand - glam::DVec3::from_array(*h)).length());
+                    }
+                }
+            }
+        }
+        let s = &run.summary.source;
+        assert!(
+            closest.is_finite(),
+            "{s}: the person's hands were never seen"
+        );
+        assert!(
+            closest > 0.5,
+            "{s}: a hand came {closest:.2} m from the person's"
+        );
+    }
+}
