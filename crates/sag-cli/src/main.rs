@@ -3,8 +3,10 @@
 //! Today: `sag synth` (the synthetic corpus), `sag convert` (SBU and NTU
 //! RGB+D into our format), `sag inspect` (what is in a recording, and its
 //! motion grounding), `sag learn` (a grammar from recordings) and `sag show`
-//! (a grammar's summary and drawing), and `sag replay` (the simulated Baxter
-//! copying agent 2 of a recording behind the safety decorators).
+//! (a grammar's summary and drawing), `sag replay` (the simulated Baxter
+//! copying agent 2 of a recording behind the safety decorators) and `sag
+//! run` (Alg. 1: the simulated Baxter interacting with a recorded human
+//! under a learned grammar).
 //!
 //! Depends on: the data and grammar crates, `sag-sim` (and through it the
 //! robot crates), `clap`, `indicatif`.
@@ -22,6 +24,7 @@ macro_rules! say {
 mod grammar;
 mod inspect;
 mod replay;
+mod run;
 
 /// Writes one line to standard output; a closed pipe ends the program.
 pub(crate) fn emit(line: &str) {
@@ -199,6 +202,39 @@ enum Command {
         /// How long the stall lasts, seconds.
         #[arg(long, default_value_t = 1.0, requires = "stall_at")]
         stall_for: f64,
+    },
+    /// Run the robot under a learned grammar against a recorded human
+    /// (Alg. 1 in the simulated Baxter)
+    #[command(
+        long_about = "Runs Alg. 1 of the paper: agent 1 of the recording is the human, the \
+                      simulated Baxter (behind the joint limiters, the collision guard and the \
+                      watchdog) is agent 2. Each decision recognises the human's atomic action, \
+                      samples a robot status for every compatible (joint sub-task, robot action) \
+                      pair, and executes the pair of highest posterior through eq. 13. The robot \
+                      starts where the recording's agent 2 starts (or 1.2 m in front of the \
+                      human). Writes DIR/recording.jsonl (with each decision's choice), \
+                      DIR/summary.json (contact, cup taken, joint-angle difference, clearance, \
+                      decision times), DIR/run.svg and DIR/run.gif (docs/formats.md)."
+    )]
+    Run {
+        /// The grammar (`sag learn`'s output).
+        #[arg(long)]
+        grammar: PathBuf,
+        /// The recording whose agent 1 is the human (.sagseq, SBU or NTU).
+        #[arg(long)]
+        human: PathBuf,
+        /// Output folder (created).
+        #[arg(long)]
+        out: PathBuf,
+        /// Decisions per second (the paper: 5); the controller runs at 20 Hz.
+        #[arg(long, default_value_t = 5.0)]
+        rate: f64,
+        /// Seed of the status sampler.
+        #[arg(long, default_value_t = 2017)]
+        seed: u64,
+        /// Robot statuses sampled per compatible pair.
+        #[arg(long, default_value_t = sag_infer::InferenceConfig::default().samples)]
+        samples: usize,
     },
 }
 
@@ -410,6 +446,14 @@ fn main() -> ExitCode {
             stall_at,
             stall_for,
         } => replay::run(&file, &out, stall_at.map(|a| (a, stall_for))),
+        Command::Run {
+            grammar,
+            human,
+            out,
+            rate,
+            seed,
+            samples,
+        } => run::run(&grammar, &human, &out, rate, seed, samples),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

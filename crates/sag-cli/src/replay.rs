@@ -2,8 +2,6 @@
 
 use std::path::Path;
 
-use sag_kinematics::Baxter;
-use sag_sim::render;
 use sag_sim::replay::{ReplayOptions, replay};
 
 pub(crate) fn run(file: &Path, out: &Path, stall: Option<(f64, f64)>) -> Result<(), String> {
@@ -17,20 +15,8 @@ pub(crate) fn run(file: &Path, out: &Path, stall: Option<(f64, f64)>) -> Result<
         opts.stalls.push((at, len));
     }
     let run = replay(&seq, &opts, out).map_err(|e| e.to_string())?;
-    let b = Baxter::load().map_err(|e| e.to_string())?;
-    let svg = render::still(&b, &run.steps).map_err(|e| e.to_string())?;
-    write_atomic(&out.join("run.svg"), |p| {
-        std::fs::write(p, svg.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
-    })?;
-    let every = ((0.1 / opts.period).round() as usize).max(1);
-    write_atomic(&out.join("run.gif"), |p| {
-        render::animation(&b, &run.steps, every, 1.0 / (every as f64 * opts.period), p)
-            .map_err(|e| e.to_string())
-    })?;
-    let json = serde_json::to_string_pretty(&run.summary).map_err(|e| e.to_string())?;
-    write_atomic(&out.join("summary.json"), |p| {
-        std::fs::write(p, json.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
-    })?;
+    sag_run::write_outputs(&run.steps, opts.period, &run.summary, out)
+        .map_err(|e| e.to_string())?;
     let s = &run.summary;
     say!(
         "{}: {} steps over {:.2} s",
@@ -73,22 +59,4 @@ pub(crate) fn run(file: &Path, out: &Path, stall: Option<(f64, f64)>) -> Result<
         out.display()
     );
     Ok(())
-}
-
-/// Writes `path` through `write` into `NAME.partial` and renames it; on
-/// failure the partial file is removed, so nothing half-written is left.
-fn write_atomic(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), String> {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".partial");
-    let partial = std::path::PathBuf::from(name);
-    let done = write(&partial).and_then(|()| {
-        std::fs::rename(&partial, path).map_err(|e| format!("{}: {e}", path.display()))
-    });
-    if done.is_err() {
-        let _ = std::fs::remove_file(&partial);
-    }
-    done
 }
