@@ -69,6 +69,9 @@ pub(crate) fn run(
         s.collision_interventions,
         s.watchdog_interventions
     );
+    for n in &s.notes {
+        say!("note: {n}");
+    }
     for (why, n) in &s.holds {
         say!("held {n} time(s): {why}");
     }

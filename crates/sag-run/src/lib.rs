@@ -169,6 +169,8 @@ pub struct RunSummary {
     pub rate: f64,
     /// The sampler's seed.
     pub seed: u64,
+    /// What the run could not do as usual, in words (empty when nothing).
+    pub notes: Vec<String>,
 }
 
 /// A run, in memory.
@@ -251,7 +253,19 @@ pub fn run_in_sim(
     if seq.is_empty() {
         return Err(RunError::Input(format!("{}: no frames", seq.meta.name)));
     }
-    let g = agent2_grounding(seq)?;
+    // A recording whose frames cannot all be grounded (a joint lost past
+    // what cleaning fills) still has a human to run against: the robot
+    // then starts in front of agent 1, and nothing is compared with agent 2.
+    let mut notes = Vec::new();
+    let g = match agent2_grounding(seq) {
+        Ok(g) => g,
+        Err(e) => {
+            notes.push(format!(
+                "the recording could not be grounded ({e}): the robot started in front of agent 1 and no joint-angle difference was measured"
+            ));
+            None
+        }
+    };
     let b = Baxter::load().map_err(sag_sim::SimError::from)?;
     let geometry = RobotGeometry::baxter(&b)?;
     if !(opts.planning_margin >= 0.0) || !opts.planning_margin.is_finite() {
@@ -508,6 +522,7 @@ pub fn run_in_sim(
         duration: clock.now(),
         rate: opts.runner.rate,
         seed: opts.seed,
+        notes,
     };
     Ok(SimRun {
         summary,

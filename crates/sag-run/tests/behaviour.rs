@@ -199,3 +199,36 @@ fn wave_hands_keeps_its_hands_away_from_the_person() {
         );
     }
 }
+
+#[test]
+fn a_recording_that_cannot_be_grounded_whole_still_runs_and_says_so() {
+    // Agent 1 loses the right hand for 40 frames (longer than cleaning
+    // fills): the batch grounding refuses the recording, the loop skips
+    // those frames, and the summary says what was not measured.
+    let (train, test) = protocol_split(Category::ShakeHands);
+    let seqs: Vec<_> = train
+        .iter()
+        .take(6)
+        .map(|&(c, s, i)| generate(c, s, i, 2017, &SynthConfig::default()).unwrap())
+        .collect();
+    let mut cfg = LearnConfig::default();
+    cfg.restarts = 1;
+    let g = learn("shake-hands", &seqs, &cfg, &Silent).unwrap().grammar;
+    let (c, s, i) = test[0];
+    let mut seq = generate(c, s, i, 2017, &SynthConfig::default()).unwrap();
+    for f in 20..60 {
+        seq.agent1[f].clear(Joint::HandRight);
+    }
+    let dir = std::env::temp_dir().join(format!("sag-behaviour-gap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let r = run_in_sim(&g, &seq, &RunOptions::default(), &dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(r.summary.mean_joint_angle_difference, None);
+    assert_eq!(r.summary.notes.len(), 1, "{:?}", r.summary.notes);
+    assert!(
+        r.summary.notes[0].contains("hand_right"),
+        "{:?}",
+        r.summary.notes
+    );
+    assert!(r.summary.decisions > 10);
+}
