@@ -61,6 +61,8 @@ fn bench() -> Result<(), String> {
         "sag-kinematics",
         "sag-control",
         "sag-sim",
+        "sag-infer",
+        "sag-run",
     ] {
         cargo(&["bench", "-p", krate])?;
     }
