@@ -28,8 +28,8 @@ fn every_test_recording() {
         let g = learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar;
         let mut opts = RunOptions::default();
         opts.seed = seed;
-        let (mut n, mut contact, mut near, mut cup, mut lim, mut viol, mut mjad) =
-            (0, 0, 0, 0, 0, 0, 0.0);
+        let (mut n, mut contact, mut near, mut cup, mut lim, mut viol) = (0, 0, 0, 0, 0, 0);
+        let (mut mjad, mut compared) = (0.0, 0usize);
         let mut times = Vec::new();
         for &(c2, s, i) in &test {
             let seq = generate(c2, s, i, seed, &SynthConfig::default()).unwrap();
@@ -46,7 +46,10 @@ fn every_test_recording() {
             cup += usize::from(r.cup_taken == Some(true));
             lim += r.limit_interventions;
             viol += r.robot_clearance_violations;
-            mjad += r.mean_joint_angle_difference.unwrap_or(f64::NAN);
+            if let Some(d) = r.mean_joint_angle_difference {
+                mjad += d;
+                compared += 1;
+            }
             times.push(r.step_time_median_s);
             eprintln!(
                 "{}: contact {:?} longest {:.2} closest {:.3} cup {:?} mjad {:.3} clearance {:.3} violations {} limits {} collisions {} median {:.2} ms p99 {:.2} ms",
@@ -68,7 +71,7 @@ fn every_test_recording() {
         eprintln!(
             "== {}: {n} runs; contact {contact}, within 0.15 m {near}, cup {cup}; mean joint-angle difference {:.3}; limit interventions {lim}; robot clearance violations {viol}; median decision {:.2} ms",
             c.name(),
-            mjad / n.max(1) as f64,
+            mjad / compared.max(1) as f64,
             times.get(times.len() / 2).copied().unwrap_or(0.0) * 1e3
         );
     }
