@@ -226,9 +226,13 @@ enum Command {
         /// Output folder (created).
         #[arg(long)]
         out: PathBuf,
-        /// Decisions per second (the paper: 5); the controller runs at 20 Hz.
+        /// Decisions per second (the paper: 5); at most the control rate.
         #[arg(long, default_value_t = 5.0)]
         rate: f64,
+        /// Control ticks per second: eq. 13 for the decided pair, and the
+        /// commands to the robot.
+        #[arg(long, default_value_t = 20.0)]
+        control_rate: f64,
         /// Seed of the status sampler.
         #[arg(long, default_value_t = 2017)]
         seed: u64,
@@ -451,9 +455,10 @@ fn main() -> ExitCode {
             human,
             out,
             rate,
+            control_rate,
             seed,
             samples,
-        } => run::run(&grammar, &human, &out, rate, seed, samples),
+        } => run::run(&grammar, &human, &out, [rate, control_rate], seed, samples),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,12 +10,17 @@ pub(crate) fn run(
     grammar: &Path,
     human: &Path,
     out: &Path,
-    rate: f64,
+    [rate, control_rate]: [f64; 2],
     seed: u64,
     samples: usize,
 ) -> Result<(), String> {
-    if !(rate > 0.0) || !rate.is_finite() {
-        return Err("--rate must be a positive number of decisions per second".into());
+    if !(control_rate > 0.0) || !control_rate.is_finite() || control_rate > 1000.0 {
+        return Err("--control-rate must be a number of ticks per second in (0, 1000]".into());
+    }
+    if !(rate > 0.0) || !rate.is_finite() || rate > control_rate {
+        return Err(format!(
+            "--rate must be a positive number of decisions per second, at most --control-rate ({control_rate})"
+        ));
     }
     if samples == 0 {
         return Err("--samples must be at least 1".into());
@@ -26,6 +31,7 @@ pub(crate) fn run(
     let mut opts = RunOptions::default();
     opts.seed = seed;
     opts.runner.rate = rate;
+    opts.runner.inference.period = 1.0 / control_rate;
     opts.runner.inference.samples = samples;
     let r = run_in_sim(&g, &seq, &opts, out).map_err(|e| e.to_string())?;
     write_outputs(&r.steps, opts.runner.inference.period, &r.summary, out)

@@ -458,3 +458,89 @@ fn replay_of_a_missing_file_names_it_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.sagseq"));
     assert!(!dir.exists());
 }
+
+#[test]
+fn run_writes_the_documented_files_keys_and_choices() {
+    // The README's path: a grammar from the shipped SBU handshakes, then
+    // the robot against one of their humans.
+    let dir = tmp("run");
+    std::fs::create_dir_all(&dir).unwrap();
+    let grammar = dir.join("shake-hands.json");
+    ok(&sag(&[
+        "learn",
+        "--category",
+        "shake-hands",
+        "--data",
+        fixtures().join("sbu").to_str().unwrap(),
+        "--out",
+        grammar.to_str().unwrap(),
+    ]));
+    let out_dir = dir.join("run");
+    let human = fixtures().join("sbu/s04s03/05/001/skeleton_pos.txt");
+    let text = ok(&sag(&[
+        "run",
+        "--grammar",
+        grammar.to_str().unwrap(),
+        "--human",
+        human.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]));
+    assert!(text.contains("decisions at 5 per second"), "{text}");
+    let names: Vec<String> = files(&out_dir)
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["recording.jsonl", "run.gif", "run.svg", "summary.json"]
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["category"], "shake-hands");
+    assert!(summary["contact"].is_boolean(), "{summary}");
+    assert!(summary["contact_seconds"].is_number());
+    assert!(summary["cup_taken"].is_null());
+    assert!(summary["step_time_median_s"].as_f64().unwrap() > 0.0);
+    assert!(
+        summary["step_time_p99_s"].as_f64().unwrap()
+            >= summary["step_time_median_s"].as_f64().unwrap()
+    );
+    assert!(summary["mean_joint_angle_difference"].is_number());
+    let rec = std::fs::read_to_string(out_dir.join("recording.jsonl")).unwrap();
+    let choices: Vec<serde_json::Value> = rec
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter_map(|v| v.get("choice").cloned())
+        .collect();
+    assert_eq!(
+        choices.len(),
+        summary["decisions"].as_u64().unwrap() as usize
+    );
+    let acted: Vec<&serde_json::Value> = choices.iter().filter(|c| c.get("j").is_some()).collect();
+    assert!(!acted.is_empty());
+    for c in acted {
+        for key in ["j", "s1", "s2", "log_posterior"] {
+            assert!(c[key].is_number(), "{c}");
+        }
+        assert_eq!(c["mode"].as_array().unwrap().len(), 2);
+    }
+    // A decision rate above the control rate is refused, and nothing written.
+    let bad = dir.join("bad");
+    let out = sag(&[
+        "run",
+        "--grammar",
+        grammar.to_str().unwrap(),
+        "--human",
+        human.to_str().unwrap(),
+        "--out",
+        bad.to_str().unwrap(),
+        "--rate",
+        "50",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--rate"));
+    assert!(!bad.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
