@@ -64,37 +64,7 @@ pub fn describe(s: &RunSummary) -> String {
         "{} against {}: {} decisions over {:.1} s\n",
         s.category, s.source, s.decisions, s.duration
     );
-    match s.contact {
-        Some(c) => out.push_str(&format!(
-            "contact ({}): {} ({:.2} s in all, longest {:.2} s)\n",
-            s.contact_targets.join(", "),
-            if c { "reached" } else { "not reached" },
-            s.contact_seconds.unwrap_or(0.0),
-            s.longest_contact_s.unwrap_or(0.0)
-        )),
-        None => out.push_str("no approaching or holding in the grammar\n"),
-    }
-    if let Some(c) = s.cup_taken {
-        out.push_str(&format!("cup taken: {c}\n"));
-    }
-    if let Some(d) = s.mean_joint_angle_difference {
-        out.push_str(&format!(
-            "mean joint-angle difference to the recorded agent 2: {d:.3} rad\n"
-        ));
-    }
-    out.push_str(&format!(
-        "smallest clearance {:.3} m; interventions: {} limit, {} collision, {} watchdog; {} holds\n",
-        s.min_clearance,
-        s.limit_interventions,
-        s.collision_interventions,
-        s.watchdog_interventions,
-        s.holds.values().sum::<usize>()
-    ));
-    out.push_str(&format!(
-        "decision time: median {:.3} ms, 99th percentile {:.3} ms",
-        s.step_time_median_s * 1e3,
-        s.step_time_p99_s * 1e3
-    ));
+    out.push_str(&s.outcome().join("\n"));
     out
 }
 

@@ -45,47 +45,9 @@ pub(crate) fn run(
         s.rate,
         s.duration
     );
-    match s.contact {
-        Some(c) => say!(
-            "contact ({}): {} ({:.2} s in all, longest {:.2} s, closest {:.3} m)",
-            s.contact_targets.join(", "),
-            if c { "reached" } else { "not reached" },
-            s.contact_seconds.unwrap_or(0.0),
-            s.longest_contact_s.unwrap_or(0.0),
-            s.min_target_distance.unwrap_or(f64::NAN)
-        ),
-        None => say!("the grammar has no approaching or holding: no contact to reach"),
+    for line in s.outcome() {
+        say!("{line}");
     }
-    if let Some(c) = s.cup_taken {
-        say!("cup taken: {}", if c { "yes" } else { "no" });
-    }
-    if let Some(d) = s.mean_joint_angle_difference {
-        say!(
-            "mean joint-angle difference to agent 2 (s0, s1, e0, e1): {:.3} rad ({:.1} deg)",
-            d,
-            d.to_degrees()
-        );
-    }
-    say!(
-        "smallest clearance {:.3} m ({} ticks where the robot's own motion went below d_safe); \
-         interventions: {} limit, {} collision, {} watchdog",
-        s.min_clearance,
-        s.robot_clearance_violations,
-        s.limit_interventions,
-        s.collision_interventions,
-        s.watchdog_interventions
-    );
-    for n in &s.notes {
-        say!("note: {n}");
-    }
-    for (why, n) in &s.holds {
-        say!("held {n} time(s): {why}");
-    }
-    say!(
-        "decision time: median {:.3} ms, 99th percentile {:.3} ms",
-        s.step_time_median_s * 1e3,
-        s.step_time_p99_s * 1e3
-    );
     say!(
         "wrote {}/recording.jsonl, summary.json, run.svg, run.gif",
         out.display()

@@ -27,7 +27,8 @@
 //! [`DummySource`] and [`DummyDriver`] are the smallest implementations,
 //! for tests and examples.
 //!
-//! Depends on: `sag-skeleton` (skeleton types), `sag-kinematics` (joint
+//! Depends on: `sag-skeleton` (skeleton types), `sag-dist` (angle
+//! arithmetic), `sag-kinematics` (joint
 //! limits, base poses, capsules), `glam`, `serde`, `thiserror`.
 //! Must never depend on: a solver, the grammar crates, a simulator or a
 //! middleware; backends (`sag-sim`, the ROS driver) depend on this crate,

@@ -7,7 +7,7 @@ use rand::Rng;
 use sag_control::ArmSolver;
 use sag_hal::{
     ArmSide, BaseCommand, Clock, HalError, Heartbeat, HumanFrame, Intervention, JointCommand,
-    RobotDriver, SharedHuman, SkeletonSource, human_points_or, is_valid,
+    RobotDriver, RobotGeometry, SharedHuman, SkeletonSource, human_points_or, is_valid,
 };
 use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder};
 
@@ -63,6 +63,9 @@ pub struct Tick {
 #[derive(Debug, Clone)]
 pub struct Runner<S> {
     inference: Inference<S>,
+    /// The inference's robot geometry, kept here once so that a tick need
+    /// not copy it to read it while the inference is borrowed mutably.
+    geometry: RobotGeometry,
     cfg: RunnerConfig,
     grounder: OnlineGrounder,
     human: SharedHuman,
@@ -86,6 +89,7 @@ impl<S: ArmSolver> Runner<S> {
         }
         let grounder = OnlineGrounder::new(1, cfg.grounding.clone());
         Ok(Runner {
+            geometry: inference.geometry().clone(),
             inference,
             cfg,
             grounder,
@@ -144,7 +148,7 @@ impl<S: ArmSolver> Runner<S> {
     ) -> Result<Tick, InferError> {
         self.read(t, source)?;
         let state = robot.state()?;
-        let geometry = self.inference.geometry().clone();
+        let geometry = &self.geometry;
         let measured = [
             geometry.arm_q(&state, ArmSide::Left)?,
             geometry.arm_q(&state, ArmSide::Right)?,
@@ -161,7 +165,7 @@ impl<S: ArmSolver> Runner<S> {
                 Some(a) => a,
                 None => {
                     let own = robot_frame(
-                        &geometry,
+                        geometry,
                         [&measured[0], &measured[1]],
                         &state.base,
                         &state.base,
@@ -191,7 +195,7 @@ impl<S: ArmSolver> Runner<S> {
             body: self.human.get(),
         });
         // Contacts that were allowed and have not parted yet.
-        let releasing = self.releasing(&geometry, &measured, &state.base);
+        let releasing = self.releasing(&measured, &state.base);
         self.inference.set_releasing(releasing.clone());
         let period = 1.0 / self.cfg.rate;
         let target: Option<([Vec<f64>; 2], sag_kinematics::BasePose)> = if t + 1e-9
@@ -271,7 +275,6 @@ impl<S: ArmSolver> Runner<S> {
     /// release distance.
     fn releasing(
         &self,
-        geometry: &sag_hal::RobotGeometry,
         q: &[Vec<f64>; 2],
         base: &sag_kinematics::BasePose,
     ) -> Vec<(String, String)> {
@@ -282,6 +285,7 @@ impl<S: ArmSolver> Runner<S> {
         if allowed.is_empty() {
             return allowed;
         }
+        let geometry = &self.geometry;
         let robot = geometry
             .collision
             .capsules(&[(&geometry.chains[0], &q[0]), (&geometry.chains[1], &q[1])])

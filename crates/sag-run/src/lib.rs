@@ -173,6 +173,57 @@ pub struct RunSummary {
     pub notes: Vec<String>,
 }
 
+impl RunSummary {
+    /// The outcome in words, a line each: contact, the cup, the joint-angle
+    /// difference, clearances and interventions, notes, holds, decision
+    /// times (what `sag run` and the examples print).
+    pub fn outcome(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        out.push(match self.contact {
+            Some(c) => format!(
+                "contact ({}): {} ({:.2} s in all, longest {:.2} s, closest {:.3} m)",
+                self.contact_targets.join(", "),
+                if c { "reached" } else { "not reached" },
+                self.contact_seconds.unwrap_or(0.0),
+                self.longest_contact_s.unwrap_or(0.0),
+                self.min_target_distance.unwrap_or(f64::NAN)
+            ),
+            None => "the grammar has no approaching or holding: no contact to reach".into(),
+        });
+        if let Some(c) = self.cup_taken {
+            out.push(format!("cup taken: {}", if c { "yes" } else { "no" }));
+        }
+        if let Some(d) = self.mean_joint_angle_difference {
+            out.push(format!(
+                "mean joint-angle difference to agent 2 (s0, s1, e0, e1): {:.3} rad ({:.1} deg)",
+                d,
+                d.to_degrees()
+            ));
+        }
+        out.push(format!(
+            "smallest clearance {:.3} m ({} ticks where the robot's own motion went below d_safe); \
+             interventions: {} limit, {} collision, {} watchdog",
+            self.min_clearance,
+            self.robot_clearance_violations,
+            self.limit_interventions,
+            self.collision_interventions,
+            self.watchdog_interventions
+        ));
+        out.extend(self.notes.iter().map(|n| format!("note: {n}")));
+        out.extend(
+            self.holds
+                .iter()
+                .map(|(why, n)| format!("held {n} time(s): {why}")),
+        );
+        out.push(format!(
+            "decision time: median {:.3} ms, 99th percentile {:.3} ms",
+            self.step_time_median_s * 1e3,
+            self.step_time_p99_s * 1e3
+        ));
+        out
+    }
+}
+
 /// A run, in memory.
 #[derive(Debug, Clone)]
 pub struct SimRun {

@@ -184,16 +184,6 @@ impl RobotGeometry {
     }
 }
 
-/// An angle wrapped into `(-pi, pi]`.
-fn sag_dist_wrap(a: f64) -> f64 {
-    let w = a.rem_euclid(std::f64::consts::TAU);
-    if w > std::f64::consts::PI {
-        w - std::f64::consts::TAU
-    } else {
-        w
-    }
-}
-
 /// Points checked along a joint command's path from the measured configuration.
 const PATH_SAMPLES: usize = 8;
 
@@ -484,7 +474,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 let along = |alpha: f64| BasePose {
                     x: b.x + alpha * (goal.x - b.x),
                     y: b.y + alpha * (goal.y - b.y),
-                    yaw: b.yaw + alpha * sag_dist_wrap(goal.yaw - b.yaw),
+                    yaw: b.yaw + alpha * sag_dist::wrap_angle(goal.yaw - b.yaw),
                 };
                 let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
                     let mut out = Vec::new();
