@@ -45,7 +45,7 @@ pub mod step;
 
 pub use candidates::{Previous, compatible};
 pub use parse::{RobotParse, Terms, robot_frame};
-pub use recognize::{ActionRecognizer, Recognition, RecognizerConfig};
+pub use recognize::{ActionRecognizer, Recognition, RecognizerConfig, in_graph};
 pub use runner::{Runner, RunnerConfig, Tick, run};
 pub use status::{Agent1, ArmTarget, RobotStatus, StatusConfig, sample_status};
 pub use step::{

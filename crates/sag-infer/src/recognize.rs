@@ -69,6 +69,7 @@ struct Kept {
 /// duration prior (it lasts at least this long) instead of the density.
 /// Intervals are at least [`RecognizerConfig::min_seconds`] long (the open
 /// one too, except the very first while the sequence is younger than that).
+/// Only the actions of the pruned graph (see [`in_graph`]) are labels.
 /// Intervals longer than a bound (see [`RecognizerConfig`]) are not
 /// considered, so each frame costs `O(bound x actions)`, whatever the length
 /// of the interaction.
@@ -83,6 +84,9 @@ pub struct ActionRecognizer {
     min_frames: f64,
     /// `ln p(s | s')`, `[s'][s]`.
     ln_trans: Vec<Vec<f64>>,
+    /// Per action, whether some joint sub-task has a concurrency edge to it
+    /// (the others are not in the pruned graph and are never the answer).
+    in_graph: Vec<bool>,
     last: Option<Recognition>,
 }
 
@@ -115,6 +119,7 @@ impl ActionRecognizer {
                 .iter()
                 .map(|row| row.iter().map(|&p| ln(p)).collect())
                 .collect(),
+            in_graph: in_graph(grammar, agent),
             last: None,
         }
     }
@@ -182,6 +187,9 @@ impl ActionRecognizer {
             }
             let f = ActionFeatures::between(&start.frame, &frame, d.round() as usize).prepare();
             for (s, a) in actions.iter().enumerate() {
+                if !self.in_graph.get(s).copied().unwrap_or(false) {
+                    continue;
+                }
                 let base = start.into[s] + a.ln_likelihood_prepared(&f);
                 let v = base + a.duration.ln_survival(d);
                 if v > open[s] {
@@ -205,6 +213,24 @@ impl ActionRecognizer {
         self.last = Some(r.clone());
         r
     }
+}
+
+/// Per atomic action of `agent`, whether a concurrency edge of the pruned
+/// graph reaches it; every action when none does (a grammar with no edges
+/// at all, which the recogniser still parses).
+pub fn in_graph(grammar: &Grammar, agent: Agent) -> Vec<bool> {
+    let i = agent.index();
+    let k = grammar.actions[i].len();
+    let mut out = vec![false; k];
+    for e in &grammar.edges.concurrency[i] {
+        if let Some(x) = out.get_mut(e.to) {
+            *x = true;
+        }
+    }
+    if out.iter().all(|x| !x) {
+        out = vec![true; k];
+    }
+    out
 }
 
 /// The index of the largest value (the first of equals; 0 if all are NaN or

@@ -326,7 +326,8 @@ impl<S: ArmSolver> Inference<S> {
     /// Sec. VIII's initialisation: the first two frames of both agents
     /// (agent 1 at `t[k]` with the object at `object[k]`) give `PG(T0)`,
     /// the `(j, s1, s2)` of the highest posterior (eq. 1) over the two
-    /// frames. Agent 1's frames go into the recogniser. Returns `(j, s1,
+    /// frames, among the triples the pruned graph connects (`j` has
+    /// concurrency edges to `s1` and to `s2`). Agent 1's frames go into the recogniser. Returns `(j, s1,
     /// s2)`.
     pub fn initialise(
         &mut self,
@@ -353,11 +354,22 @@ impl<S: ArmSolver> Inference<S> {
         let a1: Vec<f64> = g.actions[0].iter().map(|a| score(a, &f1)).collect();
         let a2: Vec<f64> = g.actions[1].iter().map(|a| score(a, &f2)).collect();
         let ln = |p: f64| if p > 0.0 { p.ln() } else { f64::NEG_INFINITY };
+        // Only triples the pruned graph connects, unless it connects none.
+        let edge = |i: usize, j: usize, s: usize| {
+            g.edges.concurrency[i]
+                .iter()
+                .any(|e| e.from == j && e.to == s)
+        };
+        let any = (0..g.subtasks.len())
+            .any(|j| (0..a1.len()).any(|s| edge(0, j, s)) && (0..a2.len()).any(|s| edge(1, j, s)));
         let mut best = (f64::NEG_INFINITY, 0, 0, 0);
         for (j, m) in g.subtasks.iter().enumerate() {
             let sj = m.ln_likelihood(&fj) + m.duration.ln_survival(d);
             for (s1, v1) in a1.iter().enumerate() {
                 for (s2, v2) in a2.iter().enumerate() {
+                    if any && !(edge(0, j, s1) && edge(1, j, s2)) {
+                        continue;
+                    }
                     let c = &g.concurrency[j];
                     let v = sj + v1 + v2 + 2.0 * (ln(c[0][s1]) + ln(c[1][s2]));
                     if v > best.0 {

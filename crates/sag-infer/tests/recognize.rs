@@ -20,13 +20,18 @@ fn ln(p: f64) -> f64 {
 /// interval carries each label, by enumerating every segmentation and
 /// labelling: closed intervals by their likelihood and duration density,
 /// the open last one by its likelihood and duration survival, transitions
-/// between consecutive intervals.
+/// between consecutive intervals; only actions of the pruned graph as
+/// labels.
 fn enumerate(g: &Grammar, t: &[f64], frames: &[AgentFrame]) -> Vec<f64> {
     let fps = g.provenance.frame_rate_or_default();
     let actions = &g.actions[0];
     let k = actions.len();
     let n = frames.len();
     let mut best = vec![f64::NEG_INFINITY; k];
+    // The labels: actions some joint sub-task has a concurrency edge to.
+    let in_graph: Vec<bool> = (0..k)
+        .map(|s| g.edges.concurrency[0].iter().any(|e| e.to == s))
+        .collect();
     // Every composition of n into interval lengths.
     fn compositions(n: usize) -> Vec<Vec<usize>> {
         if n == 0 {
@@ -52,7 +57,7 @@ fn enumerate(g: &Grammar, t: &[f64], frames: &[AgentFrame]) -> Vec<f64> {
         let m = bounds.len();
         let mut labels = vec![0usize; m];
         loop {
-            if labels.windows(2).all(|w| w[0] != w[1]) {
+            if labels.windows(2).all(|w| w[0] != w[1]) && labels.iter().all(|&l| in_graph[l]) {
                 let mut s = 0.0;
                 for (i, &(a, e)) in bounds.iter().enumerate() {
                     let d = (t[e] - t[a]) * fps + 1.0;
@@ -219,6 +224,16 @@ fn online_recognition_agrees_with_the_learned_parses_well_above_chance() {
     // frames counts: the online answer lags a boundary), against 0.24-0.26
     // for always answering the most frequent label. The recogniser sees
     // only the frames so far; the learner's parse saw the whole recording.
+    // What that costs, measured with the same grammars: the best parse of
+    // the whole recording under the same terms (semi-Markov Viterbi with
+    // hindsight, intervals of at least 0.3 s) agrees with the learner's
+    // parse on 0.39-0.65 of the frames (wave 0.39, pull up 0.65), and an
+    // online parse whose boundaries are the turning points the learner's
+    // proposals would find 12 or 20 frames later on 0.42-0.51, neither
+    // better than this recogniser; given the learner's own intervals
+    // (where each ends, which no online parse knows), the labels agree on
+    // 0.72-0.96. The learner's parse is one Gibbs sample on turning-point
+    // intervals, not the best parse under its grammar.
     for c in Category::ALL {
         let (a, near, chance) = agreement(c);
         assert!(
@@ -251,4 +266,26 @@ fn the_answer_is_an_action_that_has_lasted_the_shortest_interval() {
         }
     }
     assert!(checked > 20);
+}
+
+#[test]
+fn an_action_outside_the_pruned_graph_is_never_the_answer() {
+    // Cut every concurrency edge into the action the recogniser answers
+    // most often: it must never answer it again.
+    let mut g = common::shake().clone();
+    let (t, frames) = agent1_frames(Category::ShakeHands, 2, 40);
+    let mut r = ActionRecognizer::new(&g, Agent::One, &RecognizerConfig::default());
+    let mut counts = vec![0usize; g.actions[0].len()];
+    for k in 0..frames.len() {
+        counts[r.push(&g, t[k], frames[k]).action] += 1;
+    }
+    let top = (0..counts.len()).max_by_key(|&s| counts[s]).unwrap();
+    assert!(counts[top] > 0);
+    g.edges.concurrency[0].retain(|e| e.to != top);
+    let mut r = ActionRecognizer::new(&g, Agent::One, &RecognizerConfig::default());
+    for k in 0..frames.len() {
+        let got = r.push(&g, t[k], frames[k]);
+        assert_ne!(got.action, top, "frame {k}");
+        assert_eq!(got.scores[top], f64::NEG_INFINITY);
+    }
 }

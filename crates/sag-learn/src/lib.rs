@@ -186,6 +186,14 @@ pub struct LearnConfig {
     pub prune_transitions: f64,
     /// Concurrency edges below this are removed (paper: 0.1).
     pub prune_concurrency: f64,
+    /// A joint sub-task or atomic action that fewer training intervals
+    /// carry than this keeps no edges (default 3): its terms are fitted
+    /// from one or two intervals (a concentration from one angle is the
+    /// cap, from two nearly so) or from none, its smoothed transition and
+    /// concurrency probabilities are the Dirichlet prior, and in inference
+    /// such a node, scoring middling everywhere, would win wherever the
+    /// learned ones fit badly. Its index stays (the parses use it).
+    pub min_node_intervals: usize,
     /// Mean hand movement below this is a static limb, metres (paper: 0.2).
     pub static_hand_movement: f64,
     /// Mean final distance below this qualifies a relation, metres (paper: 0.15).
@@ -228,6 +236,7 @@ impl Default for LearnConfig {
             alpha: 1.0,
             prune_transitions: 0.05,
             prune_concurrency: 0.1,
+            min_node_intervals: 3,
             static_hand_movement: 0.2,
             near_distance: 0.15,
             holding_change: 0.1,
@@ -897,11 +906,13 @@ fn table(t: &sag_dist::TransitionTable) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn edges_of(m: &[Vec<f64>], threshold: f64) -> Vec<Edge> {
+/// The transitions of at least `threshold` between nodes that are `used`.
+fn edges_of(m: &[Vec<f64>], threshold: f64, used: &[bool]) -> Vec<Edge> {
+    let used = |k: usize| used.get(k).copied().unwrap_or(false);
     let mut out = Vec::new();
     for (from, row) in m.iter().enumerate() {
         for (to, &p) in row.iter().enumerate() {
-            if p >= threshold {
+            if p >= threshold && used(from) && used(to) {
                 out.push(Edge { from, to, p });
             }
         }
@@ -942,11 +953,19 @@ fn build(
         table(actions[0].transitions()),
         table(actions[1].transitions()),
     ];
+    let min = cfg.min_node_intervals;
+    let used_j: Vec<bool> = subtasks.iter().map(|m| m.count >= min).collect();
+    let used_a: [Vec<bool>; 2] = [0, 1].map(|i| {
+        action_models[i]
+            .iter()
+            .map(|m| m.count >= min)
+            .collect::<Vec<bool>>()
+    });
     let conc_edges = |i: usize| {
         let mut v = Vec::new();
         for (j, c) in concurrency.iter().enumerate() {
             for (s, &p) in c[i].iter().enumerate() {
-                if p >= cfg.prune_concurrency {
+                if p >= cfg.prune_concurrency && used_j[j] && used_a[i][s] {
                     v.push(Edge { from: j, to: s, p });
                 }
             }
@@ -954,10 +973,10 @@ fn build(
         v
     };
     let edges = Edges {
-        subtask_transitions: edges_of(&subtask_transitions, cfg.prune_transitions),
+        subtask_transitions: edges_of(&subtask_transitions, cfg.prune_transitions, &used_j),
         action_transitions: [
-            edges_of(&action_transitions[0], cfg.prune_transitions),
-            edges_of(&action_transitions[1], cfg.prune_transitions),
+            edges_of(&action_transitions[0], cfg.prune_transitions, &used_a[0]),
+            edges_of(&action_transitions[1], cfg.prune_transitions, &used_a[1]),
         ],
         concurrency: [conc_edges(0), conc_edges(1)],
     };

@@ -12,14 +12,19 @@ use sag_synth::{Category, SynthConfig, generate, protocol_split};
 
 /// The grammar learned from the category's training split.
 fn grammar(c: Category) -> Grammar {
+    grammar_at(c, 2017)
+}
+
+/// [`grammar`] with the corpus and the learner at `seed`.
+fn grammar_at(c: Category, seed: u64) -> Grammar {
     let (train, _) = protocol_split(c);
     let seqs: Vec<_> = train
         .iter()
-        .map(|&(c, s, i)| generate(c, s, i, 2017, &SynthConfig::default()).unwrap())
+        .map(|&(c, s, i)| generate(c, s, i, seed, &SynthConfig::default()).unwrap())
         .collect();
-    learn(c.name(), &seqs, &LearnConfig::default(), &Silent)
-        .unwrap()
-        .grammar
+    let mut cfg = LearnConfig::default();
+    cfg.seed = seed;
+    learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar
 }
 
 /// Runs five held-out test recordings spread over the test list (every
@@ -231,4 +236,46 @@ fn a_recording_that_cannot_be_grounded_whole_still_runs_and_says_so() {
         r.summary.notes
     );
     assert!(r.summary.decisions > 10);
+}
+
+#[test]
+fn the_purposes_are_reached_for_other_seeds_too() {
+    // Corpus, learner and sampler at seeds 1 and 2, three held-out test
+    // recordings each. Measured over every test recording (the scan):
+    // Shake Hands held 13 and 13 of 15, High Five came within 0.15 m in 33
+    // and 33 of 34, Pull Up held in 21 and 22 of 30, Hand Over took the cup
+    // in 25 and 22 of 29. (Before the learner pruned nodes that one or no
+    // interval carries, Shake Hands at seed 1 held in 1 of 15: the robot
+    // stayed in an empty joint sub-task.) Measured here: 6, 6, 5 and 6 of
+    // 6.
+    let dir = std::env::temp_dir().join(format!("sag-seeds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    type Reached = fn(&sag_run::RunSummary) -> bool;
+    let purposes: [(Category, Reached); 4] = [
+        (Category::ShakeHands, |s| s.contact == Some(true)),
+        (Category::HighFive, |s| {
+            s.min_target_distance.is_some_and(|d| d < 0.15)
+        }),
+        (Category::PullUp, |s| s.contact == Some(true)),
+        (Category::HandOver, |s| s.cup_taken == Some(true)),
+    ];
+    for (c, reached) in purposes {
+        let mut hits = 0;
+        let mut lines = Vec::new();
+        for seed in [1u64, 2] {
+            let g = grammar_at(c, seed);
+            let (_, test) = protocol_split(c);
+            let mut opts = RunOptions::default();
+            opts.seed = seed;
+            for k in 0..3 {
+                let (c2, s, i) = test[k * test.len() / 3];
+                let seq = generate(c2, s, i, seed, &SynthConfig::default()).unwrap();
+                let r = run_in_sim(&g, &seq, &opts, &dir).unwrap();
+                hits += usize::from(reached(&r.summary));
+                lines.push(format!("seed {seed}: {}", report(&[r])));
+            }
+        }
+        assert!(hits >= 5, "{}: {hits} of 6\n{}", c.name(), lines.join("\n"));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
