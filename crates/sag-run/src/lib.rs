@@ -127,6 +127,11 @@ pub struct RunSummary {
     pub min_target_distance: Option<f64>,
     /// The attributes checked, in words.
     pub contact_targets: Vec<String>,
+    /// `[left, right]` how far each robot hand ranged relative to the
+    /// robot's base, metres: the diagonal of the box its positions in the
+    /// base frame filled over the run (an arm held still gives about 0; a
+    /// raised and lowered arm its reach).
+    pub hand_extent: [f64; 2],
     /// Whether a robot hand took the cup (`null` without one).
     pub cup_taken: Option<bool>,
     /// Mean absolute difference, radians, between the robot's measured
@@ -398,6 +403,7 @@ pub fn run_in_sim(
     let mut closest = None;
     let (mut contact_total, mut contact_run, mut contact_best) = (0.0f64, 0.0f64, 0.0f64);
     let mut min_target = f64::INFINITY;
+    let mut boxes = [(DVec3::INFINITY, DVec3::NEG_INFINITY); 2];
     let d_safe = opts.runner.inference.settings.d_safe;
     let mut violations = 0usize;
     let mut before: Option<(
@@ -474,6 +480,12 @@ pub fn run_in_sim(
                 .tip_position_world(&q[1], &state.base, geometry.height)
                 .map_err(sag_sim::SimError::from)?,
         ];
+        for (b, h) in boxes.iter_mut().zip(hands) {
+            let (sin, cos) = state.base.yaw.sin_cos();
+            let d = h - DVec3::new(state.base.x, state.base.y, 0.0);
+            let local = DVec3::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y, d.z);
+            *b = (b.0.min(local), b.1.max(local));
+        }
         let seen_cup = tick.human.as_ref().and_then(|f| f.object);
         let cup_at = cup.as_mut().map(|c| c.update(t, seen_cup, hands));
         // Contact: some robot hand near its attribute's target.
@@ -554,6 +566,13 @@ pub fn run_in_sim(
                 format!("robot's {} hand - {target}", sag_aog::model::hand_word(*l))
             })
             .collect(),
+        hand_extent: boxes.map(|(lo, hi)| {
+            if lo.is_finite() && hi.is_finite() {
+                (hi - lo).length()
+            } else {
+                0.0
+            }
+        }),
         cup_taken: cup
             .as_ref()
             .map(|c| matches!(c.holder, sag_sim::world::CupHolder::Robot(..))),

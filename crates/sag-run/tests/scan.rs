@@ -17,7 +17,11 @@ fn every_test_recording() {
         .unwrap_or(2017);
     let dir = std::env::temp_dir().join(format!("sag-scan-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    let only = std::env::var("SAG_CATEGORY").ok();
     for c in Category::ALL {
+        if only.as_deref().is_some_and(|o| o != c.name()) {
+            continue;
+        }
         let (train, test) = protocol_split(c);
         let seqs: Vec<_> = train
             .iter()
@@ -52,8 +56,10 @@ fn every_test_recording() {
             }
             times.push(r.step_time_median_s);
             eprintln!(
-                "{}: contact {:?} longest {:.2} closest {:.3} cup {:?} mjad {:.3} clearance {:.3} violations {} limits {} collisions {} median {:.2} ms p99 {:.2} ms",
+                "{}: hands {:.2} {:.2} contact {:?} longest {:.2} closest {:.3} cup {:?} mjad {:.3} clearance {:.3} violations {} limits {} collisions {} median {:.2} ms p99 {:.2} ms",
                 r.source,
+                r.hand_extent[0],
+                r.hand_extent[1],
                 r.contact,
                 r.longest_contact_s.unwrap_or(0.0),
                 r.min_target_distance.unwrap_or(f64::NAN),
