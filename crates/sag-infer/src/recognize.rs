@@ -84,8 +84,8 @@ pub struct ActionRecognizer {
     min_frames: f64,
     /// `ln p(s | s')`, `[s'][s]`.
     ln_trans: Vec<Vec<f64>>,
-    /// Per action, whether some joint sub-task has a concurrency edge to it
-    /// (the others are not in the pruned graph and are never the answer).
+    /// Per action, whether the pruned graph can put it in a parse (see
+    /// [`in_graph`]); the others are never the answer.
     in_graph: Vec<bool>,
     last: Option<Recognition>,
 }
@@ -215,15 +215,18 @@ impl ActionRecognizer {
     }
 }
 
-/// Per atomic action of `agent`, whether a concurrency edge of the pruned
-/// graph reaches it; every action when none does (a grammar with no edges
-/// at all, which the recogniser still parses).
+/// Per atomic action of `agent`, whether the pruned graph can put it in a
+/// parse: some joint sub-task has a concurrency edge to it and one to an
+/// action of the other agent. Every action when none can (a grammar with
+/// no edges at all, which the recogniser still parses).
 pub fn in_graph(grammar: &Grammar, agent: Agent) -> Vec<bool> {
     let i = agent.index();
     let k = grammar.actions[i].len();
+    let e = &grammar.edges.concurrency;
     let mut out = vec![false; k];
-    for e in &grammar.edges.concurrency[i] {
-        if let Some(x) = out.get_mut(e.to) {
+    for c in &e[i] {
+        let paired = e[1 - i].iter().any(|o| o.from == c.from);
+        if paired && let Some(x) = out.get_mut(c.to) {
             *x = true;
         }
     }

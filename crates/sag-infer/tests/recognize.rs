@@ -28,9 +28,14 @@ fn enumerate(g: &Grammar, t: &[f64], frames: &[AgentFrame]) -> Vec<f64> {
     let k = actions.len();
     let n = frames.len();
     let mut best = vec![f64::NEG_INFINITY; k];
-    // The labels: actions some joint sub-task has a concurrency edge to.
+    // The labels: actions some joint sub-task has a concurrency edge to,
+    // a sub-task with an edge to an action of agent 2 too.
+    let c = &g.edges.concurrency;
     let in_graph: Vec<bool> = (0..k)
-        .map(|s| g.edges.concurrency[0].iter().any(|e| e.to == s))
+        .map(|s| {
+            c[0].iter()
+                .any(|e| e.to == s && c[1].iter().any(|o| o.from == e.from))
+        })
         .collect();
     // Every composition of n into interval lengths.
     fn compositions(n: usize) -> Vec<Vec<usize>> {

@@ -187,12 +187,15 @@ pub struct LearnConfig {
     /// Concurrency edges below this are removed (paper: 0.1).
     pub prune_concurrency: f64,
     /// A joint sub-task or atomic action that fewer training intervals
-    /// carry than this keeps no edges (default 3): its terms are fitted
-    /// from one or two intervals (a concentration from one angle is the
-    /// cap, from two nearly so) or from none, its smoothed transition and
-    /// concurrency probabilities are the Dirichlet prior, and in inference
-    /// such a node, scoring middling everywhere, would win wherever the
-    /// learned ones fit badly. Its index stays (the parses use it).
+    /// carry than this keeps no edges (default 1: a node no interval
+    /// carries). Such a node's terms are the fit's fallback and its
+    /// smoothed transition and concurrency probabilities the Dirichlet
+    /// prior (uniform, so above every pruning threshold): in inference it
+    /// scored middling everywhere and won wherever the learned nodes fit
+    /// badly (a seed-1 Shake Hands grammar held the robot in an empty
+    /// sub-task). Raising it also cuts nodes fitted from very few
+    /// intervals, which starves grammars learned from a handful of
+    /// recordings. Its index stays (the parses use it).
     pub min_node_intervals: usize,
     /// Mean hand movement below this is a static limb, metres (paper: 0.2).
     pub static_hand_movement: f64,
@@ -236,7 +239,7 @@ impl Default for LearnConfig {
             alpha: 1.0,
             prune_transitions: 0.05,
             prune_concurrency: 0.1,
-            min_node_intervals: 3,
+            min_node_intervals: 1,
             static_hand_movement: 0.2,
             near_distance: 0.15,
             holding_change: 0.1,

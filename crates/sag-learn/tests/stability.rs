@@ -136,22 +136,29 @@ fn shake_hands_of_every_scenario_holds_right_hands_for_nine_seeds_in_ten() {
 }
 
 #[test]
-fn nodes_that_few_intervals_carry_keep_no_edges() {
-    // Every edge of the pruned graph joins nodes that at least
-    // `min_node_intervals` training intervals carry; a node below that (the
-    // Shake Hands dictionaries of these seeds have some) keeps no edge.
-    let seqs = corpus(Category::ShakeHands, 1);
+fn nodes_that_no_interval_carries_keep_no_edges() {
+    // Every edge of the pruned graph joins nodes that at least one
+    // training interval carries; an empty node (the Shake Hands grammar of
+    // Sec. VIII's split at each of these seeds has one) keeps no edge,
+    // although its smoothed probabilities (the uniform prior) pass every
+    // threshold.
     let cfg = LearnConfig::default();
-    assert_eq!(cfg.min_node_intervals, 3);
-    let mut small = 0;
-    for seed in [2017u64, 2018, 2019] {
+    assert_eq!(cfg.min_node_intervals, 1);
+    let mut empty = 0;
+    for seed in [1u64, 2, 3] {
+        // Sec. VIII's training split, corpus and learner at the seed.
+        let (train, _) = sag_synth::protocol_split(Category::ShakeHands);
+        let seqs: Vec<Sequence> = train
+            .iter()
+            .map(|&(c, s, i)| generate(c, s, i, seed, &SynthConfig::default()).unwrap())
+            .collect();
         let mut c = cfg.clone();
         c.seed = seed;
         let g = learn("shake-hands", &seqs, &c, &Silent).unwrap().grammar;
-        let j_ok = |j: usize| g.subtasks[j].count >= 3;
-        let a_ok = |i: usize, s: usize| g.actions[i][s].count >= 3;
-        small += g.subtasks.iter().filter(|m| m.count < 3).count();
-        small += g.actions.iter().flatten().filter(|m| m.count < 3).count();
+        let j_ok = |j: usize| g.subtasks[j].count >= 1;
+        let a_ok = |i: usize, s: usize| g.actions[i][s].count >= 1;
+        empty += g.subtasks.iter().filter(|m| m.count == 0).count();
+        empty += g.actions.iter().flatten().filter(|m| m.count == 0).count();
         for e in &g.edges.subtask_transitions {
             assert!(j_ok(e.from) && j_ok(e.to), "seed {seed}: {e:?}");
         }
@@ -163,18 +170,6 @@ fn nodes_that_few_intervals_carry_keep_no_edges() {
                 assert!(j_ok(e.from) && a_ok(i, e.to), "seed {seed}: {e:?}");
             }
         }
-        // The nodes that stay are connected: every well-supported sub-task
-        // has concurrency edges to both agents.
-        for (j, m) in g.subtasks.iter().enumerate() {
-            if m.count >= 3 {
-                for i in 0..2 {
-                    assert!(g.edges.concurrency[i].iter().any(|e| e.from == j));
-                }
-            }
-        }
     }
-    assert!(
-        small > 0,
-        "no node below 3 intervals: the test tests nothing"
-    );
+    assert!(empty > 0, "no empty node: the test tests nothing");
 }

@@ -242,12 +242,11 @@ fn a_recording_that_cannot_be_grounded_whole_still_runs_and_says_so() {
 fn the_purposes_are_reached_for_other_seeds_too() {
     // Corpus, learner and sampler at seeds 1 and 2, three held-out test
     // recordings each. Measured over every test recording (the scan):
-    // Shake Hands held 13 and 13 of 15, High Five came within 0.15 m in 33
-    // and 33 of 34, Pull Up held in 21 and 22 of 30, Hand Over took the cup
-    // in 25 and 22 of 29. (Before the learner pruned nodes that one or no
-    // interval carries, Shake Hands at seed 1 held in 1 of 15: the robot
-    // stayed in an empty joint sub-task.) Measured here: 6, 6, 5 and 6 of
-    // 6.
+    // Shake Hands held 15 and 13 of 15, High Five came within 0.15 m in 31
+    // and 26 of 34, Pull Up held in 22 and 24 of 30, Hand Over took the cup
+    // in 28 and 25 of 29. (Before the learner cut the edges of joint
+    // sub-tasks and actions that no interval carries, Shake Hands at seed 1
+    // held in 1 of 15: the robot stayed in an empty sub-task.)
     let dir = std::env::temp_dir().join(format!("sag-seeds-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     type Reached = fn(&sag_run::RunSummary) -> bool;
