@@ -40,6 +40,7 @@ mod robot;
 pub mod world;
 
 pub use error::SimError;
+pub use replay::{Agent2Policy, ArmPlan, Policy, TrackPlan, track};
 pub use robot::{NEUTRAL, SimBaxter, SimConfig};
 
 use sag_hal::{Pace, SequenceSource};

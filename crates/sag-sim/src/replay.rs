@@ -2,7 +2,7 @@
 //! simulated Baxter through the eq. 13 controller (motion-mimicking mode)
 //! behind the safety decorators, with agent 1 as the human. The best case
 //! an evaluation compares against: the robot copying the recorded second
-//! person.
+//! person. [`track`] runs the same loop for any [`Policy`].
 
 use std::path::Path;
 use std::sync::Arc;
@@ -97,6 +97,9 @@ pub struct Summary {
     pub duration: f64,
     /// Each injected stall.
     pub stalls_held: Vec<StallHeld>,
+    /// Whether a robot hand took the cup (`null` without one).
+    #[serde(default)]
+    pub cup_taken: Option<bool>,
     /// The recording replayed.
     pub source: String,
 }
@@ -110,9 +113,123 @@ pub struct Replay {
     pub steps: Vec<Step>,
 }
 
+/// What a [`Policy`] asks of one arm at a control tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmPlan {
+    /// Desired `(s0, s1, e0, e1)` (wrists 0), or `None` for the neutral
+    /// pose.
+    pub angles: Option<[f64; 4]>,
+    /// Eq. 13's weights.
+    pub mode: Mode,
+    /// A desired hand position, world frame (hand-moving mode).
+    pub hand: Option<glam::DVec3>,
+}
+
+/// What a [`Policy`] asks of the robot at a control tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackPlan {
+    /// Where the base should go.
+    pub base: BasePose,
+    /// `[left, right]`.
+    pub arms: [ArmPlan; 2],
+}
+
+/// A robot behaviour that [`track`] executes through eq. 13 and the
+/// safety decorators: at every control tick it says where the base goes
+/// and what each arm should do, from the time and the human as last seen.
+/// Agent 2's recorded motion ([`replay`]) is one; the evaluation's
+/// reference methods are others.
+pub trait Policy {
+    /// Where the base stands at the start.
+    fn start(&self) -> BasePose;
+    /// The plan at `t` seconds from the start, the human as last seen
+    /// (`None` before the first valid frame).
+    fn plan(&mut self, t: f64, human: Option<&sag_hal::HumanFrame>) -> Result<TrackPlan, SimError>;
+}
+
+/// Agent 2's own grounded base pose and arm angles, frame by frame
+/// (motion mimicking); without an agent 2, the neutral pose 1.2 m from
+/// agent 1 ([`standby_pose`]).
+#[derive(Debug, Clone)]
+pub struct Agent2Policy {
+    seq: Sequence,
+    g: Option<Grounding>,
+    standby: BasePose,
+}
+
+impl Agent2Policy {
+    /// The policy of `seq`'s agent 2.
+    pub fn new(seq: &Sequence) -> Result<Self, SimError> {
+        Ok(Agent2Policy {
+            seq: seq.clone(),
+            g: agent2_grounding(seq)?,
+            standby: standby_pose(seq)?,
+        })
+    }
+
+    fn base_of(&self, k: usize) -> BasePose {
+        match &self.g {
+            Some(g) => {
+                let b = g.agent2[k].base;
+                BasePose {
+                    x: b.origin.x,
+                    y: b.origin.y,
+                    yaw: b.yaw,
+                }
+            }
+            None => self.standby,
+        }
+    }
+}
+
+impl Policy for Agent2Policy {
+    fn start(&self) -> BasePose {
+        self.base_of(0)
+    }
+
+    fn plan(&mut self, t: f64, _: Option<&sag_hal::HumanFrame>) -> Result<TrackPlan, SimError> {
+        let k = frame_at(&self.seq, t);
+        let arm = |i: usize| match &self.g {
+            Some(g) => ArmPlan {
+                angles: Some(g.agent2[k].angles[i]),
+                mode: Mode::MotionMimicking,
+                hand: None,
+            },
+            None => ArmPlan {
+                angles: None,
+                mode: Mode::Static,
+                hand: None,
+            },
+        };
+        Ok(TrackPlan {
+            base: self.base_of(k),
+            arms: [arm(0), arm(1)],
+        })
+    }
+}
+
 /// Runs the replay and writes `recording.jsonl` into `out` as it goes
-/// (pictures are [`crate::render`]'s).
+/// (pictures are [`crate::render`]'s): [`track`] of [`Agent2Policy`].
 pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay, SimError> {
+    if seq.is_empty() {
+        return Err(SimError::Input(format!("{}: no frames", seq.meta.name)));
+    }
+    let mut policy = Agent2Policy::new(seq)?;
+    track(seq, &mut policy, opts, out)
+}
+
+/// Executes `policy` against agent 1 of `seq` (the human, through the
+/// recording's timing) in the simulator: every control period eq. 13 for
+/// each arm towards what the policy asks, the base sent to its goal, all
+/// behind the safety decorators; `recording.jsonl` is written into `out`
+/// as it goes. The summary compares the robot with agent 2 when `seq` has
+/// one, whatever the policy.
+pub fn track(
+    seq: &Sequence,
+    policy: &mut dyn Policy,
+    opts: &ReplayOptions,
+    out: &Path,
+) -> Result<Replay, SimError> {
     if !(opts.period > 0.0) || !opts.period.is_finite() {
         return Err(SimError::Input(
             "the control period must be positive".into(),
@@ -121,29 +238,17 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
     if seq.is_empty() {
         return Err(SimError::Input(format!("{}: no frames", seq.meta.name)));
     }
-    // Agent 2's plan, if there is an agent 2; without one the robot stands
-    // 1.2 m from agent 1, towards the sensor, in its neutral pose.
-    let g = agent2_grounding(seq)?;
-    let standby = standby_pose(seq)?;
+    // Agent 2, for the comparison (none when it cannot be grounded whole:
+    // the run goes on without one).
+    let g = agent2_grounding(seq).ok().flatten();
     let frame_at = |t: f64| frame_at(seq, t);
-    let base_of = |k: usize| match &g {
-        Some(g) => {
-            let b = g.agent2[k].base;
-            BasePose {
-                x: b.origin.x,
-                y: b.origin.y,
-                yaw: b.yaw,
-            }
-        }
-        None => standby,
-    };
     let angles_of =
         |k: usize, arm: usize| -> Option<[f64; 4]> { g.as_ref().map(|g| g.agent2[k].angles[arm]) };
 
     let b = Baxter::load()?;
     let geometry = RobotGeometry::baxter(&b)?;
     let clock = Arc::new(SimClock::starting_at(0.0));
-    let sim = SimBaxter::new(&b, base_of(0), clock.clone(), SimConfig::default());
+    let sim = SimBaxter::new(&b, policy.start(), clock.clone(), SimConfig::default());
     let limits = LimitTable::from_chains(&[&b.left, &b.right]);
     let heartbeat = Heartbeat::new();
     let human = SharedHuman::new();
@@ -205,7 +310,8 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
         }
         let state = robot.state()?;
         let k = frame_at(t);
-        // The arms: agent 2's angles through eq. 13.
+        let plan = policy.plan(t, latest.as_ref())?;
+        // The arms: the policy's angles through eq. 13.
         let q = [
             geometry.arm_q(&state, ArmSide::Left)?,
             geometry.arm_q(&state, ArmSide::Right)?,
@@ -230,23 +336,23 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
                 (&b.right, &b.right_capsules)
             };
             let scene = Scene::for_arm(&all, arm, disabled, human_caps.clone());
-            let (desired, mode) = match angles_of(k, i) {
-                Some(a) => (desired_from_arm_angles(a), Mode::MotionMimicking),
-                None => (crate::NEUTRAL, Mode::Static),
-            };
+            let ask = plan.arms[i];
+            let desired = ask.angles.map_or(crate::NEUTRAL, desired_from_arm_angles);
+            let to_base = state.base.to_pose(geometry.height).inverse();
+            let hand_target = ask.hand.map(|h| to_base.apply(h));
             let req = Request {
                 chain,
                 arm,
                 previous: &commanded[i],
                 desired: &desired,
-                hand_target: None,
-                weights: mode.weights(),
+                hand_target,
+                weights: ask.mode.weights(),
                 dt: opts.period,
             };
             let cmd = solver.solve(&req, &scene);
             robot.command_joints(&JointCommand::new(side, chain.joint_names(), &cmd.q))?;
         }
-        robot.command_base(&BaseCommand::Goal(base_of(k)))?;
+        robot.command_base(&BaseCommand::Goal(plan.base))?;
         robot.tick(t)?;
         // What happened.
         // Commands move the robot only in `advance`: `state`, `q` and the
@@ -336,6 +442,9 @@ pub fn replay(seq: &Sequence, opts: &ReplayOptions, out: &Path) -> Result<Replay
         steps: steps.len(),
         duration: clock.now(),
         stalls_held: stalls,
+        cup_taken: cup
+            .as_ref()
+            .map(|c| matches!(c.holder, crate::world::CupHolder::Robot(..))),
         source: seq.meta.name.clone(),
     };
     Ok(Replay { summary, steps })
