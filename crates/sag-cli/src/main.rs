@@ -6,7 +6,7 @@
 //! (a grammar's summary and drawing), `sag replay` (the simulated Baxter
 //! copying agent 2 of a recording behind the safety decorators) and `sag
 //! run` (Alg. 1: the simulated Baxter interacting with a recorded human
-//! under a learned grammar).
+//! under a learned grammar) and `sag eval` (the paper's Experiment 1).
 //!
 //! Depends on: the data and grammar crates, `sag-sim` (and through it the
 //! robot crates), `clap`, `indicatif`.
@@ -21,6 +21,7 @@ macro_rules! say {
     };
 }
 
+mod eval;
 mod grammar;
 mod inspect;
 mod replay;
@@ -239,6 +240,40 @@ enum Command {
         /// Robot statuses sampled per compatible pair.
         #[arg(long, default_value_t = sag_infer::InferenceConfig::default().samples)]
         samples: usize,
+    },
+    /// The paper's Experiment 1: every method trained and run in the simulator, scored like Table II.
+    #[command(
+        long_about = "Trains every method (sag, replay, static-mean, mean-trajectory, copy-human) on the training \
+        recordings of each interaction and runs it against agent 1 of every test recording in the simulated \
+        Baxter behind the safety decorators; scores each run by the mean joint-angle difference to the recorded \
+        agent 2, whether it reached the purpose agent 2 reached, jerk, clearance, limiter interventions and \
+        decision times. Without --train/--test: the synthetic corpus at --seed, Sec. VIII's split (3/4 of \
+        scenario 1, scenario 2 for Wave Hands, to train; every other recording to test). With them: two folders \
+        of recordings (any format `sag inspect` reads), grouped by their category. Writes results.json, \
+        results.csv and table.md into --out."
+    )]
+    Eval {
+        /// Output folder (created).
+        #[arg(long)]
+        out: PathBuf,
+        /// Only these categories (repeat for several; synthetic: shake-hands, high-five, pull-up, wave-hands, hand-over).
+        #[arg(long)]
+        category: Vec<String>,
+        /// Folders of training recordings (needs --test).
+        #[arg(long, num_args = 1.., requires = "test")]
+        train: Vec<PathBuf>,
+        /// Folders of test recordings (needs --train).
+        #[arg(long, num_args = 1.., requires = "train")]
+        test: Vec<PathBuf>,
+        /// At most this many test recordings per category, spread over the list.
+        #[arg(long)]
+        limit: Option<usize>,
+        /// Seed of the corpus, the learner and the samplers.
+        #[arg(long, default_value_t = 2017)]
+        seed: u64,
+        /// Keep every run's recording under OUT/runs.
+        #[arg(long)]
+        keep_runs: bool,
     },
 }
 
@@ -459,6 +494,34 @@ fn main() -> ExitCode {
             seed,
             samples,
         } => run::run(&grammar, &human, &out, [rate, control_rate], seed, samples),
+        Command::Eval {
+            out,
+            category,
+            train,
+            test,
+            limit,
+            seed,
+            keep_runs,
+        } => (|| {
+            let data = match (train.is_empty(), test.is_empty()) {
+                (false, false) => eval::Data::Folders {
+                    train,
+                    test,
+                    categories: category,
+                },
+                _ if category.is_empty() => eval::Data::Synthetic(Category::ALL.to_vec()),
+                _ => eval::Data::Synthetic(
+                    category
+                        .iter()
+                        .map(|c| {
+                            Category::from_name(c)
+                                .ok_or_else(|| format!("no synthetic category {c:?}"))
+                        })
+                        .collect::<Result<_>>()?,
+                ),
+            };
+            eval::eval(data, limit, seed, &out, keep_runs)
+        })(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

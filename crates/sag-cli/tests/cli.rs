@@ -544,3 +544,70 @@ fn run_writes_the_documented_files_keys_and_choices() {
     assert!(!bad.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
+    // Actors s01-s03 train, the sets with s04 or s05 test (the shipped
+    // clips: shaking hands and exchanging an object).
+    let sbu = fixtures().join("sbu");
+    let dirs = |names: &[&str]| -> Vec<String> {
+        names
+            .iter()
+            .map(|n| sbu.join(n).display().to_string())
+            .collect()
+    };
+    let train = dirs(&["s01s02", "s01s03", "s02s01", "s02s03", "s03s02"]);
+    let test = dirs(&["s03s04", "s03s05", "s04s02", "s04s03", "s05s03"]);
+    let out = tmp("eval");
+    let mut args = vec![
+        "eval",
+        "--out",
+        out.to_str().unwrap(),
+        "--limit",
+        "2",
+        "--train",
+    ];
+    args.extend(train.iter().map(String::as_str));
+    args.push("--test");
+    args.extend(test.iter().map(String::as_str));
+    let text = ok(&sag(&args));
+    assert!(text.contains("| sag |"), "{text}");
+    let names: Vec<String> = files(&out)
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["results.csv", "results.json", "table.md"]);
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let cats = r["categories"].as_object().unwrap();
+    assert_eq!(
+        cats.keys().collect::<Vec<_>>(),
+        ["hand-over", "shake-hands"]
+    );
+    for (c, v) in cats {
+        let methods = v["methods"].as_object().unwrap();
+        assert_eq!(
+            methods.keys().collect::<Vec<_>>(),
+            [
+                "copy-human",
+                "mean-trajectory",
+                "replay",
+                "sag",
+                "static-mean"
+            ],
+            "{c}"
+        );
+        for (m, x) in methods {
+            assert_eq!(x["recordings"], 2, "{c} {m}");
+            assert_eq!(x["failed"], 0, "{c} {m}");
+            assert_eq!(x["limit_interventions"], 0, "{c} {m}");
+            let d = x["mean_joint_angle_difference"].as_f64().unwrap();
+            assert!(d > 0.0 && d < 3.2, "{c} {m}: {d}");
+            assert!(x.get("success_rate").is_some(), "{c} {m}");
+        }
+    }
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 5);
+    assert!(csv.starts_with("category,recording,method,mean_joint_angle_difference,success,"));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -1,0 +1,171 @@
+//! `sag eval`: the paper's Experiment 1 (Table II) for every method of
+//! `sag-eval`, on the synthetic corpus (Sec. VIII's split) or on any two
+//! folders of recordings.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use sag_eval::{Split, default_methods, evaluate, report, summarise};
+use sag_skeleton::{Sequence, read_any};
+use sag_synth::Category;
+
+/// What to evaluate on.
+pub(crate) enum Data {
+    /// The synthetic corpus at the seed, these categories.
+    Synthetic(Vec<Category>),
+    /// Two folders of recordings, grouped by the recordings' category.
+    Folders {
+        train: Vec<PathBuf>,
+        test: Vec<PathBuf>,
+        categories: Vec<String>,
+    },
+}
+
+fn read_dirs(dirs: &[PathBuf]) -> Result<Vec<Sequence>, String> {
+    let mut out = Vec::new();
+    for dir in dirs {
+        let files = crate::inspect::find(dir)?;
+        if files.is_empty() {
+            return Err(format!("{}: no recordings", dir.display()));
+        }
+        for f in &files {
+            out.push(read_any(f).map_err(|e| e.to_string())?);
+        }
+    }
+    Ok(out)
+}
+
+fn by_category(seqs: Vec<Sequence>) -> BTreeMap<String, Vec<Sequence>> {
+    let mut out: BTreeMap<String, Vec<Sequence>> = BTreeMap::new();
+    for s in seqs {
+        out.entry(s.meta.category.clone()).or_default().push(s);
+    }
+    out
+}
+
+fn spread(mut v: Vec<Sequence>, limit: Option<usize>) -> Vec<Sequence> {
+    match limit {
+        Some(n) if n < v.len() => {
+            let len = v.len();
+            let keep: Vec<usize> = (0..n).map(|k| k * len / n).collect();
+            let mut i = 0;
+            v.retain(|_| {
+                let k = keep.contains(&i);
+                i += 1;
+                k
+            });
+            v
+        }
+        _ => v,
+    }
+}
+
+pub(crate) fn eval(
+    data: Data,
+    limit: Option<usize>,
+    seed: u64,
+    out: &Path,
+    keep_runs: bool,
+) -> Result<(), String> {
+    if limit == Some(0) {
+        return Err("--limit must be at least 1".into());
+    }
+    let splits: Vec<Split> = match data {
+        Data::Synthetic(cats) => cats
+            .into_iter()
+            .map(|c| sag_eval::synthetic_split(c, seed, limit).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?,
+        Data::Folders {
+            train,
+            test,
+            categories,
+        } => {
+            let mut tr = by_category(read_dirs(&train)?);
+            let te = by_category(read_dirs(&test)?);
+            let mut v = Vec::new();
+            for (c, seqs) in te {
+                if !categories.is_empty() && !categories.contains(&c) {
+                    continue;
+                }
+                let Some(t) = tr.remove(&c) else {
+                    say!("{c}: no training recordings; skipped");
+                    continue;
+                };
+                v.push(Split {
+                    category: c,
+                    train: t,
+                    test: spread(seqs, limit),
+                });
+            }
+            if v.is_empty() {
+                return Err("no category has both training and test recordings".into());
+            }
+            v
+        }
+    };
+    for s in &splits {
+        s.check().map_err(|e| e.to_string())?;
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let runs = if keep_runs {
+        out.join("runs")
+    } else {
+        std::env::temp_dir().join(format!("sag-eval-{}", std::process::id()))
+    };
+    let names: Vec<String> = default_methods()
+        .iter()
+        .map(|m| m.name().to_owned())
+        .collect();
+    let total: usize = splits.iter().map(|s| s.test.len() * names.len()).sum();
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("[{elapsed}] {bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut scores = Vec::new();
+    for split in &splits {
+        bar.set_message(format!("{}: training", split.category));
+        let mut methods = default_methods();
+        let progress = |s: &sag_eval::Score| {
+            bar.inc(1);
+            bar.set_message(format!("{} {} {}", s.category, s.recording, s.method));
+        };
+        let r = evaluate(
+            split,
+            &mut methods,
+            seed,
+            &runs.join(&split.category),
+            &progress,
+        );
+        match r {
+            Ok(v) => scores.extend(v),
+            Err(e) => {
+                bar.abandon();
+                if !keep_runs {
+                    let _ = std::fs::remove_dir_all(&runs);
+                }
+                return Err(e.to_string());
+            }
+        }
+    }
+    bar.finish_and_clear();
+    if !keep_runs {
+        let _ = std::fs::remove_dir_all(&runs);
+    }
+    let results = summarise(&scores, seed);
+    report::write(&results, &names, out).map_err(|e| e.to_string())?;
+    for line in report::markdown(&results, &names).lines() {
+        say!("{line}");
+    }
+    say!(
+        "\nwrote {0}/results.json, {0}/results.csv, {0}/table.md{1}",
+        out.display(),
+        if keep_runs {
+            format!(" and every run under {}", runs.display())
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}

@@ -1,0 +1,310 @@
+//! # sag-eval: the paper's evaluation (Sec. VIII, Table II)
+//!
+//! Experiment 1 of the paper, rerunnable: every method is trained on the
+//! training recordings of an interaction (both agents, no labels), then run
+//! against agent 1 of each held-out recording in the simulated Baxter
+//! behind the safety decorators, and scored the same way from what the
+//! simulator recorded ([`metric`]): the mean joint-angle difference to the
+//! recorded agent 2 over `(s0, s1, e0, e1)` of both arms (the paper's
+//! measure), whether the interaction's purpose was reached (read off the
+//! recorded agent 2: the hands it held or approached, the cup taken),
+//! smoothness (mean squared joint jerk), the smallest clearance, the
+//! limiters' interventions and the decision times. Methods sit behind one
+//! trait, [`Method`], so that a user adds theirs: [`Sag`] (Alg. 1),
+//! [`Replay`] (agent 2's own angles through the controller: the floor the
+//! controller allows) and the trivial references of [`reference`]
+//! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
+//! scores into `results.json`, `results.csv` and a Markdown table in the
+//! layout of Table II.
+//!
+//! Depends on: `sag-run` (Alg. 1 in the simulator), `sag-sim` (the
+//! tracking loop the references use, the recorder), `sag-learn` (the
+//! grammar `sag` is trained with), `sag-synth` (Sec. VIII's split of the
+//! synthetic corpus), `sag-skeleton`, `sag-kinematics` (the robot's hands,
+//! for the purpose), `sag-control` (the modes), `sag-hal`, `sag-dist`,
+//! `rayon` (recordings in parallel), `serde`.
+//! Must never depend on: a middleware or a renderer of its own, nor the
+//! command line (`sag eval` is `sag-cli`'s).
+
+pub mod methods;
+pub mod metric;
+pub mod reference;
+pub mod report;
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use sag_sim::replay::{agent2_grounding, frame_at};
+use sag_skeleton::Sequence;
+use serde::{Deserialize, Serialize};
+
+pub use methods::{Method, Replay, Sag, Trial};
+pub use metric::{Purpose, mean_joint_angle_difference, mean_squared_jerk, purpose, reached};
+pub use reference::{CopyHuman, MeanTrajectory, StaticMean};
+pub use report::{CategoryResults, MethodResults, Results, summarise};
+
+/// What can go wrong in an evaluation.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EvalError {
+    /// A recording, or something read from one, that cannot be used.
+    #[error("{what}: {why}")]
+    Input {
+        /// The recording or model.
+        what: String,
+        /// Why.
+        why: String,
+    },
+    /// A method run before it was trained.
+    #[error("method {0} was run before it was trained")]
+    Untrained(&'static str),
+    /// A training recording is also a test recording.
+    #[error("recording {0} is in both the training and the test set")]
+    Overlap(String),
+    /// Writing results failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+/// The score of one method on one test recording.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Score {
+    /// The interaction.
+    pub category: String,
+    /// The test recording.
+    pub recording: String,
+    /// The method.
+    pub method: String,
+    /// Mean absolute wrapped difference, radians, between the robot's
+    /// measured `(s0, s1, e0, e1)` of both arms and agent 2's grounded
+    /// angles at every control step (`None` without an agent 2).
+    pub mean_joint_angle_difference: Option<f64>,
+    /// Whether the run reached the recording's purpose (`None` when agent
+    /// 2's recorded motion has none a distance can tell).
+    pub success: Option<bool>,
+    /// Mean squared joint jerk of the measured angles, rad^2 / s^6.
+    pub mean_squared_jerk: Option<f64>,
+    /// Smallest clearance seen, metres (`None` for a failed run).
+    pub min_clearance: Option<f64>,
+    /// Interventions of the position and velocity limiters (must be 0).
+    pub limit_interventions: usize,
+    /// Median decision time, seconds (`None` for methods that decide
+    /// nothing online).
+    pub step_time_median_s: Option<f64>,
+    /// Its 99th percentile.
+    pub step_time_p99_s: Option<f64>,
+    /// Offline planning time before the run, seconds.
+    pub planning_seconds: f64,
+    /// Why the run failed, when it did (the figures are then empty); the
+    /// evaluation goes on with the other runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl Score {
+    /// The score of a run that failed.
+    pub fn failed(category: &str, recording: &str, method: &str, error: String) -> Score {
+        Score {
+            category: category.to_owned(),
+            recording: recording.to_owned(),
+            method: method.to_owned(),
+            mean_joint_angle_difference: None,
+            success: None,
+            mean_squared_jerk: None,
+            min_clearance: None,
+            limit_interventions: 0,
+            step_time_median_s: None,
+            step_time_p99_s: None,
+            planning_seconds: 0.0,
+            error: Some(error),
+        }
+    }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let k = ((p * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1);
+    Some(sorted[k])
+}
+
+/// Scores a trial of `method` against `seq` (its category `category`).
+/// A recording whose agent 2 cannot be grounded whole (a joint lost for
+/// longer than cleaning fills) has no joint-angle difference.
+pub fn score(
+    category: &str,
+    method: &str,
+    seq: &Sequence,
+    trial: &Trial,
+) -> Result<Score, EvalError> {
+    let g = agent2_grounding(seq).ok().flatten();
+    let robot: Vec<metric::ArmAngles> = trial
+        .steps
+        .iter()
+        .map(|s| {
+            metric::robot_angles(s).ok_or_else(|| EvalError::Input {
+                what: seq.meta.name.clone(),
+                why: format!("the robot's arm joints are missing at t = {}", s.t),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mjad = g.as_ref().and_then(|g| {
+        let reference: Vec<metric::ArmAngles> = trial
+            .steps
+            .iter()
+            .map(|s| g.agent2[frame_at(seq, s.t)].angles)
+            .collect();
+        mean_joint_angle_difference(&robot, &reference)
+    });
+    let p = purpose(seq)?;
+    let mut times = trial.decision_seconds.clone();
+    times.sort_by(f64::total_cmp);
+    Ok(Score {
+        category: category.to_owned(),
+        recording: seq.meta.name.clone(),
+        method: method.to_owned(),
+        mean_joint_angle_difference: mjad,
+        success: reached(&p, &trial.steps, trial.cup_taken)?,
+        mean_squared_jerk: mean_squared_jerk(&robot, trial.period),
+        min_clearance: Some(trial.min_clearance),
+        limit_interventions: trial
+            .steps
+            .iter()
+            .flat_map(|s| &s.interventions)
+            .filter(|i| i.by == "position_limit" || i.by == "velocity_limit")
+            .count(),
+        step_time_median_s: percentile(&times, 0.5),
+        step_time_p99_s: percentile(&times, 0.99),
+        planning_seconds: trial.planning_seconds,
+        error: None,
+    })
+}
+
+/// One interaction's protocol: its training and test recordings.
+#[derive(Debug, Clone)]
+pub struct Split {
+    /// The interaction (a grammar's category name).
+    pub category: String,
+    /// Recordings to train on.
+    pub train: Vec<Sequence>,
+    /// Recordings to test on.
+    pub test: Vec<Sequence>,
+}
+
+impl Split {
+    /// Checks that no test recording is a training one (by name, and by
+    /// content).
+    pub fn check(&self) -> Result<(), EvalError> {
+        for t in &self.test {
+            if self
+                .train
+                .iter()
+                .any(|s| s.meta.name == t.meta.name || s == t)
+            {
+                return Err(EvalError::Overlap(t.meta.name.clone()));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Sec. VIII's split of the synthetic corpus for `category` at `seed`
+/// (`sag_synth::protocol_split`): 3/4 of scenario 1 (scenario 2 for Wave
+/// Hands) to train, every other recording to test; `limit` keeps that many
+/// test recordings spread evenly over the list (every one when `None`).
+pub fn synthetic_split(
+    category: sag_synth::Category,
+    seed: u64,
+    limit: Option<usize>,
+) -> Result<Split, EvalError> {
+    let (train, test) = sag_synth::protocol_split(category);
+    let picks: Vec<_> = match limit {
+        Some(n) if n < test.len() => (0..n).map(|k| test[k * test.len() / n]).collect(),
+        _ => test,
+    };
+    let make = |ids: &[sag_synth::RecordingId]| -> Result<Vec<Sequence>, EvalError> {
+        ids.iter()
+            .map(|&(c, s, i)| {
+                sag_synth::generate(c, s, i, seed, &sag_synth::SynthConfig::default()).map_err(
+                    |e| EvalError::Input {
+                        what: format!("{}-s{s}-{i:03}", c.name()),
+                        why: e.to_string(),
+                    },
+                )
+            })
+            .collect()
+    };
+    let split = Split {
+        category: category.name().to_owned(),
+        train: make(&train)?,
+        test: make(&picks)?,
+    };
+    split.check()?;
+    Ok(split)
+}
+
+/// Trains every method of `methods` on `split.train` and runs each against
+/// every test recording (recordings in parallel), the runs' files under
+/// `dir/RECORDING/METHOD/`. Scores in test order, then method order. A
+/// run that fails is scored as failed ([`Score::error`]) and the others go
+/// on. `progress` is told each finished run.
+pub fn evaluate(
+    split: &Split,
+    methods: &mut [Box<dyn Method>],
+    seed: u64,
+    dir: &Path,
+    progress: &(dyn Fn(&Score) + Sync),
+) -> Result<Vec<Score>, EvalError> {
+    split.check()?;
+    for m in methods.iter_mut() {
+        m.train(&split.category, &split.train, seed)?;
+    }
+    let methods: &[Box<dyn Method>] = methods;
+    let per_recording: Vec<Result<Vec<Score>, EvalError>> = split
+        .test
+        .par_iter()
+        .map(|seq| {
+            methods
+                .iter()
+                .map(|m| {
+                    let out = dir.join(&seq.meta.name).join(m.name());
+                    std::fs::create_dir_all(&out).map_err(|source| EvalError::Io {
+                        path: out.clone(),
+                        source,
+                    })?;
+                    let s = m
+                        .run(seq, &out, seed)
+                        .and_then(|trial| score(&split.category, m.name(), seq, &trial))
+                        .unwrap_or_else(|e| {
+                            Score::failed(&split.category, &seq.meta.name, m.name(), e.to_string())
+                        });
+                    progress(&s);
+                    Ok(s)
+                })
+                .collect()
+        })
+        .collect();
+    let mut out = Vec::new();
+    for r in per_recording {
+        out.extend(r?);
+    }
+    Ok(out)
+}
+
+/// The methods of the evaluation, in the order of the results: `sag`,
+/// `replay`, `static-mean`, `mean-trajectory`, `copy-human`.
+pub fn default_methods() -> Vec<Box<dyn Method>> {
+    vec![
+        Box::new(Sag::default()),
+        Box::new(Replay::default()),
+        Box::new(StaticMean::default()),
+        Box::new(MeanTrajectory::default()),
+        Box::new(CopyHuman::default()),
+    ]
+}

@@ -1,0 +1,204 @@
+//! The evaluation's measures on hand-built cases, Sec. VIII's split, the
+//! purposes read off the recordings, and every method run for real: within
+//! the joint limits, reproducible.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::f64::consts::PI;
+
+use sag_eval::metric::ArmAngles;
+use sag_eval::{
+    Purpose, Split, default_methods, evaluate, mean_joint_angle_difference, mean_squared_jerk,
+    purpose, synthetic_split,
+};
+use sag_kinematics::Baxter;
+use sag_synth::{Category, SynthConfig, generate, protocol_split};
+
+fn constant(a: f64, n: usize) -> Vec<ArmAngles> {
+    vec![[[a; 4]; 2]; n]
+}
+
+#[test]
+fn identical_motion_differs_by_nothing_and_an_offset_by_itself() {
+    let q: Vec<ArmAngles> = (0..30)
+        .map(|k| {
+            let x = 0.1 * k as f64;
+            [[x, -x, 0.5 * x, 1.0], [x.sin(), x.cos(), 0.0, -x]]
+        })
+        .collect();
+    assert_eq!(mean_joint_angle_difference(&q, &q), Some(0.0));
+    // One angle of eight off by 0.4 rad at every step: 0.05 on average.
+    let mut off = q.clone();
+    for s in &mut off {
+        s[1][2] += 0.4;
+    }
+    let d = mean_joint_angle_difference(&off, &q).unwrap();
+    assert!((d - 0.05).abs() < 1e-12, "{d}");
+    // Every angle off by 0.3: 0.3.
+    let all: Vec<ArmAngles> = q.iter().map(|s| s.map(|a| a.map(|x| x - 0.3))).collect();
+    let d = mean_joint_angle_difference(&all, &q).unwrap();
+    assert!((d - 0.3).abs() < 1e-12, "{d}");
+    // Nothing to compare.
+    assert_eq!(mean_joint_angle_difference(&[], &[]), None);
+    assert_eq!(mean_joint_angle_difference(&q[..3], &q[..4]), None);
+}
+
+#[test]
+fn angles_are_compared_across_plus_minus_pi() {
+    // 3.1 and -3.1 are 2 pi - 6.2 apart, not 6.2; 0 and 2 pi are equal.
+    let d = mean_joint_angle_difference(&constant(3.1, 5), &constant(-3.1, 5)).unwrap();
+    assert!((d - (2.0 * PI - 6.2)).abs() < 1e-12, "{d}");
+    let d = mean_joint_angle_difference(&constant(0.0, 5), &constant(2.0 * PI, 5)).unwrap();
+    assert!(d < 1e-12, "{d}");
+    let d = mean_joint_angle_difference(&constant(PI - 0.1, 5), &constant(-PI + 0.1, 5)).unwrap();
+    assert!((d - 0.2).abs() < 1e-12, "{d}");
+}
+
+#[test]
+fn jerk_of_polynomials() {
+    let dt = 0.05;
+    // Constant velocity and constant acceleration have no jerk.
+    let lin: Vec<ArmAngles> = (0..20).map(|k| [[0.3 * k as f64 * dt; 4]; 2]).collect();
+    assert!(mean_squared_jerk(&lin, dt).unwrap() < 1e-12);
+    let quad: Vec<ArmAngles> = (0..20).map(|k| [[(k as f64 * dt).powi(2); 4]; 2]).collect();
+    assert!(mean_squared_jerk(&quad, dt).unwrap() < 1e-9);
+    // q = t^3 has jerk 6 everywhere: 36 squared.
+    let cube: Vec<ArmAngles> = (0..20).map(|k| [[(k as f64 * dt).powi(3); 4]; 2]).collect();
+    let j = mean_squared_jerk(&cube, dt).unwrap();
+    assert!((j - 36.0).abs() < 1e-6, "{j}");
+    assert_eq!(mean_squared_jerk(&cube[..3], dt), None);
+    assert_eq!(mean_squared_jerk(&cube, 0.0), None);
+}
+
+#[test]
+fn the_split_matches_table_one_and_never_tests_on_training_data() {
+    for c in Category::ALL {
+        let (train, test) = protocol_split(c);
+        let total: usize = c.table1().iter().map(|x| x.1).sum();
+        assert_eq!(train.len() + test.len(), total, "{}", c.name());
+        let scenario = if c == Category::WaveHands { 2 } else { 1 };
+        let n = c.table1().iter().find(|x| x.0 == scenario).unwrap().1;
+        assert_eq!(train.len(), (0.75 * n as f64).round() as usize);
+        assert!(train.iter().all(|r| r.1 == scenario));
+        assert!(test.iter().all(|r| !train.contains(r)));
+    }
+    // Table I's totals: 29, 48, 46, 46, 55.
+    let totals: Vec<usize> = Category::ALL
+        .iter()
+        .map(|c| c.table1().iter().map(|x| x.1).sum())
+        .collect();
+    assert_eq!(totals, [29, 48, 46, 46, 55]);
+    // A split whose test holds a training recording is refused.
+    let s = synthetic_split(Category::ShakeHands, 2017, Some(2)).unwrap();
+    assert_eq!(s.test.len(), 2);
+    let bad = Split {
+        category: s.category.clone(),
+        train: s.train.clone(),
+        test: vec![s.test[0].clone(), s.train[3].clone()],
+    };
+    assert!(bad.check().is_err());
+    assert!(s.check().is_ok());
+}
+
+#[test]
+fn purposes_are_read_off_the_recorded_agent_2() {
+    let g = |c, s, i| generate(c, s, i, 2017, &SynthConfig::default()).unwrap();
+    assert_eq!(
+        purpose(&g(Category::ShakeHands, 1, 0)).unwrap(),
+        Purpose::Hold(vec![(1, 1)])
+    );
+    assert_eq!(
+        purpose(&g(Category::HandOver, 1, 0)).unwrap(),
+        Purpose::TakeCup
+    );
+    assert_eq!(
+        purpose(&g(Category::WaveHands, 2, 0)).unwrap(),
+        Purpose::Nothing
+    );
+    // A high five touches for less than the 0.4 s of holding.
+    match purpose(&g(Category::HighFive, 1, 0)).unwrap() {
+        Purpose::Approach((1, 1)) => {}
+        Purpose::Hold(p) => assert!(p.contains(&(1, 1)), "{p:?}"),
+        other => panic!("{other:?}"),
+    }
+    // Pull Up holds both crossed pairs.
+    match purpose(&g(Category::PullUp, 1, 0)).unwrap() {
+        Purpose::Hold(p) => assert!(p.contains(&(0, 1)) && p.contains(&(1, 0)), "{p:?}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
+    let split = synthetic_split(Category::ShakeHands, 2017, Some(2)).unwrap();
+    let dir = std::env::temp_dir().join(format!("sag-eval-test-{}", std::process::id()));
+    let run = || {
+        let mut methods = default_methods();
+        evaluate(&split, &mut methods, 2017, &dir, &|_| {}).unwrap()
+    };
+    let a = run();
+    let names: Vec<&str> = a.iter().map(|s| s.method.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "sag",
+            "replay",
+            "static-mean",
+            "mean-trajectory",
+            "copy-human",
+            "sag",
+            "replay",
+            "static-mean",
+            "mean-trajectory",
+            "copy-human"
+        ]
+    );
+    for s in &a {
+        assert_eq!(s.limit_interventions, 0, "{s:?}");
+        assert!(
+            s.mean_joint_angle_difference
+                .is_some_and(|d| d > 0.0 && d < PI)
+        );
+        assert!(s.success.is_some());
+    }
+    // Every recorded step of every method within the joint limits.
+    let b = Baxter::load().unwrap();
+    let mut checked = 0;
+    for rec in &split.test {
+        for m in [
+            "sag",
+            "replay",
+            "static-mean",
+            "mean-trajectory",
+            "copy-human",
+        ] {
+            let path = dir.join(&rec.meta.name).join(m).join("recording.jsonl");
+            let text = std::fs::read_to_string(&path).unwrap();
+            for line in text.lines() {
+                let step: sag_sim::record::Step = serde_json::from_str(line).unwrap();
+                for chain in [&b.left, &b.right] {
+                    for (n, l) in chain.joint_names().iter().zip(chain.limits()) {
+                        let q = step.robot.joints[n];
+                        assert!(q >= l.lower - 1e-9 && q <= l.upper + 1e-9, "{m}: {n} = {q}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100);
+    // The same seed gives the same scores, bit for bit (decision times
+    // are wall-clock and left out).
+    let strip = |v: &[sag_eval::Score]| -> Vec<sag_eval::Score> {
+        v.iter()
+            .map(|s| {
+                let mut s = s.clone();
+                s.step_time_median_s = None;
+                s.step_time_p99_s = None;
+                s
+            })
+            .collect()
+    };
+    let again = run();
+    assert_eq!(strip(&a), strip(&again));
+    let _ = std::fs::remove_dir_all(&dir);
+}
