@@ -589,6 +589,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
         assert_eq!(
             methods.keys().collect::<Vec<_>>(),
             [
+                "b1",
                 "copy-human",
                 "mean-trajectory",
                 "replay",
@@ -607,7 +608,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
         }
     }
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 5);
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 6);
     assert!(csv.starts_with("category,recording,method,mean_joint_angle_difference,success,"));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -10,8 +10,9 @@
 //! recorded agent 2: the hands it held or approached, the cup taken),
 //! smoothness (mean squared joint jerk), the smallest clearance, the
 //! limiters' interventions and the decision times. Methods sit behind one
-//! trait, [`Method`], so that a user adds theirs: [`Sag`] (Alg. 1),
-//! [`Replay`] (agent 2's own angles through the controller: the floor the
+//! trait, [`Method`], so that a user adds theirs: [`Sag`] (Alg. 1), [`B1`]
+//! (the paper's first baseline: agent 2 synthesised from the limbs' end
+//! positions), [`Replay`] (agent 2's own angles through the controller: the floor the
 //! controller allows) and the trivial references of [`reference`]
 //! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
 //! scores into `results.json`, `results.csv` and a Markdown table in the
@@ -26,6 +27,7 @@
 //! Must never depend on: a middleware or a renderer of its own, nor the
 //! command line (`sag eval` is `sag-cli`'s).
 
+pub mod b1;
 pub mod methods;
 pub mod metric;
 pub mod reference;
@@ -38,6 +40,7 @@ use sag_sim::replay::{agent2_grounding, frame_at};
 use sag_skeleton::Sequence;
 use serde::{Deserialize, Serialize};
 
+pub use b1::B1;
 pub use methods::{Method, Replay, Sag, Trial};
 pub use metric::{Purpose, mean_joint_angle_difference, mean_squared_jerk, purpose, reached};
 pub use reference::{CopyHuman, MeanTrajectory, StaticMean};
@@ -298,10 +301,11 @@ pub fn evaluate(
 }
 
 /// The methods of the evaluation, in the order of the results: `sag`,
-/// `replay`, `static-mean`, `mean-trajectory`, `copy-human`.
+/// `b1`, `replay`, `static-mean`, `mean-trajectory`, `copy-human`.
 pub fn default_methods() -> Vec<Box<dyn Method>> {
     vec![
         Box::new(Sag::default()),
+        Box::new(B1::default()),
         Box::new(Replay::default()),
         Box::new(StaticMean::default()),
         Box::new(MeanTrajectory::default()),

@@ -161,6 +161,7 @@ impl<F: FnMut(f64, f64, &AgentFrame) -> (Relative, [[f64; 4]; 2])> Policy for Pl
                 angles: None,
                 mode: Mode::Static,
                 hand: None,
+                touch: None,
             };
             return Ok(TrackPlan {
                 base: self.start,
@@ -172,6 +173,7 @@ impl<F: FnMut(f64, f64, &AgentFrame) -> (Relative, [[f64; 4]; 2])> Policy for Pl
             angles: Some(angles[i]),
             mode: Mode::MotionMimicking,
             hand: None,
+            touch: None,
         };
         Ok(TrackPlan {
             base: rel.place(&a1),

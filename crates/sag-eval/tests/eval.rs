@@ -141,11 +141,13 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
         names,
         [
             "sag",
+            "b1",
             "replay",
             "static-mean",
             "mean-trajectory",
             "copy-human",
             "sag",
+            "b1",
             "replay",
             "static-mean",
             "mean-trajectory",
@@ -201,4 +203,46 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
     let again = run();
     assert_eq!(strip(&a), strip(&again));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn b1_synthesises_from_the_nearest_examples() {
+    use glam::{DVec2, DVec3};
+    use sag_eval::b1::{Example, blend, nearest};
+    use sag_eval::reference::Relative;
+    let ex = |x: f64, facing: f64, a: f64| Example {
+        key: [DVec3::new(x, 0.2, 1.0), DVec3::new(x, -0.2, 1.0)],
+        relative: Relative {
+            position: DVec2::new(1.0 + x, 0.0),
+            facing,
+        },
+        hands: [DVec3::splat(x), DVec3::splat(-x)],
+        angles: [[a; 4]; 2],
+    };
+    let examples = vec![
+        ex(0.0, PI - 0.1, 3.0),
+        ex(0.5, -PI + 0.1, -3.0),
+        ex(0.1, 3.0, 3.1),
+    ];
+    // The nearest to x = 0.05 are the first and the third, in that order
+    // (equal distances keep example order).
+    let key = [DVec3::new(0.05, 0.2, 1.0), DVec3::new(0.05, -0.2, 1.0)];
+    let near = nearest(&examples, &key, 2);
+    assert_eq!(near, vec![&examples[0], &examples[2]]);
+    // A blend of one is itself; angles and facings average on the circle
+    // (PI - 0.1 and -PI + 0.1 average to PI, not 0).
+    assert_eq!(blend(&[&examples[0]]).unwrap(), examples[0]);
+    let b = blend(&[&examples[0], &examples[1]]).unwrap();
+    assert!(
+        (b.relative.facing.abs() - PI).abs() < 1e-12,
+        "{}",
+        b.relative.facing
+    );
+    assert!((b.relative.position.x - 1.25).abs() < 1e-12);
+    assert!(
+        (b.angles[0][0].abs() - PI).abs() < 0.2,
+        "{}",
+        b.angles[0][0]
+    );
+    assert!(blend(&[]).is_none());
 }

@@ -123,6 +123,11 @@ pub struct ArmPlan {
     pub mode: Mode,
     /// A desired hand position, world frame (hand-moving mode).
     pub hand: Option<glam::DVec3>,
+    /// Agent 1's hand (0 left, 1 right) this arm's hand may touch: the
+    /// pair (and the hand with that forearm) is exempt from `d_safe` for
+    /// the controller and the collision guard, as Alg. 1's hand-moving arms
+    /// are. `None`: every pair keeps `d_safe`.
+    pub touch: Option<usize>,
 }
 
 /// What a [`Policy`] asks of the robot at a control tick.
@@ -194,11 +199,13 @@ impl Policy for Agent2Policy {
                 angles: Some(g.agent2[k].angles[i]),
                 mode: Mode::MotionMimicking,
                 hand: None,
+                touch: None,
             },
             None => ArmPlan {
                 angles: None,
                 mode: Mode::Static,
                 hand: None,
+                touch: None,
             },
         };
         Ok(TrackPlan {
@@ -311,6 +318,18 @@ pub fn track(
         let state = robot.state()?;
         let k = frame_at(t);
         let plan = policy.plan(t, latest.as_ref())?;
+        // The contacts the plan allows, for the controller and the guard.
+        let mut contacts: Vec<(String, String)> = Vec::new();
+        for (i, ask) in plan.arms.iter().enumerate() {
+            if let (Some(h), Some(hand)) = (ask.touch, geometry.arms[i].names().last()) {
+                let side = if h == 0 { "left" } else { "right" };
+                contacts.push((hand.to_owned(), format!("human_{side}_hand")));
+                contacts.push((hand.to_owned(), format!("human_{side}_forearm")));
+            }
+        }
+        // Measured under the contacts the robot moved with.
+        let allowed = human.contacts();
+        human.allow_contact(contacts.clone());
         // The arms: the policy's angles through eq. 13.
         let q = [
             geometry.arm_q(&state, ArmSide::Left)?,
@@ -335,7 +354,8 @@ pub fn track(
             } else {
                 (&b.right, &b.right_capsules)
             };
-            let scene = Scene::for_arm(&all, arm, disabled, human_caps.clone());
+            let mut scene = Scene::for_arm(&all, arm, disabled, human_caps.clone());
+            scene.skip.extend(contacts.iter().cloned());
             let ask = plan.arms[i];
             let desired = ask.angles.map_or(crate::NEUTRAL, desired_from_arm_angles);
             let to_base = state.base.to_pose(geometry.height).inverse();
@@ -359,7 +379,8 @@ pub fn track(
         // human's capsules read above still hold.
         let mut interventions: Vec<Intervention> = Vec::new();
         robot.drain_interventions(&mut interventions);
-        if let Some((d, a, c)) = geometry.closest([&q[0], &q[1]], &ArmSide::BOTH, &human_caps)?
+        if let Some((d, a, c)) =
+            geometry.closest_allowing([&q[0], &q[1]], &ArmSide::BOTH, &human_caps, &allowed)?
             && d < min_clearance
         {
             min_clearance = d;
