@@ -159,7 +159,7 @@ pub(crate) fn eval(
         say!("{line}");
     }
     say!(
-        "\nwrote {0}/results.json, {0}/results.csv, {0}/table.md{1}",
+        "\nwrote {0}/results.json, {0}/results.csv, {0}/table.md, {0}/table.svg, {0}/difference-CATEGORY.svg{1}",
         out.display(),
         if keep_runs {
             format!(" and every run under {}", runs.display())

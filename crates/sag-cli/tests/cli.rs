@@ -576,7 +576,24 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
         .iter()
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names, ["results.csv", "results.json", "table.md"]);
+    assert_eq!(
+        names,
+        [
+            "difference-hand-over.svg",
+            "difference-shake-hands.svg",
+            "results.csv",
+            "results.json",
+            "table.md",
+            "table.svg"
+        ]
+    );
+    for svg in ["table.svg", "difference-shake-hands.svg"] {
+        let text = std::fs::read_to_string(out.join(svg)).unwrap();
+        assert!(
+            text.starts_with("<svg") && text.contains("sag") && text.contains("b1"),
+            "{svg}"
+        );
+    }
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     let cats = r["categories"].as_object().unwrap();

@@ -16,20 +16,21 @@
 //! controller allows) and the trivial references of [`reference`]
 //! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
 //! scores into `results.json`, `results.csv` and a Markdown table in the
-//! layout of Table II.
+//! layout of Table II; [`plot`] draws them (plotters, SVG).
 //!
 //! Depends on: `sag-run` (Alg. 1 in the simulator), `sag-sim` (the
 //! tracking loop the references use, the recorder), `sag-learn` (the
 //! grammar `sag` is trained with), `sag-synth` (Sec. VIII's split of the
 //! synthetic corpus), `sag-skeleton`, `sag-kinematics` (the robot's hands,
 //! for the purpose), `sag-control` (the modes), `sag-hal`, `sag-dist`,
-//! `rayon` (recordings in parallel), `serde`.
+//! `rayon` (recordings in parallel), `plotters` (SVG only), `serde`.
 //! Must never depend on: a middleware or a renderer of its own, nor the
 //! command line (`sag eval` is `sag-cli`'s).
 
 pub mod b1;
 pub mod methods;
 pub mod metric;
+pub mod plot;
 pub mod reference;
 pub mod report;
 
@@ -103,6 +104,11 @@ pub struct Score {
     pub step_time_p99_s: Option<f64>,
     /// Offline planning time before the run, seconds.
     pub planning_seconds: f64,
+    /// The mean joint-angle difference in each of [`plot::PLOT_BINS`] bins
+    /// of the run's normalised time (`None` where a bin has no step to
+    /// compare, or without an agent 2).
+    #[serde(default)]
+    pub difference_over_time: Vec<Option<f64>>,
     /// Why the run failed, when it did (the figures are then empty); the
     /// evaluation goes on with the other runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -124,6 +130,7 @@ impl Score {
             step_time_median_s: None,
             step_time_p99_s: None,
             planning_seconds: 0.0,
+            difference_over_time: Vec::new(),
             error: Some(error),
         }
     }
@@ -157,14 +164,36 @@ pub fn score(
             })
         })
         .collect::<Result<_, _>>()?;
-    let mjad = g.as_ref().and_then(|g| {
-        let reference: Vec<metric::ArmAngles> = trial
+    let reference: Option<Vec<metric::ArmAngles>> = g.as_ref().map(|g| {
+        trial
             .steps
             .iter()
             .map(|s| g.agent2[frame_at(seq, s.t)].angles)
-            .collect();
-        mean_joint_angle_difference(&robot, &reference)
+            .collect()
     });
+    let mjad = reference
+        .as_ref()
+        .and_then(|r| mean_joint_angle_difference(&robot, r));
+    let mut bins = vec![(0.0, 0usize); plot::PLOT_BINS];
+    if let (Some(r), Some(first), Some(last)) =
+        (&reference, trial.steps.first(), trial.steps.last())
+    {
+        let span = (last.t - first.t).max(1e-9);
+        for ((s, a), b) in trial.steps.iter().zip(&robot).zip(r) {
+            let k = reference::time_bin((s.t - first.t) / span, plot::PLOT_BINS);
+            if let Some(d) = mean_joint_angle_difference(&[*a], &[*b]) {
+                bins[k].0 += d;
+                bins[k].1 += 1;
+            }
+        }
+    }
+    let difference_over_time = if reference.is_some() {
+        bins.iter()
+            .map(|&(sum, n)| (n > 0).then(|| sum / n as f64))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let p = purpose(seq)?;
     let mut times = trial.decision_seconds.clone();
     times.sort_by(f64::total_cmp);
@@ -185,6 +214,7 @@ pub fn score(
         step_time_median_s: percentile(&times, 0.5),
         step_time_p99_s: percentile(&times, 0.99),
         planning_seconds: trial.planning_seconds,
+        difference_over_time,
         error: None,
     })
 }

@@ -200,8 +200,9 @@ pub fn csv(scores: &[Score]) -> String {
     s
 }
 
-/// Writes `results.json`, `results.csv` and `table.md` into `dir`, each
-/// whole or not at all.
+/// Writes `results.json`, `results.csv`, `table.md`, `table.svg` and one
+/// `difference-CATEGORY.svg` per interaction into `dir`, each whole or not
+/// at all.
 pub fn write(r: &Results, methods: &[String], dir: &Path) -> Result<(), EvalError> {
     let io = |path: &Path, e: String| EvalError::Io {
         path: path.to_owned(),
@@ -219,6 +220,18 @@ pub fn write(r: &Results, methods: &[String], dir: &Path) -> Result<(), EvalErro
             std::fs::write(p, &text).map_err(|e| format!("{}: {e}", p.display()))
         })
         .map_err(|e| io(&path, e.to_string()))?;
+    }
+    let svg = |name: String, draw: &dyn Fn(&Path) -> Result<(), String>| {
+        let path = dir.join(name);
+        sag_run::write_atomic(&path, |p| draw(p)).map_err(|e| io(&path, e.to_string()))
+    };
+    svg("table.svg".into(), &|p| {
+        crate::plot::bar_chart(r, methods, p)
+    })?;
+    for c in r.categories.keys() {
+        svg(format!("difference-{c}.svg"), &|p| {
+            crate::plot::over_time(&r.recordings, c, methods, p)
+        })?;
     }
     Ok(())
 }

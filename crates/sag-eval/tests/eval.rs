@@ -155,6 +155,13 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
         ]
     );
     for s in &a {
+        // The difference over time: every bin filled, and their mean near
+        // the run's (bins hold about equal numbers of steps).
+        assert_eq!(s.difference_over_time.len(), sag_eval::plot::PLOT_BINS);
+        let bins: Vec<f64> = s.difference_over_time.iter().map(|b| b.unwrap()).collect();
+        let mean = bins.iter().sum::<f64>() / bins.len() as f64;
+        let d = s.mean_joint_angle_difference.unwrap();
+        assert!((mean - d).abs() < 0.1 * d, "{mean} against {d}");
         assert_eq!(s.limit_interventions, 0, "{s:?}");
         assert!(
             s.mean_joint_angle_difference
