@@ -112,6 +112,16 @@ fn shake_hands_holds_the_right_hand() {
         r.iter()
             .all(|r| r.summary.contact_targets == ["robot's right hand - agent 1's right hand"])
     );
+    // The right hand reaches out and back; the left stays by the body
+    // (measured: right 0.9-1.1 m, left 0.04-0.2 m).
+    assert!(
+        count(&r, |r| {
+            let [l, rt] = r.summary.hand_extent;
+            rt > 0.4 && rt > 2.0 * l
+        }) >= 4,
+        "{:?}",
+        r.iter().map(|r| r.summary.hand_extent).collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -161,10 +171,11 @@ fn pull_up_holds_both_hands_of_the_person() {
 #[test]
 fn wave_hands_keeps_its_hands_away_from_the_person() {
     // No approaching or holding: the robot's hands stay more than 0.5 m
-    // from the person's at every step. (That the right arm waves is not
-    // yet true: the posterior prefers the grammar's static robot actions,
-    // and the right hand moves about 0.1 m relative to the body; see
-    // issue 12.)
+    // from the person's at every step. (That the right arm waves is true
+    // in only some runs: the right hand ranges more than 0.6 m relative to
+    // the base, `hand_extent`, in 3 of the 25 test recordings at seed 2017,
+    // 15 and 9 at seeds 1 and 2; the posterior prefers the grammar's
+    // static robot actions; see issue 12.)
     let r = runs(Category::WaveHands);
     safe(Category::WaveHands, &r);
     let b = Baxter::load().unwrap();
