@@ -609,6 +609,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
                 "b1",
                 "copy-human",
                 "mean-trajectory",
+                "promp",
                 "replay",
                 "sag",
                 "static-mean"
@@ -625,7 +626,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
         }
     }
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 6);
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 7);
     assert!(csv.starts_with("category,recording,method,mean_joint_angle_difference,success,"));
     let _ = std::fs::remove_dir_all(&out);
 }

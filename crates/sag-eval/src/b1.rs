@@ -17,10 +17,8 @@ use glam::DVec3;
 use sag_control::Mode;
 use sag_hal::HumanFrame;
 use sag_kinematics::BasePose;
-use sag_sim::replay::{
-    Agent2Policy, ArmPlan, Policy, ReplayOptions, TrackPlan, agent2_grounding, standby_pose,
-};
-use sag_sim::{SimError, track};
+use sag_sim::SimError;
+use sag_sim::replay::{ArmPlan, Policy, ReplayOptions, TrackPlan, agent2_grounding};
 use sag_skeleton::Sequence;
 use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder};
 
@@ -224,14 +222,7 @@ impl Method for B1 {
         if self.examples.is_empty() {
             return Err(EvalError::Untrained("b1"));
         }
-        let err = |e: SimError| EvalError::Input {
-            what: seq.meta.name.clone(),
-            why: e.to_string(),
-        };
-        let start = match Agent2Policy::new(seq) {
-            Ok(p) => p.start(),
-            Err(_) => standby_pose(seq).map_err(err)?,
-        };
+        let start = crate::reference::start_pose(seq)?;
         let mut p = Synth {
             b1: self,
             grounder: OnlineGrounder::new(1, GroundingConfig::default()),
@@ -239,14 +230,8 @@ impl Method for B1 {
             start,
             times: Vec::new(),
         };
-        let r = track(seq, &mut p, &self.options, dir).map_err(err)?;
-        Ok(Trial {
-            steps: r.steps,
-            period: self.options.period,
-            min_clearance: r.summary.min_clearance,
-            cup_taken: r.summary.cup_taken,
-            decision_seconds: p.times,
-            planning_seconds: 0.0,
-        })
+        let mut trial = crate::reference::run_policy(seq, &mut p, &self.options, dir)?;
+        trial.decision_seconds = p.times;
+        Ok(trial)
     }
 }

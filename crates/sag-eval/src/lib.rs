@@ -12,7 +12,8 @@
 //! limiters' interventions and the decision times. Methods sit behind one
 //! trait, [`Method`], so that a user adds theirs: [`Sag`] (Alg. 1), [`B1`]
 //! (the paper's first baseline: agent 2 synthesised from the limbs' end
-//! positions), [`Replay`] (agent 2's own angles through the controller: the floor the
+//! positions), [`ProMp`] (Interaction ProMP: what a practitioner would
+//! pick instead of a grammar), [`Replay`] (agent 2's own angles through the controller: the floor the
 //! controller allows) and the trivial references of [`reference`]
 //! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
 //! scores into `results.json`, `results.csv` and a Markdown table in the
@@ -23,7 +24,8 @@
 //! grammar `sag` is trained with), `sag-synth` (Sec. VIII's split of the
 //! synthetic corpus), `sag-skeleton`, `sag-kinematics` (the robot's hands,
 //! for the purpose), `sag-control` (the modes), `sag-hal`, `sag-dist`,
-//! `rayon` (recordings in parallel), `plotters` (SVG only), `serde`.
+//! `rayon` (recordings in parallel), `faer` (ProMP's linear algebra),
+//! `plotters` (SVG only), `serde`.
 //! Must never depend on: a middleware or a renderer of its own, nor the
 //! command line (`sag eval` is `sag-cli`'s).
 
@@ -31,6 +33,7 @@ pub mod b1;
 pub mod methods;
 pub mod metric;
 pub mod plot;
+pub mod promp;
 pub mod reference;
 pub mod report;
 
@@ -44,6 +47,7 @@ use serde::{Deserialize, Serialize};
 pub use b1::B1;
 pub use methods::{Method, Replay, Sag, Trial};
 pub use metric::{Purpose, mean_joint_angle_difference, mean_squared_jerk, purpose, reached};
+pub use promp::ProMp;
 pub use reference::{CopyHuman, MeanTrajectory, StaticMean};
 pub use report::{CategoryResults, MethodResults, Results, summarise};
 
@@ -331,11 +335,12 @@ pub fn evaluate(
 }
 
 /// The methods of the evaluation, in the order of the results: `sag`,
-/// `b1`, `replay`, `static-mean`, `mean-trajectory`, `copy-human`.
+/// `b1`, `promp`, `replay`, `static-mean`, `mean-trajectory`, `copy-human`.
 pub fn default_methods() -> Vec<Box<dyn Method>> {
     vec![
         Box::new(Sag::default()),
         Box::new(B1::default()),
+        Box::new(ProMp::default()),
         Box::new(Replay::default()),
         Box::new(StaticMean::default()),
         Box::new(MeanTrajectory::default()),

@@ -182,7 +182,22 @@ impl<F: FnMut(f64, f64, &AgentFrame) -> (Relative, [[f64; 4]; 2])> Policy for Pl
     }
 }
 
-fn run_policy(
+/// Where every method's robot starts: where agent 2 starts (Sec. VIII
+/// gives the first frames of both agents), or in front of agent 1 when
+/// agent 2 cannot be grounded.
+pub(crate) fn start_pose(seq: &Sequence) -> Result<BasePose, EvalError> {
+    match Agent2Policy::new(seq) {
+        Ok(p) => Ok(p.start()),
+        Err(_) => standby_pose(seq).map_err(|e| EvalError::Input {
+            what: seq.meta.name.clone(),
+            why: e.to_string(),
+        }),
+    }
+}
+
+/// Runs `policy` through `sag-sim`'s `track` (no decision times: the
+/// caller adds its own).
+pub(crate) fn run_policy(
     seq: &Sequence,
     policy: &mut dyn Policy,
     options: &ReplayOptions,

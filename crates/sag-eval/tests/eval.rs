@@ -142,12 +142,14 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
         [
             "sag",
             "b1",
+            "promp",
             "replay",
             "static-mean",
             "mean-trajectory",
             "copy-human",
             "sag",
             "b1",
+            "promp",
             "replay",
             "static-mean",
             "mean-trajectory",
@@ -252,4 +254,76 @@ fn b1_synthesises_from_the_nearest_examples() {
         b.angles[0][0]
     );
     assert!(blend(&[]).is_none());
+}
+
+#[test]
+fn promp_conditioning_is_gaussian_conditioning() {
+    use sag_eval::promp::{BASES, basis};
+    // The basis is a partition of unity peaking at its centres.
+    for z in [0.0, 0.13, 0.5, 0.97, 1.0] {
+        let b = basis(z);
+        assert!((b.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+    assert_eq!(
+        (0..BASES)
+            .max_by(|a, c| basis(0.0)[*a].total_cmp(&basis(0.0)[*c]))
+            .unwrap(),
+        0
+    );
+    // Trained on recordings, conditioning on no observation gives the
+    // prior mean; on observations, a posterior whose prediction of the
+    // observed angles is closer to them than the prior's, and a likelihood
+    // that prefers the duration the observations were made at.
+    let split = synthetic_split(Category::ShakeHands, 2017, Some(1)).unwrap();
+    let mut m = sag_eval::ProMp::default();
+    sag_eval::Method::train(&mut m, "shake-hands", &split.train, 2017).unwrap();
+    let model = m.model().unwrap();
+    let (w, ll) = model.condition(&[], 3.0, 0.1).unwrap();
+    assert_eq!(w, model.mean);
+    assert_eq!(ll, 0.0);
+    // Observations made from the prior mean itself at a 4 s duration,
+    // shifted by 0.2 rad on every angle.
+    let d = 4.0;
+    let predict = |w: &[f64], t: f64, dof: usize| -> f64 {
+        let phi = basis(t / d);
+        (0..BASES).map(|b| phi[b] * w[dof * BASES + b]).sum()
+    };
+    let obs: Vec<(f64, [f64; 8])> = (0..8)
+        .map(|k| {
+            let t = 0.25 * k as f64;
+            (
+                t,
+                std::array::from_fn(|dof| predict(&model.mean, t, dof) + 0.2),
+            )
+        })
+        .collect();
+    let (post, _) = model.condition(&obs, d, 0.1).unwrap();
+    let err = |w: &[f64]| -> f64 {
+        obs.iter()
+            .map(|(t, y)| {
+                (0..8)
+                    .map(|dof| (predict(w, *t, dof) - y[dof]).abs())
+                    .sum::<f64>()
+            })
+            .sum()
+    };
+    assert!(
+        err(&post) < 0.8 * err(&model.mean),
+        "{} {}",
+        err(&post),
+        err(&model.mean)
+    );
+    // Trusting the observations more moves the posterior closer to them.
+    let (sharp, _) = model.condition(&obs, d, 0.01).unwrap();
+    assert!(err(&sharp) < err(&post), "{} {}", err(&sharp), err(&post));
+    // Unshifted observations at 4 s are likelier under 4 s than under 2 s.
+    let exact: Vec<(f64, [f64; 8])> = (0..8)
+        .map(|k| {
+            let t = 0.4 * k as f64;
+            (t, std::array::from_fn(|dof| predict(&model.mean, t, dof)))
+        })
+        .collect();
+    let (_, at4) = model.condition(&exact, 4.0, 0.1).unwrap();
+    let (_, at2) = model.condition(&exact, 2.0, 0.1).unwrap();
+    assert!(at4 > at2, "{at4} <= {at2}");
 }
