@@ -27,7 +27,7 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sag_aog::{Grammar, Relation, Target};
-use sag_control::{ClarabelSqp, desired_from_arm_angles};
+use sag_control::ClarabelSqp;
 use sag_hal::{
     ArmSide, Clock, Intervention, LimitTable, Pace, RobotDriver, RobotGeometry, SafetySettings,
     SafetyStack, SequenceSource, SimClock,
@@ -35,7 +35,7 @@ use sag_hal::{
 use sag_infer::{Inference, Runner, RunnerConfig, Tick};
 use sag_kinematics::{BasePose, Baxter};
 use sag_sim::record::{Recorder, RobotRecord, Step, human_record};
-use sag_sim::replay::{Closest, agent2_grounding, frame_at, standby_pose};
+use sag_sim::replay::{Closest, agent2_grounding, frame_at, standby_pose, start_arms};
 use sag_sim::world::Cup;
 use sag_sim::{SimBaxter, SimConfig, render};
 use sag_skeleton::{Joint, Sequence};
@@ -256,45 +256,15 @@ fn contact_targets(grammar: &Grammar) -> Vec<(usize, Target)> {
     out
 }
 
-fn percentile(sorted: &[f64], p: f64) -> f64 {
+/// The `p` quantile (`0..=1`) of ascending `sorted` by the nearest rank
+/// (`None` when empty): how `sag run` and `sag eval` report decision
+/// times.
+pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
     if sorted.is_empty() {
-        return 0.0;
+        return None;
     }
     let k = ((p * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1);
-    sorted[k]
-}
-
-/// The robot's first arm pose: `arms` (agent 2's first grounded angles)
-/// if they keep `d_safe` from the robot's own body, else the furthest point
-/// on the straight line from [`sag_sim::NEUTRAL`] towards them that does (a
-/// person's hanging arms put Baxter's hands into its pedestal).
-fn clear_start(
-    geometry: &RobotGeometry,
-    arms: [[f64; 7]; 2],
-    d_safe: f64,
-) -> Result<[[f64; 7]; 2], RunError> {
-    let at = |alpha: f64| -> [[f64; 7]; 2] {
-        arms.map(|q| {
-            std::array::from_fn(|k| sag_sim::NEUTRAL[k] + alpha * (q[k] - sag_sim::NEUTRAL[k]))
-        })
-    };
-    let clear = |alpha: f64| -> Result<f64, RunError> {
-        let q = at(alpha);
-        Ok(geometry.clearance([&q[0], &q[1]], &ArmSide::BOTH, &[])?)
-    };
-    if clear(1.0)? >= d_safe {
-        return Ok(arms);
-    }
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..20 {
-        let mid = 0.5 * (lo + hi);
-        if clear(mid)? >= d_safe {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Ok(at(lo))
+    sorted.get(k).copied()
 }
 
 /// Runs Alg. 1 under `grammar` against agent 1 of `seq` in the simulator
@@ -350,13 +320,9 @@ pub fn run_in_sim(
         None => standby_pose(seq)?,
     };
     let mut sim = SimBaxter::new(&b, start, clock.clone(), SimConfig::default());
-    let arms = match &g {
-        Some(g) => ArmSide::BOTH.map(|s| desired_from_arm_angles(g.agent2[0].angles[s.index()])),
-        None => [sag_sim::NEUTRAL; 2],
-    };
     // Clear of the body by the planner's margin and a centimetre more, so
     // that the first solves do not start too close.
-    let arms = clear_start(&geometry, arms, planning.d_safe + 0.01)?;
+    let arms = start_arms(g.as_ref(), &geometry, planning.d_safe + 0.01)?;
     for side in ArmSide::BOTH {
         sim.set_arm(side, &arms[side.index()]);
     }
@@ -586,8 +552,8 @@ pub fn run_in_sim(
         decisions: times.len(),
         holds,
         executed,
-        step_time_median_s: percentile(&times, 0.5),
-        step_time_p99_s: percentile(&times, 0.99),
+        step_time_median_s: percentile(&times, 0.5).unwrap_or(0.0),
+        step_time_p99_s: percentile(&times, 0.99).unwrap_or(0.0),
         steps: steps.len(),
         duration: clock.now(),
         rate: opts.runner.rate,

@@ -255,7 +255,11 @@ pub fn track(
     let b = Baxter::load()?;
     let geometry = RobotGeometry::baxter(&b)?;
     let clock = Arc::new(SimClock::starting_at(0.0));
-    let sim = SimBaxter::new(&b, policy.start(), clock.clone(), SimConfig::default());
+    let mut sim = SimBaxter::new(&b, policy.start(), clock.clone(), SimConfig::default());
+    let arms = start_arms(g.as_ref(), &geometry, opts.settings.d_safe + START_MARGIN)?;
+    for side in ArmSide::BOTH {
+        sim.set_arm(side, &arms[side.index()]);
+    }
     let limits = LimitTable::from_chains(&[&b.left, &b.right]);
     let heartbeat = Heartbeat::new();
     let human = SharedHuman::new();
@@ -347,6 +351,7 @@ pub fn track(
             let sim = robot.driver();
             ArmSide::BOTH.map(|s| sim.commanded(s).1.to_vec())
         };
+        let to_base = state.base.to_pose(geometry.height).inverse();
         for side in ArmSide::BOTH {
             let i = side.index();
             let (chain, arm) = if side == ArmSide::Left {
@@ -358,7 +363,6 @@ pub fn track(
             scene.skip.extend(contacts.iter().cloned());
             let ask = plan.arms[i];
             let desired = ask.angles.map_or(crate::NEUTRAL, desired_from_arm_angles);
-            let to_base = state.base.to_pose(geometry.height).inverse();
             let hand_target = ask.hand.map(|h| to_base.apply(h));
             let req = Request {
                 chain,
@@ -469,6 +473,50 @@ pub fn track(
         source: seq.meta.name.clone(),
     };
     Ok(Replay { summary, steps })
+}
+
+/// Metres beyond `d_safe` that [`track`]'s first arm pose keeps from the
+/// robot's own body: as `sag run`'s (its planning margin, 0.02, and a
+/// centimetre), so that every method starts from the same pose.
+pub const START_MARGIN: f64 = 0.03;
+
+/// Where a run's arms start (Sec. VIII gives every method the first two
+/// frames of both agents): agent 2's first grounded angles, wrists at 0,
+/// when `g` has them, else [`crate::NEUTRAL`]; if that pose comes closer
+/// than `clearance` to the robot's own body, the furthest point on the
+/// straight line from [`crate::NEUTRAL`] towards it that does not (a
+/// person's hanging arms put Baxter's hands into its pedestal).
+pub fn start_arms(
+    g: Option<&Grounding>,
+    geometry: &RobotGeometry,
+    clearance: f64,
+) -> Result<[[f64; 7]; 2], SimError> {
+    let arms = match g.and_then(|g| g.agent2.first()) {
+        Some(a2) => ArmSide::BOTH.map(|s| desired_from_arm_angles(a2.angles[s.index()])),
+        None => return Ok([crate::NEUTRAL; 2]),
+    };
+    let at = |alpha: f64| -> [[f64; 7]; 2] {
+        arms.map(|q| {
+            std::array::from_fn(|k| crate::NEUTRAL[k] + alpha * (q[k] - crate::NEUTRAL[k]))
+        })
+    };
+    let clear = |alpha: f64| -> Result<f64, SimError> {
+        let q = at(alpha);
+        Ok(geometry.clearance([&q[0], &q[1]], &ArmSide::BOTH, &[])?)
+    };
+    if clear(1.0)? >= clearance {
+        return Ok(arms);
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..20 {
+        let mid = 0.5 * (lo + hi);
+        if clear(mid)? >= clearance {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(at(lo))
 }
 
 /// The motion grounding of a recording (cleaned first) when it has an
