@@ -13,6 +13,7 @@ use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder};
 
 use crate::InferError;
 use crate::parse::robot_frame;
+use crate::status::RobotStatus;
 use crate::step::{Choice, Inference, InferenceConfig, Observation, Outcome, Plan, RobotNow};
 
 /// The loop's settings.
@@ -49,6 +50,13 @@ pub struct Tick {
     pub t: f64,
     /// At a decision: what Alg. 1 chose.
     pub choice: Option<Choice>,
+    /// At a decision that acted: the status sampled for the chosen pair
+    /// (the base pose, each arm's desired angles, hand and mode), what a
+    /// planner of its own (the evaluation's B2) can execute instead.
+    pub status: Option<RobotStatus>,
+    /// At a decision that acted: the (robot capsule, human capsule) pairs
+    /// it allowed to touch.
+    pub contacts: Vec<(String, String)>,
     /// At a decision that held the robot: why.
     pub hold: Option<String>,
     /// At a decision: its wall-clock time, seconds.
@@ -183,6 +191,8 @@ impl<S: ArmSolver> Runner<S> {
         let mut out = Tick {
             t,
             choice: None,
+            status: None,
+            contacts: Vec::new(),
             hold: None,
             step_seconds: None,
             human: self.latest.clone(),
@@ -215,6 +225,8 @@ impl<S: ArmSolver> Runner<S> {
             match outcome {
                 Outcome::Act(plan) => {
                     out.choice = Some(plan.choice.clone());
+                    out.status = Some(plan.status);
+                    out.contacts = plan.contacts.clone();
                     self.human.allow_contact(plan.contacts.clone());
                     let q = plan.q.clone();
                     let base = plan.status.base;
