@@ -607,6 +607,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
             methods.keys().collect::<Vec<_>>(),
             [
                 "b1",
+                "b2",
                 "copy-human",
                 "mean-trajectory",
                 "promp",
@@ -626,7 +627,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
         }
     }
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 7);
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 8);
     assert!(csv.starts_with("category,recording,method,mean_joint_angle_difference,success,"));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -12,24 +12,29 @@
 //! limiters' interventions and the decision times. Methods sit behind one
 //! trait, [`Method`], so that a user adds theirs: [`Sag`] (Alg. 1), [`B1`]
 //! (the paper's first baseline: agent 2 synthesised from the limbs' end
-//! positions), [`ProMp`] (Interaction ProMP: what a practitioner would
+//! positions), [`B2`] (the second: sag's base poses and hand positions, the
+//! arms moved by inverse kinematics and RRT-connect, planned offline),
+//! [`ProMp`] (Interaction ProMP: what a practitioner would
 //! pick instead of a grammar), [`Replay`] (agent 2's own angles through the controller: the floor the
 //! controller allows) and the trivial references of [`reference`]
 //! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
 //! scores into `results.json`, `results.csv` and a Markdown table in the
 //! layout of Table II; [`plot`] draws them (plotters, SVG).
 //!
-//! Depends on: `sag-run` (Alg. 1 in the simulator), `sag-sim` (the
-//! tracking loop the references use, the recorder), `sag-learn` (the
+//! Depends on: `sag-run` (Alg. 1 in the simulator), `sag-infer` (its
+//! decisions, which B2 plans from), `sag-sim` (the tracking loop the
+//! references use, the recorder), `sag-learn` (the
 //! grammar `sag` is trained with), `sag-synth` (Sec. VIII's split of the
 //! synthetic corpus), `sag-skeleton`, `sag-kinematics` (the robot's hands,
 //! for the purpose), `sag-control` (the modes), `sag-hal`, `sag-dist`,
 //! `rayon` (recordings in parallel), `faer` (ProMP's linear algebra),
+//! `rrt` (B2's RRT-connect), `rand` and `rand_xoshiro` (its seeded draws),
 //! `plotters` (SVG only), `serde`.
 //! Must never depend on: a middleware or a renderer of its own, nor the
 //! command line (`sag eval` is `sag-cli`'s).
 
 pub mod b1;
+pub mod b2;
 pub mod methods;
 pub mod metric;
 pub mod plot;
@@ -40,11 +45,13 @@ pub mod report;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
+use sag_run::percentile;
 use sag_sim::replay::{agent2_grounding, frame_at};
 use sag_skeleton::Sequence;
 use serde::{Deserialize, Serialize};
 
 pub use b1::B1;
+pub use b2::B2;
 pub use methods::{Method, Replay, Sag, Trial};
 pub use metric::{Purpose, mean_joint_angle_difference, mean_squared_jerk, purpose, reached};
 pub use promp::ProMp;
@@ -138,14 +145,6 @@ impl Score {
             error: Some(error),
         }
     }
-}
-
-fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let k = ((p * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1);
-    Some(sorted[k])
 }
 
 /// Scores a trial of `method` against `seq` (its category `category`).
@@ -340,6 +339,7 @@ pub fn default_methods() -> Vec<Box<dyn Method>> {
     vec![
         Box::new(Sag::default()),
         Box::new(B1::default()),
+        Box::new(B2::default()),
         Box::new(ProMp::default()),
         Box::new(Replay::default()),
         Box::new(StaticMean::default()),

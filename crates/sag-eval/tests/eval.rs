@@ -142,6 +142,7 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
         [
             "sag",
             "b1",
+            "b2",
             "promp",
             "replay",
             "static-mean",
@@ -149,6 +150,7 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
             "copy-human",
             "sag",
             "b1",
+            "b2",
             "promp",
             "replay",
             "static-mean",
@@ -170,6 +172,8 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
                 .is_some_and(|d| d > 0.0 && d < PI)
         );
         assert!(s.success.is_some());
+        // Only B2 plans offline, and it says how long it took.
+        assert_eq!(s.method == "b2", s.planning_seconds > 0.0, "{s:?}");
     }
     // Every recorded step of every method within the joint limits.
     let b = Baxter::load().unwrap();
@@ -177,6 +181,9 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
     for rec in &split.test {
         for m in [
             "sag",
+            "b1",
+            "b2",
+            "promp",
             "replay",
             "static-mean",
             "mean-trajectory",
@@ -205,6 +212,7 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
                 let mut s = s.clone();
                 s.step_time_median_s = None;
                 s.step_time_p99_s = None;
+                s.planning_seconds = 0.0;
                 s
             })
             .collect()
@@ -326,4 +334,166 @@ fn promp_conditioning_is_gaussian_conditioning() {
     let (_, at4) = model.condition(&exact, 4.0, 0.1).unwrap();
     let (_, at2) = model.condition(&exact, 2.0, 0.1).unwrap();
     assert!(at4 > at2, "{at4} <= {at2}");
+}
+
+#[test]
+fn b2_inverse_kinematics_reaches_what_the_arm_can_reach() {
+    use sag_eval::b2::{PlannerSettings, inverse_kinematics};
+    let b = Baxter::load().unwrap();
+    let settings = PlannerSettings::default();
+    let full = |q: [f64; 4]| [q[0], q[1], q[2], q[3], 0.0, 0.0, 0.0];
+    let from = [0.0, -0.55, 0.0, 0.75];
+    for (chain, q) in [
+        (&b.right, [0.4, -0.2, 0.3, 1.2]),
+        (&b.right, [-0.6, 0.4, -0.5, 0.6]),
+        (&b.left, [0.3, -0.8, 1.0, 1.8]),
+        (&b.left, [-0.2, 0.1, 0.0, 0.2]),
+    ] {
+        let target = chain.tip_position(&full(q)).unwrap();
+        let got = inverse_kinematics(chain, chain.limits(), from, target, &settings).unwrap();
+        let reached = chain.tip_position(&full(got)).unwrap();
+        assert!(
+            (reached - target).length() < 0.01,
+            "{q:?}: {got:?} puts the hand {} m off",
+            (reached - target).length()
+        );
+    }
+    // Out of reach (3 m ahead): the arm stretches towards it, within its
+    // limits, and the hand ends closer than it started.
+    let far = glam::DVec3::new(3.0, -0.3, 0.3);
+    let got = inverse_kinematics(&b.right, b.right.limits(), from, far, &settings).unwrap();
+    for (v, l) in got.iter().zip(b.right.limits()) {
+        assert!(*v >= l.lower && *v <= l.upper);
+    }
+    let before = (b.right.tip_position(&full(from)).unwrap() - far).length();
+    let after = (b.right.tip_position(&full(got)).unwrap() - far).length();
+    assert!(after < before - 0.2, "{before} -> {after}");
+}
+
+#[test]
+fn b2_plans_around_what_is_in_the_way() {
+    use sag_eval::b2::{PlannerSettings, plan_arm};
+    use sag_hal::{ArmSide, RobotGeometry};
+    use sag_kinematics::geometry::Capsule;
+    let b = Baxter::load().unwrap();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let settings = PlannerSettings::default();
+    let d_safe = 0.05;
+    let full = |q: [f64; 4]| vec![q[0], q[1], q[2], q[3], 0.0, 0.0, 0.0];
+    let left = [0.3, -0.55, 0.0, 0.75];
+    // The right hand swings from one side to the other; a ball sits where
+    // the straight swing in joint space passes.
+    let start = [-0.9, -0.3, 0.0, 0.6];
+    let goal = [0.5, -0.3, 0.0, 0.6];
+    let mid = b.right.tip_position(&full([-0.2, -0.3, 0.0, 0.6])).unwrap();
+    let ball = vec![Capsule {
+        name: "human_right_hand".into(),
+        link: None,
+        a: mid,
+        b: mid,
+        radius: 0.12,
+    }];
+    let clearance = |q: [f64; 4]| {
+        geometry
+            .clearance([&full(left), &full(q)], &[ArmSide::Right], &ball)
+            .unwrap()
+    };
+    assert!(clearance(start) >= d_safe && clearance(goal) >= d_safe);
+    let straight: Vec<[f64; 4]> = (0..=20)
+        .map(|k| {
+            let a = k as f64 / 20.0;
+            std::array::from_fn(|j| start[j] + a * (goal[j] - start[j]))
+        })
+        .collect();
+    assert!(straight.iter().any(|q| clearance(*q) < d_safe));
+    let plan = |seed: u64| {
+        plan_arm(
+            &geometry,
+            ArmSide::Right,
+            [left, start],
+            goal,
+            &ball,
+            &[],
+            d_safe,
+            &settings,
+            seed,
+        )
+        .unwrap()
+    };
+    let path = plan(7);
+    assert_eq!(path.first(), Some(&start));
+    assert_eq!(path.last(), Some(&goal));
+    let straight_length: f64 = (0..4)
+        .map(|j| (goal[j] - start[j]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let mut length = 0.0;
+    for w in path.windows(2) {
+        let step = (0..4)
+            .map(|j| (w[1][j] - w[0][j]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        // Checked every extension step: no jump over the ball (where the
+        // two trees met, the path skips the vertex they met at, which was
+        // checked too: two steps).
+        assert!(step <= 2.0 * settings.extend + 1e-9, "a step of {step} rad");
+        length += step;
+    }
+    for q in &path {
+        assert!(clearance(*q) >= d_safe, "{q:?} is {} m away", clearance(*q));
+    }
+    assert!(
+        length > straight_length + 0.05,
+        "{length} vs {straight_length}"
+    );
+    // Seeded: the same seed plans the same path.
+    assert_eq!(plan(7), path);
+    // A goal inside the ball is refused; allowed to touch it, it is not.
+    let inside = [-0.2, -0.3, 0.0, 0.6];
+    let refused = plan_arm(
+        &geometry,
+        ArmSide::Right,
+        [left, start],
+        inside,
+        &ball,
+        &[],
+        d_safe,
+        &settings,
+        7,
+    );
+    assert!(refused.is_none());
+    // (The hand's and the wrist's capsules both reach into the ball.)
+    let allowed: Vec<(String, String)> = geometry.arms[1]
+        .names()
+        .map(|n| (n.to_owned(), "human_right_hand".to_owned()))
+        .collect();
+    let touching = plan_arm(
+        &geometry,
+        ArmSide::Right,
+        [left, start],
+        inside,
+        &ball,
+        &allowed,
+        d_safe,
+        &settings,
+        7,
+    );
+    assert!(touching.is_some());
+}
+
+#[test]
+fn b2_paths_are_timed_by_the_slowest_joint() {
+    use sag_eval::b2::TimedPath;
+    let p = TimedPath::timed(
+        vec![[0.0; 4], [1.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, -3.0]],
+        [1.0, 2.0, 1.0, 1.5],
+    );
+    // s0 needs 1 s for its radian (s1 only 0.5 s); then e1 needs 2 s.
+    assert_eq!(p.times, vec![0.0, 1.0, 3.0]);
+    assert_eq!(p.at(-1.0), [0.0; 4]);
+    assert_eq!(p.at(0.5), [0.5, 0.5, 0.0, 0.0]);
+    assert_eq!(p.at(2.0), [1.0, 1.0, 0.0, -1.5]);
+    assert_eq!(p.at(9.0), [1.0, 1.0, 0.0, -3.0]);
+    assert!((p.length() - (2f64.sqrt() + 3.0)).abs() < 1e-12);
+    assert_eq!(TimedPath::still([0.1; 4]).at(5.0), [0.1; 4]);
 }
