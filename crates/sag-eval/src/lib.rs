@@ -108,6 +108,14 @@ pub struct Score {
     pub min_clearance: Option<f64>,
     /// Interventions of the position and velocity limiters (must be 0).
     pub limit_interventions: usize,
+    /// Control steps at which the robot's own motion brought it within
+    /// `d_safe` of the person, closer than it was
+    /// ([`metric::robot_clearance`]; a person walking into a still robot
+    /// does not count).
+    pub robot_clearance_violations: usize,
+    /// The deepest, metres, one control step of the robot's own motion
+    /// took it into `d_safe` of the person (0 without a violation).
+    pub robot_intrusion: f64,
     /// Median decision time, seconds (`None` for methods that decide
     /// nothing online).
     pub step_time_median_s: Option<f64>,
@@ -138,6 +146,8 @@ impl Score {
             mean_squared_jerk: None,
             min_clearance: None,
             limit_interventions: 0,
+            robot_clearance_violations: 0,
+            robot_intrusion: 0.0,
             step_time_median_s: None,
             step_time_p99_s: None,
             planning_seconds: 0.0,
@@ -156,6 +166,14 @@ pub fn score(
     seq: &Sequence,
     trial: &Trial,
 ) -> Result<Score, EvalError> {
+    let baxter = sag_kinematics::Baxter::load().map_err(|e| EvalError::Input {
+        what: "the Baxter model".into(),
+        why: e.to_string(),
+    })?;
+    let geometry = &sag_hal::RobotGeometry::baxter(&baxter).map_err(|e| EvalError::Input {
+        what: "the Baxter model".into(),
+        why: e.to_string(),
+    })?;
     let g = agent2_grounding(seq).ok().flatten();
     let robot: Vec<metric::ArmAngles> = trial
         .steps
@@ -197,6 +215,12 @@ pub fn score(
     } else {
         Vec::new()
     };
+    let own = metric::robot_clearance(
+        &trial.steps,
+        seq,
+        geometry,
+        sag_control::Settings::default().d_safe,
+    )?;
     let p = purpose(seq)?;
     let mut times = trial.decision_seconds.clone();
     times.sort_by(f64::total_cmp);
@@ -214,6 +238,8 @@ pub fn score(
             .flat_map(|s| &s.interventions)
             .filter(|i| i.by == "position_limit" || i.by == "velocity_limit")
             .count(),
+        robot_clearance_violations: own.violations,
+        robot_intrusion: own.intrusion,
         step_time_median_s: percentile(&times, 0.5),
         step_time_p99_s: percentile(&times, 0.99),
         planning_seconds: trial.planning_seconds,

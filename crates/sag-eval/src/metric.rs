@@ -250,3 +250,95 @@ pub fn reached(
         }
     })
 }
+
+/// What the robot's own motion did to its clearance from the person
+/// ([`robot_clearance`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OwnClearance {
+    /// Control steps at which the robot's own motion brought it within
+    /// `d_safe` of the person, closer than it was.
+    pub violations: usize,
+    /// The deepest, metres, that one control step of the robot's own
+    /// motion took it into `d_safe` (`min(d0, d_safe) - d1` over the
+    /// violations; 0 without any). A person who walked deep into the robot
+    /// is not the robot's depth: only what its step added counts.
+    pub intrusion: f64,
+}
+
+/// Control steps at which the robot's own motion brought it within
+/// `d_safe` of the person, closer than it was, and how deep one such step
+/// went: between two recorded steps, the clearance of the robot where it ended, against the person where
+/// they were at the first (agent 1 of `seq` at that time), is below
+/// `d_safe` and below the clearance it started from. A person who moves
+/// into a robot that stands still does not count: what the controller and
+/// the guard answer for (as `sag run`'s `robot_clearance_violations`).
+/// Every robot hand may touch the person's hands and forearms, the only
+/// contacts any method is allowed.
+pub fn robot_clearance(
+    steps: &[Step],
+    seq: &Sequence,
+    geometry: &sag_hal::RobotGeometry,
+    d_safe: f64,
+) -> Result<OwnClearance, EvalError> {
+    let bad = |why: String| EvalError::Input {
+        what: seq.meta.name.clone(),
+        why,
+    };
+    let mut allowed = Vec::new();
+    for arm in &geometry.arms {
+        if let Some(hand) = arm.names().last() {
+            for part in ["hand", "forearm"] {
+                for side in ["left", "right"] {
+                    allowed.push((hand.to_owned(), format!("human_{side}_{part}")));
+                }
+            }
+        }
+    }
+    let arm_q = |s: &Step, i: usize| -> Result<Vec<f64>, EvalError> {
+        geometry.chains[i]
+            .joint_names()
+            .iter()
+            .map(|n| {
+                s.robot
+                    .joints
+                    .get(n)
+                    .copied()
+                    .ok_or_else(|| bad(format!("joint {n} missing at t = {}", s.t)))
+            })
+            .collect()
+    };
+    let base = |s: &Step| BasePose {
+        x: s.robot.base[0],
+        y: s.robot.base[1],
+        yaw: s.robot.base[2],
+    };
+    let mut human: Option<sag_kinematics::geometry::HumanPoints> = None;
+    let mut count = 0;
+    let mut intrusion = 0.0f64;
+    for w in steps.windows(2) {
+        let (s0, s1) = (&w[0], &w[1]);
+        if let Some(sk) = seq.agent1.get(sag_sim::replay::frame_at(seq, s0.t)) {
+            human = sag_hal::human_points_or(sk, human.as_ref()).or(human);
+        }
+        let Some(h) = &human else { continue };
+        let (q0, q1) = (
+            [arm_q(s0, 0)?, arm_q(s0, 1)?],
+            [arm_q(s1, 0)?, arm_q(s1, 1)?],
+        );
+        let clearance = |q: &[Vec<f64>; 2], b: &BasePose| {
+            geometry
+                .clearance_allowing([&q[0], &q[1]], &[], &geometry.human_in_base(h, b), &allowed)
+                .map_err(|e| bad(e.to_string()))
+        };
+        let d0 = clearance(&q0, &base(s0))?;
+        let d1 = clearance(&q1, &base(s1))?;
+        if d1 < d_safe - 1e-6 && d1 < d0 - 1e-6 {
+            count += 1;
+            intrusion = intrusion.max(d0.min(d_safe) - d1);
+        }
+    }
+    Ok(OwnClearance {
+        violations: count,
+        intrusion,
+    })
+}

@@ -29,6 +29,12 @@ pub struct MethodResults {
     pub min_clearance: Option<f64>,
     /// Limiter interventions over every run (must be 0).
     pub limit_interventions: usize,
+    /// Steps of every run at which the robot's own motion brought it within
+    /// `d_safe` of the person.
+    pub robot_clearance_violations: usize,
+    /// The deepest one control step of the robot's own motion took it
+    /// into `d_safe`, over every run, metres.
+    pub robot_intrusion: f64,
     /// Median over the runs of the median decision time, seconds.
     pub step_time_median_s: Option<f64>,
     /// Largest 99th percentile of a run's decision time, seconds.
@@ -88,6 +94,8 @@ pub fn summarise(scores: &[Score], seed: u64) -> Results {
                 .filter_map(|s| s.min_clearance)
                 .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.min(x)))),
             limit_interventions: v.iter().map(|s| s.limit_interventions).sum(),
+            robot_clearance_violations: v.iter().map(|s| s.robot_clearance_violations).sum(),
+            robot_intrusion: v.iter().map(|s| s.robot_intrusion).fold(0.0, f64::max),
             step_time_median_s: medians.get(medians.len() / 2).copied(),
             step_time_p99_s: v
                 .iter()
@@ -147,7 +155,15 @@ pub fn markdown(r: &Results, methods: &[String]) -> String {
             num(m.mean_squared_jerk, 0)
         }),
         ("Smallest clearance, m", |m| num(m.min_clearance, 3)),
+        (
+            "Deepest one step of the robot's own motion went into d_safe, m",
+            |m| num(Some(m.robot_intrusion), 3),
+        ),
         ("Limit interventions", |m| m.limit_interventions.to_string()),
+        (
+            "Steps the robot's own motion came within d_safe of the person",
+            |m| m.robot_clearance_violations.to_string(),
+        ),
         ("Runs (failed)", |m| {
             format!("{} ({})", m.recordings, m.failed)
         }),
@@ -175,12 +191,12 @@ fn csv_field(x: Option<f64>) -> String {
 /// `results.csv`: one row per test recording and method.
 pub fn csv(scores: &[Score]) -> String {
     let mut s = String::from(
-        "category,recording,method,mean_joint_angle_difference,success,mean_squared_jerk,min_clearance,limit_interventions,step_time_median_s,step_time_p99_s,planning_seconds,error\n",
+        "category,recording,method,mean_joint_angle_difference,success,mean_squared_jerk,min_clearance,limit_interventions,robot_clearance_violations,robot_intrusion,step_time_median_s,step_time_p99_s,planning_seconds,error\n",
     );
     for r in scores {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.category,
             r.recording,
             r.method,
@@ -189,6 +205,8 @@ pub fn csv(scores: &[Score]) -> String {
             csv_field(r.mean_squared_jerk),
             csv_field(r.min_clearance),
             r.limit_interventions,
+            r.robot_clearance_violations,
+            r.robot_intrusion,
             csv_field(r.step_time_median_s),
             csv_field(r.step_time_p99_s),
             r.planning_seconds,

@@ -167,6 +167,11 @@ fn every_method_runs_within_the_limits_and_a_seeded_evaluation_repeats() {
         let d = s.mean_joint_angle_difference.unwrap();
         assert!((mean - d).abs() < 0.1 * d, "{mean} against {d}");
         assert_eq!(s.limit_interventions, 0, "{s:?}");
+        // The robot's own motion may graze d_safe (eq. 13 plans to it
+        // from where the person was; the servo and the base lag), but no
+        // control step of it crosses the whole margin (over the 1064 runs
+        // of the full synthetic evaluation the deepest step was 0.030 m).
+        assert!(s.robot_intrusion < 0.05, "{s:?}");
         assert!(
             s.mean_joint_angle_difference
                 .is_some_and(|d| d > 0.0 && d < PI)
@@ -496,4 +501,65 @@ fn b2_paths_are_timed_by_the_slowest_joint() {
     assert_eq!(p.at(9.0), [1.0, 1.0, 0.0, -3.0]);
     assert!((p.length() - (2f64.sqrt() + 3.0)).abs() < 1e-12);
     assert_eq!(TimedPath::still([0.1; 4]).at(5.0), [0.1; 4]);
+}
+
+#[test]
+fn clearance_violations_count_the_robots_motion_not_the_persons() {
+    use sag_eval::metric::robot_clearance;
+    let robot_clearance_violations =
+        |steps: &[sag_sim::record::Step],
+         seq: &sag_skeleton::Sequence,
+         g: &RobotGeometry,
+         d: f64| { robot_clearance(steps, seq, g, d).map(|c| c.violations) };
+    use sag_hal::RobotGeometry;
+    use sag_skeleton::Joint;
+    let seq = generate(Category::PullUp, 1, 0, 2017, &SynthConfig::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("sag-eval-clear-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run =
+        sag_sim::replay::replay(&seq, &sag_sim::replay::ReplayOptions::default(), &dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let b = Baxter::load().unwrap();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    // A robot that never moves answers for nothing, wherever the person goes.
+    let still: Vec<sag_sim::record::Step> = run
+        .steps
+        .iter()
+        .map(|s| {
+            let mut s = s.clone();
+            s.robot = run.steps[0].robot.clone();
+            s
+        })
+        .collect();
+    assert_eq!(
+        robot_clearance_violations(&still, &seq, &geometry, 0.05).unwrap(),
+        0
+    );
+    // Driving the base through the person's pelvis, 2 cm a step, does.
+    let start = run.steps[0].robot.base;
+    let pelvis = seq.agent1[0].get(Joint::SpineBase).unwrap();
+    let gap = glam::DVec2::new(pelvis.x - start[0], pelvis.y - start[1]);
+    let steps = (gap.length() / 0.02).ceil() as usize;
+    let into: Vec<sag_sim::record::Step> = still
+        .iter()
+        .take(steps)
+        .enumerate()
+        .map(|(k, s)| {
+            let mut s = s.clone();
+            let p = glam::DVec2::new(start[0], start[1]) + gap * (k as f64 / steps as f64);
+            s.robot.base = [p.x, p.y, start[2]];
+            s
+        })
+        .collect();
+    let n = robot_clearance_violations(&into, &seq, &geometry, 0.05).unwrap();
+    assert!(n >= 5, "{n} of {} steps", into.len());
+    // Each step went 2 cm deeper.
+    let deepest = robot_clearance(&into, &seq, &geometry, 0.05)
+        .unwrap()
+        .intrusion;
+    assert!((deepest - 0.02).abs() < 0.01, "{deepest}");
+    // Backing away again is not a violation.
+    let out: Vec<sag_sim::record::Step> = into.iter().rev().cloned().collect();
+    let back = robot_clearance_violations(&out, &seq, &geometry, 0.05).unwrap();
+    assert!(back < n / 2, "{back} backing away against {n} driving in");
 }
