@@ -155,20 +155,11 @@ impl Synth<'_> {
         {
             self.last = Some(f);
         }
-        let still = ArmPlan {
-            angles: None,
-            mode: Mode::Static,
-            hand: None,
-            touch: None,
-        };
         let synth = self.last.and_then(|a1| {
             blend(&nearest(&self.b1.examples, &a1.hands, self.b1.k)).map(|e| (a1, e))
         });
         let Some((a1, e)) = synth else {
-            return TrackPlan {
-                base: self.start,
-                arms: [still; 2],
-            };
+            return TrackPlan::hold(self.start);
         };
         let person = a1.hands.map(|h| a1.base.to_world(h));
         let arm = |i: usize| {

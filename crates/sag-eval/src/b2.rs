@@ -387,10 +387,10 @@ pub fn schedule(
         what: "Baxter".into(),
         why: e.to_string(),
     };
-    let limits: [Vec<JointLimits>; 2] = geometry.chains.clone().map(|c| c.limits().to_vec());
     let speeds: [[f64; 4]; 2] = std::array::from_fn(|i| {
         std::array::from_fn(|j| {
-            limits[i]
+            geometry.chains[i]
+                .limits()
                 .get(j)
                 .map_or(1.0, |l| l.velocity * settings.speed_scale)
                 .max(1e-3)
@@ -438,17 +438,22 @@ pub fn schedule(
         for side in ArmSide::BOTH {
             let i = side.index();
             let names = geometry.arms[i].names().collect::<Vec<_>>();
-            for (r, h) in &tick.contacts {
-                if names.contains(&r.as_str()) {
-                    touch[i] = if h.starts_with("human_left") {
+            // The person's hand this arm's hand may touch (the last one
+            // Alg. 1 allowed it).
+            touch[i] = tick
+                .contacts
+                .iter()
+                .filter(|(r, _)| names.contains(&r.as_str()))
+                .filter_map(|(_, h)| {
+                    if h.starts_with("human_left") {
                         Some(0)
                     } else if h.starts_with("human_right") {
                         Some(1)
                     } else {
-                        touch[i]
-                    };
-                }
-            }
+                        None
+                    }
+                })
+                .next_back();
             let target = to_base.apply(status.arms[i].hand);
             let seed = seed ^ ((k as u64) << 1 | i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
             let goal = goal_configuration(
@@ -506,16 +511,7 @@ impl Policy for Playback {
     fn plan(&mut self, t: f64, _: Option<&HumanFrame>) -> Result<TrackPlan, SimError> {
         let k = self.segments.partition_point(|s| s.t <= t + 1e-9);
         let Some(seg) = k.checked_sub(1).and_then(|k| self.segments.get(k)) else {
-            let still = ArmPlan {
-                angles: None,
-                mode: Mode::Static,
-                hand: None,
-                touch: None,
-            };
-            return Ok(TrackPlan {
-                base: self.start,
-                arms: [still; 2],
-            });
+            return Ok(TrackPlan::hold(self.start));
         };
         let arm = |i: usize| ArmPlan {
             angles: Some(seg.arms[i].at(t - seg.t)),

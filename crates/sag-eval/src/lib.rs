@@ -229,7 +229,7 @@ pub fn score(
         recording: seq.meta.name.clone(),
         method: method.to_owned(),
         mean_joint_angle_difference: mjad,
-        success: reached(&p, &trial.steps, trial.cup_taken)?,
+        success: metric::reached_by(&baxter, &p, &trial.steps, trial.cup_taken)?,
         mean_squared_jerk: mean_squared_jerk(&robot, trial.period),
         min_clearance: Some(trial.min_clearance),
         limit_interventions: trial

@@ -213,6 +213,16 @@ pub fn reached(
         what: "the Baxter model".into(),
         why: e.to_string(),
     })?;
+    reached_by(&b, purpose, steps, cup_taken)
+}
+
+/// [`reached`] with the robot model already loaded.
+pub(crate) fn reached_by(
+    b: &Baxter,
+    purpose: &Purpose,
+    steps: &[Step],
+    cup_taken: Option<bool>,
+) -> Result<Option<bool>, EvalError> {
     let human = |s: &Step, h: usize| {
         let name = if h == 0 {
             Joint::HandLeft.name()
@@ -225,7 +235,7 @@ pub fn reached(
         steps
             .iter()
             .map(|s| {
-                Ok(match (robot_hands(&b, s)?, human(s, h)) {
+                Ok(match (robot_hands(b, s)?, human(s, h)) {
                     (Some(r), Some(p)) => (r[l] - p).length(),
                     _ => f64::INFINITY,
                 })

@@ -340,17 +340,8 @@ impl Policy for Follow<'_> {
             self.times.push(started.elapsed().as_secs_f64());
             self.next = t + 0.2;
         }
-        let still = ArmPlan {
-            angles: None,
-            mode: Mode::Static,
-            hand: None,
-            touch: None,
-        };
         let (Some(a1), Some((d, w))) = (self.last, &self.posterior) else {
-            return Ok(TrackPlan {
-                base: self.start,
-                arms: [still; 2],
-            });
+            return Ok(TrackPlan::hold(self.start));
         };
         let phi = basis(t / d);
         let angle = |dof: usize| -> f64 {

@@ -127,18 +127,12 @@ struct Placed<F> {
 }
 
 impl<F> Placed<F> {
-    fn new(seq: &Sequence, f: F) -> Result<Self, SimError> {
+    fn new(seq: &Sequence, f: F) -> Result<Self, EvalError> {
         let t0 = seq.timestamps.first().copied().unwrap_or(0.0);
         Ok(Placed {
             grounder: OnlineGrounder::new(1, GroundingConfig::default()),
             last: None,
-            // Where agent 2 starts, as for every method (Sec. VIII gives the
-            // first frames of both agents); in front of agent 1 when agent 2
-            // cannot be grounded.
-            start: match Agent2Policy::new(seq) {
-                Ok(p) => p.start(),
-                Err(_) => standby_pose(seq)?,
-            },
+            start: start_pose(seq)?,
             duration: seq.timestamps.last().copied().unwrap_or(t0) - t0,
             f,
         })
@@ -157,16 +151,7 @@ impl<F: FnMut(f64, f64, &AgentFrame) -> (Relative, [[f64; 4]; 2])> Policy for Pl
             self.last = Some(f);
         }
         let Some(a1) = self.last else {
-            let still = ArmPlan {
-                angles: None,
-                mode: Mode::Static,
-                hand: None,
-                touch: None,
-            };
-            return Ok(TrackPlan {
-                base: self.start,
-                arms: [still; 2],
-            });
+            return Ok(TrackPlan::hold(self.start));
         };
         let (rel, angles) = (self.f)(t, self.duration, &a1);
         let arm = |i: usize| ArmPlan {
@@ -252,13 +237,7 @@ impl Method for StaticMean {
 
     fn run(&self, seq: &Sequence, dir: &Path, _: u64) -> Result<Trial, EvalError> {
         let (angles, rel) = self.mean.ok_or(EvalError::Untrained("static-mean"))?;
-        let mut p =
-            Placed::new(seq, move |_: f64, _: f64, _: &AgentFrame| (rel, angles)).map_err(|e| {
-                EvalError::Input {
-                    what: seq.meta.name.clone(),
-                    why: e.to_string(),
-                }
-            })?;
+        let mut p = Placed::new(seq, move |_: f64, _: f64, _: &AgentFrame| (rel, angles))?;
         run_policy(seq, &mut p, &self.options, dir)
     }
 }
@@ -340,10 +319,6 @@ impl Method for MeanTrajectory {
         let mut p = Placed::new(seq, move |t: f64, d: f64, _: &AgentFrame| {
             let (angles, rel) = bins[time_bin(if d > 0.0 { t / d } else { 0.0 }, TIME_BINS)];
             (rel, angles)
-        })
-        .map_err(|e| EvalError::Input {
-            what: seq.meta.name.clone(),
-            why: e.to_string(),
         })?;
         run_policy(seq, &mut p, &self.options, dir)
     }
@@ -374,11 +349,7 @@ impl Method for CopyHuman {
 
     fn run(&self, seq: &Sequence, dir: &Path, _: u64) -> Result<Trial, EvalError> {
         let rel = self.relative.ok_or(EvalError::Untrained("copy-human"))?;
-        let mut p = Placed::new(seq, move |_: f64, _: f64, a1: &AgentFrame| (rel, a1.angles))
-            .map_err(|e| EvalError::Input {
-                what: seq.meta.name.clone(),
-                why: e.to_string(),
-            })?;
+        let mut p = Placed::new(seq, move |_: f64, _: f64, a1: &AgentFrame| (rel, a1.angles))?;
         run_policy(seq, &mut p, &self.options, dir)
     }
 }

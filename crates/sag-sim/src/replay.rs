@@ -130,6 +130,17 @@ pub struct ArmPlan {
     pub touch: Option<usize>,
 }
 
+impl ArmPlan {
+    /// The neutral pose, held still: what a policy asks of an arm it has
+    /// nothing for yet.
+    pub const NEUTRAL: ArmPlan = ArmPlan {
+        angles: None,
+        mode: Mode::Static,
+        hand: None,
+        touch: None,
+    };
+}
+
 /// What a [`Policy`] asks of the robot at a control tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackPlan {
@@ -137,6 +148,16 @@ pub struct TrackPlan {
     pub base: BasePose,
     /// `[left, right]`.
     pub arms: [ArmPlan; 2],
+}
+
+impl TrackPlan {
+    /// The base sent to `base`, both arms [`ArmPlan::NEUTRAL`].
+    pub fn hold(base: BasePose) -> Self {
+        TrackPlan {
+            base,
+            arms: [ArmPlan::NEUTRAL; 2],
+        }
+    }
 }
 
 /// A robot behaviour that [`track`] executes through eq. 13 and the
@@ -201,12 +222,7 @@ impl Policy for Agent2Policy {
                 hand: None,
                 touch: None,
             },
-            None => ArmPlan {
-                angles: None,
-                mode: Mode::Static,
-                hand: None,
-                touch: None,
-            },
+            None => ArmPlan::NEUTRAL,
         };
         Ok(TrackPlan {
             base: self.base_of(k),
