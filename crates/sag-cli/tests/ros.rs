@@ -11,12 +11,19 @@
     clippy::print_stderr
 )]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sag_kinematics::Baxter;
+use std::sync::Arc;
+
+use sag_hal::{
+    ArmSide, BaseCommand, Clock, HalError, JointCommand, Pace, RobotDriver, RobotState,
+    SequenceSource, SimClock, Stepped,
+};
+use sag_kinematics::{BasePose, Baxter};
 use sag_ros::baxter_head_camera;
 use sag_ros::convert::OPENNI_FRAMES;
+use sag_sim::{SimBaxter, SimConfig};
 use sag_skeleton::Joint;
 use sag_testkit::ros::{Roscore, record_lines};
 
@@ -68,11 +75,9 @@ fn spread(recs: &[serde_json::Value], topic: &str, t0: f64, t1: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-#[test]
-fn run_over_ros_streams_holds_when_the_person_is_lost_and_recovers() {
-    let core = Roscore::start("cli-run");
-    let dir = core.dir.clone();
-    // A grammar and a person from the synthetic corpus.
+/// A Shake Hands grammar learnt by `sag` from a small synthetic corpus in
+/// `dir`: the grammar's path and the corpus's directory.
+fn learn_shake_hands(dir: &Path) -> (PathBuf, PathBuf) {
     let corpus = dir.join("corpus");
     sag(&[
         "synth",
@@ -94,6 +99,14 @@ fn run_over_ros_streams_holds_when_the_person_is_lost_and_recovers() {
         "--out",
         grammar.to_str().unwrap(),
     ]);
+    (grammar, corpus)
+}
+
+#[test]
+fn run_over_ros_streams_holds_when_the_person_is_lost_and_recovers() {
+    let core = Roscore::start("cli-run");
+    let dir = core.dir.clone();
+    let (grammar, corpus) = learn_shake_hands(&dir);
     let seq = sag_skeleton::read_any(&corpus.join("shake-hands-s1-000.sagseq")).unwrap();
     // The robot starts where agent 2 did: the person in its camera frame.
     let g = sag_sim::replay::agent2_grounding(&seq).unwrap().unwrap();
@@ -288,4 +301,194 @@ fn run_over_ros_streams_holds_when_the_person_is_lost_and_recovers() {
     let after = moving(s1 + 0.3, s1 + 1.5);
     assert!(before > 0.02, "before the loss the arms moved {before} rad");
     assert!(after > 0.02, "after the loss the arms moved {after} rad");
+}
+
+/// The simulator with a log of what it was told: after each step's
+/// commands, the targets it holds and the base command it was given.
+struct Logged {
+    sim: SimBaxter,
+    base: Option<BaseCommand>,
+    log: Vec<(f64, [Vec<f64>; 2], Option<BaseCommand>)>,
+}
+
+impl RobotDriver for Logged {
+    fn state(&mut self) -> Result<RobotState, HalError> {
+        self.sim.state()
+    }
+    fn command_joints(&mut self, cmd: &JointCommand) -> Result<(), HalError> {
+        self.sim.command_joints(cmd)
+    }
+    fn command_base(&mut self, cmd: &BaseCommand) -> Result<(), HalError> {
+        self.sim.command_base(cmd)?;
+        self.base = Some(*cmd);
+        Ok(())
+    }
+    fn enable(&mut self) -> Result<(), HalError> {
+        self.sim.enable()
+    }
+    fn disable(&mut self) -> Result<(), HalError> {
+        self.sim.disable()
+    }
+    fn emergency_stop(&mut self) -> Result<(), HalError> {
+        self.sim.emergency_stop()
+    }
+}
+
+impl Stepped for Logged {
+    fn advance(&mut self, dt: f64) -> Result<(), HalError> {
+        let targets = ArmSide::BOTH.map(|s| self.sim.commanded(s).1.to_vec());
+        self.log
+            .push((self.sim.clock().now(), targets, self.base.take()));
+        self.sim.advance(dt);
+        Ok(())
+    }
+}
+
+#[test]
+fn a_seeded_run_over_ros_in_lock_step_commands_what_the_simulator_run_does() {
+    let core = Roscore::start("cli-parity");
+    let dir = core.dir.clone();
+    let (grammar, corpus) = learn_shake_hands(&dir);
+    let grammar = sag_aog::Grammar::read_file(&grammar).unwrap();
+    let seq = sag_skeleton::read_any(&corpus.join("shake-hands-s1-001.sagseq")).unwrap();
+    let g = sag_sim::replay::agent2_grounding(&seq).unwrap().unwrap();
+    let b = Baxter::load().unwrap();
+    let start = BasePose {
+        x: g.agent2[0].base.origin.x,
+        y: g.agent2[0].base.origin.y,
+        yaw: g.agent2[0].base.yaw,
+    };
+    let sim = || Logged {
+        sim: SimBaxter::new(
+            &b,
+            start,
+            Arc::new(SimClock::starting_at(0.0)),
+            SimConfig::default(),
+        ),
+        base: None,
+        log: Vec::new(),
+    };
+    let opts = sag_run::RunOptions::default();
+    let duration = 4.0;
+    let source = || SequenceSource::new(seq.clone(), Pace::RealTime, 0.0);
+
+    // In the simulator.
+    let out_sim = dir.join("sim");
+    std::fs::create_dir_all(&out_sim).unwrap();
+    let (summary_sim, log_sim) = {
+        let mut robot = Shared(Arc::new(std::sync::Mutex::new(sim())));
+        let s = sag_run::run_stepped(
+            &grammar,
+            &mut source(),
+            robot.clone(),
+            &opts,
+            duration,
+            &out_sim,
+        )
+        .unwrap();
+        (s, robot.take_log())
+    };
+
+    // Over ROS: the same simulator served on Baxter's topics, the driver in
+    // lock step.
+    let mut settings = sag_ros::RosSettings::default();
+    settings.master_uri = core.uri();
+    settings.lockstep = true;
+    let server = sag_ros::LockstepServer::serve(&settings, "sim_baxter", sim()).unwrap();
+    let names = [
+        b.left.joint_names().to_vec(),
+        b.right.joint_names().to_vec(),
+    ];
+    let driver = sag_ros::BaxterDriver::connect(settings, names).unwrap();
+    let out_ros = dir.join("ros");
+    std::fs::create_dir_all(&out_ros).unwrap();
+    let summary_ros =
+        sag_run::run_stepped(&grammar, &mut source(), driver, &opts, duration, &out_ros).unwrap();
+    let log_ros = server.with_robot(|r| std::mem::take(&mut r.log));
+    let status = server.status();
+    assert!(
+        status.errors.is_empty(),
+        "{} errors, the first: {:?}",
+        status.errors.len(),
+        &status.errors[..status.errors.len().min(3)]
+    );
+
+    // The same decisions, the same commands, bit for bit.
+    eprintln!(
+        "{} steps, {} decisions in the simulator; {} steps over ROS",
+        log_sim.len(),
+        summary_sim.decisions,
+        status.steps
+    );
+    assert!(summary_sim.decisions > 10, "{summary_sim:?}");
+    assert_eq!(summary_sim.decisions, summary_ros.decisions);
+    assert_eq!(summary_sim.holds, summary_ros.holds);
+    assert_eq!(log_sim.len(), log_ros.len());
+    let mut moved = 0;
+    for (k, (a, r)) in log_sim.iter().zip(&log_ros).enumerate() {
+        assert_eq!(
+            a.0.to_bits(),
+            r.0.to_bits(),
+            "step {k}: time {} vs {}",
+            a.0,
+            r.0
+        );
+        assert_eq!(a.1, r.1, "step {k} (t = {}): arm targets", a.0);
+        assert_eq!(a.2, r.2, "step {k} (t = {}): base command", a.0);
+        if k > 0 && a.1 != log_sim[k - 1].1 {
+            moved += 1;
+        }
+    }
+    assert!(
+        moved > 10,
+        "the arms were commanded to move at {moved} steps"
+    );
+    let choices = |out: &Path| -> Vec<String> {
+        std::fs::read_to_string(out.join("recording.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).unwrap();
+                format!("{} {} {}", v["t"], v["choice"], v["robot"])
+            })
+            .collect()
+    };
+    assert_eq!(choices(&out_sim), choices(&out_ros));
+}
+
+/// A driver shared with the test, which reads its log after the run.
+#[derive(Clone)]
+struct Shared(Arc<std::sync::Mutex<Logged>>);
+
+impl Shared {
+    fn take_log(&mut self) -> Vec<(f64, [Vec<f64>; 2], Option<BaseCommand>)> {
+        std::mem::take(&mut self.0.lock().unwrap().log)
+    }
+}
+
+impl RobotDriver for Shared {
+    fn state(&mut self) -> Result<RobotState, HalError> {
+        self.0.lock().unwrap().state()
+    }
+    fn command_joints(&mut self, cmd: &JointCommand) -> Result<(), HalError> {
+        self.0.lock().unwrap().command_joints(cmd)
+    }
+    fn command_base(&mut self, cmd: &BaseCommand) -> Result<(), HalError> {
+        self.0.lock().unwrap().command_base(cmd)
+    }
+    fn enable(&mut self) -> Result<(), HalError> {
+        self.0.lock().unwrap().enable()
+    }
+    fn disable(&mut self) -> Result<(), HalError> {
+        self.0.lock().unwrap().disable()
+    }
+    fn emergency_stop(&mut self) -> Result<(), HalError> {
+        self.0.lock().unwrap().emergency_stop()
+    }
+}
+
+impl Stepped for Shared {
+    fn advance(&mut self, dt: f64) -> Result<(), HalError> {
+        self.0.lock().unwrap().advance(dt)
+    }
 }

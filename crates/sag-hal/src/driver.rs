@@ -269,6 +269,23 @@ impl<D: RobotDriver + ?Sized> RobotDriver for Box<D> {
     }
 }
 
+/// A robot whose time moves only when told: a simulator, or a robot in
+/// lock step with one (`sag-ros` serves any of these over ROS and drives
+/// one as a client). The loop reads the state, commands, then advances the
+/// robot by its period, so a seeded run is the same however long each
+/// step took to compute.
+pub trait Stepped: RobotDriver {
+    /// Moves the robot on by `dt` seconds under the commands received
+    /// since the last call; its [`RobotState::t`] is then the new time.
+    fn advance(&mut self, dt: f64) -> Result<(), HalError>;
+}
+
+impl<D: Stepped + ?Sized> Stepped for Box<D> {
+    fn advance(&mut self, dt: f64) -> Result<(), HalError> {
+        (**self).advance(dt)
+    }
+}
+
 /// A robot that does what it is told at once: joints jump to their targets,
 /// a base goal is reached at once and a base velocity is stored. It keeps
 /// every command it accepted, for tests.

@@ -44,7 +44,7 @@ mod source;
 pub use clock::{Clock, SimClock, WallClock};
 pub use driver::{
     ArmSide, ArmState, BaseCommand, BaseVelocity, DummyDriver, Intervention, JointCommand,
-    RobotDriver, RobotState,
+    RobotDriver, RobotState, Stepped,
 };
 pub use error::HalError;
 pub use human::{human_points, human_points_or, is_valid};

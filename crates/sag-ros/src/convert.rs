@@ -123,6 +123,79 @@ pub fn integrate_base(pose: BasePose, v: BaseVelocity, dt: f64) -> BasePose {
     }
 }
 
+/// A `geometry_msgs/Twist` as a base velocity (its planar part).
+pub fn velocity_of(t: &geometry_msgs::Twist) -> BaseVelocity {
+    BaseVelocity {
+        vx: t.linear.x,
+        vy: t.linear.y,
+        wz: t.angular.z,
+    }
+}
+
+/// A planar pose as a `geometry_msgs/Pose2D` (`theta` the yaw).
+pub fn pose2d(p: BasePose) -> geometry_msgs::Pose2D {
+    geometry_msgs::Pose2D {
+        x: p.x,
+        y: p.y,
+        theta: p.yaw,
+    }
+}
+
+/// A `geometry_msgs/Pose2D` as a planar pose.
+pub fn base_pose_of(p: &geometry_msgs::Pose2D) -> BasePose {
+    BasePose {
+        x: p.x,
+        y: p.y,
+        yaw: p.theta,
+    }
+}
+
+/// Both arms as one `sensor_msgs/JointState` (what a robot publishes on
+/// `/robot/joint_states`): names, positions and velocities, left then
+/// right.
+pub fn joint_state_msg(arms: &[ArmState; 2]) -> sensor_msgs::JointState {
+    let mut m = sensor_msgs::JointState::default();
+    for a in arms {
+        m.name.extend(a.names.iter().cloned());
+        m.position.extend(a.position.iter().copied());
+        m.velocity
+            .extend((0..a.names.len()).map(|i| a.velocity.get(i).copied().unwrap_or(0.0)));
+    }
+    m
+}
+
+/// A `baxter_core_msgs/JointCommand` received for `arm` as a sag-hal
+/// command. Only `POSITION_MODE` is understood; the names and the values
+/// must pair up.
+pub fn command_of(
+    msg: &baxter_core_msgs::JointCommand,
+    arm: sag_hal::ArmSide,
+    topic: &str,
+) -> Result<sag_hal::JointCommand, RosError> {
+    let bad = |message: String| RosError::Message {
+        topic: topic.to_owned(),
+        message,
+    };
+    if msg.mode != POSITION_MODE {
+        return Err(bad(format!(
+            "mode {} (only POSITION_MODE, {POSITION_MODE}, is understood)",
+            msg.mode
+        )));
+    }
+    if msg.names.len() != msg.command.len() {
+        return Err(bad(format!(
+            "{} names but {} values",
+            msg.names.len(),
+            msg.command.len()
+        )));
+    }
+    Ok(sag_hal::JointCommand {
+        arm,
+        names: msg.names.clone(),
+        positions: msg.command.clone(),
+    })
+}
+
 /// The frames `openni_tracker` publishes for each user `N` (`head_N`,
 /// `neck_N`, ...), and the joints of sag's vocabulary they are. NITE's
 /// `hand` is at the wrist end of the forearm and its `foot` at the ankle;

@@ -5,12 +5,13 @@ use std::time::{Duration, Instant};
 
 use roslibrust::ros1::{NodeHandle, Publisher};
 use sag_hal::{
-    ArmState, BaseCommand, BaseVelocity, HalError, JointCommand, RobotDriver, RobotState,
+    ArmState, BaseCommand, BaseVelocity, HalError, JointCommand, RobotDriver, RobotState, Stepped,
 };
 use sag_kinematics::BasePose;
 
-use crate::convert::{arm_states, integrate_base, joint_command, twist};
-use crate::msg::{baxter_core_msgs, geometry_msgs, sensor_msgs, std_msgs};
+use crate::convert::{arm_states, base_pose_of, integrate_base, joint_command, twist, velocity_of};
+use crate::lockstep::Link;
+use crate::msg::{baxter_core_msgs, geometry_msgs, sag_msgs, sensor_msgs, std_msgs};
 use crate::stream::CommandStream;
 use crate::{RosError, RosSettings};
 
@@ -30,6 +31,8 @@ struct Shared {
     published: [u64; 2],
     /// The last publish error, if any (shown by `state`).
     error: Option<String>,
+    /// Lock step: the robot's last answer.
+    stepped: Option<sag_msgs::Stepped>,
 }
 
 impl Shared {
@@ -52,6 +55,12 @@ fn lock(shared: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
 ///
 /// The base has no odometry topic in the paper's setup; its pose is dead
 /// reckoning of the twists sent (exact for a base that follows them).
+///
+/// With [`RosSettings::lockstep`] it drives a simulator served by a
+/// [`crate::LockstepServer`] in lock step instead ([`Stepped`]): no
+/// stream; each [`Stepped::advance`] sends the step's commands and waits
+/// for the robot's state after it, so a seeded run over ROS is the run in
+/// the simulator, command for command.
 pub struct BaxterDriver {
     runtime: tokio::runtime::Runtime,
     shared: Arc<Mutex<Shared>>,
@@ -59,6 +68,8 @@ pub struct BaxterDriver {
     settings: RosSettings,
     enable: Publisher<std_msgs::Bool>,
     stop: Publisher<std_msgs::Empty>,
+    /// Lock step: the command publishers and what the step has to send.
+    link: Option<Link>,
     _node: NodeHandle,
 }
 
@@ -96,17 +107,44 @@ impl BaxterDriver {
             stopped: false,
             published: [0; 2],
             error: None,
+            stepped: None,
         }));
-        let (node, enable, stop) = runtime.block_on(async {
+        let (node, enable, stop, link) = runtime.block_on(async {
             let node = crate::node::node(&s, &s.node_name).await?;
             let topic = |t: &str, e: String| RosError::Topic {
                 topic: t.to_owned(),
                 message: e,
             };
-            let mut states = node
-                .subscribe::<sensor_msgs::JointState>(&s.joint_states, 1)
-                .await
-                .map_err(|e| topic(&s.joint_states, e.to_string()))?;
+            if s.lockstep {
+                let mut answers = node
+                    .subscribe::<sag_msgs::Stepped>(&s.stepped_topic, 10)
+                    .await
+                    .map_err(|e| topic(&s.stepped_topic, e.to_string()))?;
+                let sh = shared.clone();
+                tokio::spawn(async move {
+                    while let Some(msg) = answers.next().await {
+                        if let Ok(m) = msg {
+                            let mut g = lock(&sh);
+                            g.latest = Some((Instant::now(), m.joints.clone()));
+                            g.stepped = Some(m);
+                        }
+                    }
+                });
+            } else {
+                let mut states = node
+                    .subscribe::<sensor_msgs::JointState>(&s.joint_states, 1)
+                    .await
+                    .map_err(|e| topic(&s.joint_states, e.to_string()))?;
+                // Joint states, as they come.
+                let sh = shared.clone();
+                tokio::spawn(async move {
+                    while let Some(msg) = states.next().await {
+                        if let Ok(m) = msg {
+                            lock(&sh).latest = Some((Instant::now(), m));
+                        }
+                    }
+                });
+            }
             let arms = [
                 node.advertise::<baxter_core_msgs::JointCommand>(&s.command_topics[0], 10, false)
                     .await
@@ -127,15 +165,10 @@ impl BaxterDriver {
                 .advertise::<std_msgs::Empty>(&s.stop_topic, 1, false)
                 .await
                 .map_err(|e| topic(&s.stop_topic, e.to_string()))?;
-            // Joint states, as they come.
-            let sh = shared.clone();
-            tokio::spawn(async move {
-                while let Some(msg) = states.next().await {
-                    if let Ok(m) = msg {
-                        lock(&sh).latest = Some((Instant::now(), m));
-                    }
-                }
-            });
+            if s.lockstep {
+                let link = Link::advertise(&node, &s, arms, base).await?;
+                return Ok::<_, RosError>((node, enable, stop, Some(link)));
+            }
             // The command stream.
             let sh = shared.clone();
             let period = Duration::from_secs_f64(1.0 / s.command_rate);
@@ -180,17 +213,22 @@ impl BaxterDriver {
                     }
                 }
             });
-            Ok::<_, RosError>((node, enable, stop))
+            Ok::<_, RosError>((node, enable, stop, None))
         })?;
-        let driver = BaxterDriver {
+        let mut driver = BaxterDriver {
             runtime,
             shared,
             names,
             settings,
             enable,
             stop,
+            link,
             _node: node,
         };
+        if driver.link.is_some() {
+            driver.handshake()?;
+            return Ok(driver);
+        }
         // The first joint state.
         let deadline = Instant::now() + Duration::from_secs_f64(driver.settings.connect_timeout);
         while lock(&driver.shared).latest.is_none() {
@@ -239,7 +277,9 @@ impl BaxterDriver {
             )));
         };
         let age = at.elapsed().as_secs_f64();
-        if age > self.settings.state_timeout {
+        // In lock step the state is the robot's after the last step, however
+        // long ago that was.
+        if self.link.is_none() && age > self.settings.state_timeout {
             return Err(HalError::Backend(format!(
                 "the last joint state on {} is {age:.2} s old",
                 self.settings.joint_states
@@ -252,10 +292,79 @@ impl BaxterDriver {
         )?)
     }
 
-    fn publish_enable(&self, on: bool) -> Result<(), HalError> {
+    fn publish_enable(&mut self, on: bool) -> Result<(), HalError> {
         self.runtime
             .block_on(self.enable.publish(&std_msgs::Bool { data: on }))
-            .map_err(|e| HalError::Backend(format!("{}: {e}", self.settings.enable_topic)))
+            .map_err(|e| HalError::Backend(format!("{}: {e}", self.settings.enable_topic)))?;
+        if let Some(link) = &mut self.link {
+            link.sent.enable += 1;
+        }
+        Ok(())
+    }
+
+    /// Lock step: waits until the served robot listens on every topic
+    /// this driver publishes, then asks for its state (step 0, repeated
+    /// until it answers: the answer is lost if it comes before the
+    /// robot's publisher has connected back).
+    fn handshake(&mut self) -> Result<(), RosError> {
+        let deadline = Instant::now() + Duration::from_secs_f64(self.settings.connect_timeout);
+        let late = |what: String| RosError::Topic {
+            topic: self.settings.stepped_topic.clone(),
+            message: format!(
+                "lock step: {what} within {} s (is a LockstepServer running?)",
+                self.settings.connect_timeout
+            ),
+        };
+        let Some(link) = &self.link else {
+            return Ok(());
+        };
+        loop {
+            let mut deaf = link.unheard();
+            if !self.enable.has_connected_clients() {
+                deaf.push(self.settings.enable_topic.clone());
+            }
+            if !self.stop.has_connected_clients() {
+                deaf.push(self.settings.stop_topic.clone());
+            }
+            if deaf.is_empty() {
+                break;
+            }
+            if Instant::now() > deadline {
+                return Err(late(format!("nobody subscribed to {}", deaf.join(", "))));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        loop {
+            self.runtime.block_on(link.ask(&self.settings, 0, 0.0))?;
+            let wait = Instant::now() + Duration::from_millis(50);
+            while Instant::now() < wait {
+                if lock(&self.shared)
+                    .stepped
+                    .as_ref()
+                    .is_some_and(|m| m.seq == 0)
+                {
+                    return Ok(());
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            if Instant::now() > deadline {
+                return Err(late(format!(
+                    "no answer on {}",
+                    self.settings.stepped_topic
+                )));
+            }
+        }
+    }
+
+    /// Checks that commands may be sent now.
+    fn ready(g: &Shared) -> Result<(), HalError> {
+        if g.stopped {
+            Err(HalError::NotEnabled("emergency-stopped"))
+        } else if !g.enabled {
+            Err(HalError::NotEnabled("disabled"))
+        } else {
+            Ok(())
+        }
     }
 }
 
@@ -300,6 +409,18 @@ impl RobotDriver for BaxterDriver {
     fn state(&mut self) -> Result<RobotState, HalError> {
         let arms = self.measured()?;
         let g = lock(&self.shared);
+        if self.link.is_some()
+            && let Some(m) = &g.stepped
+        {
+            return Ok(RobotState {
+                t: m.t,
+                arms,
+                base: base_pose_of(&m.base),
+                base_velocity: velocity_of(&m.base_velocity),
+                enabled: g.enabled,
+                stopped: g.stopped,
+            });
+        }
         Ok(RobotState {
             t: g.now(),
             arms,
@@ -317,11 +438,10 @@ impl RobotDriver for BaxterDriver {
         let idx = cmd.indices(names)?;
         let measured = self.measured()?;
         let mut g = lock(&self.shared);
-        if g.stopped {
-            return Err(HalError::NotEnabled("emergency-stopped"));
-        }
-        if !g.enabled {
-            return Err(HalError::NotEnabled("disabled"));
+        Self::ready(&g)?;
+        if let Some(link) = &mut self.link {
+            link.command(side, &idx, &cmd.positions, &measured[side].position);
+            return Ok(());
         }
         let now = g.now();
         // Joints the command leaves out keep their current target.
@@ -346,11 +466,10 @@ impl RobotDriver for BaxterDriver {
             });
         }
         let mut g = lock(&self.shared);
-        if g.stopped {
-            return Err(HalError::NotEnabled("emergency-stopped"));
-        }
-        if !g.enabled {
-            return Err(HalError::NotEnabled("disabled"));
+        Self::ready(&g)?;
+        if let Some(link) = &mut self.link {
+            link.base = Some(*cmd);
+            return Ok(());
         }
         g.base_command = Some(*cmd);
         g.last_base_command = Some(Instant::now());
@@ -367,6 +486,9 @@ impl RobotDriver for BaxterDriver {
         for (s, m) in g.streams.iter_mut().zip(&measured) {
             s.hold(now, &m.position);
         }
+        if let Some(link) = &mut self.link {
+            link.hold(&measured);
+        }
         Ok(())
     }
 
@@ -378,6 +500,9 @@ impl RobotDriver for BaxterDriver {
             for s in &mut g.streams {
                 s.clear();
             }
+        }
+        if let Some(link) = &mut self.link {
+            link.clear();
         }
         self.publish_enable(false)
     }
@@ -393,7 +518,12 @@ impl RobotDriver for BaxterDriver {
         }
         self.runtime
             .block_on(self.stop.publish(&std_msgs::Empty {}))
-            .map_err(|e| HalError::Backend(format!("{}: {e}", self.settings.stop_topic)))
+            .map_err(|e| HalError::Backend(format!("{}: {e}", self.settings.stop_topic)))?;
+        if let Some(link) = &mut self.link {
+            link.clear();
+            link.sent.stop += 1;
+        }
+        Ok(())
     }
 
     fn tick(&mut self, _now: f64) -> Result<(), HalError> {
@@ -401,5 +531,46 @@ impl RobotDriver for BaxterDriver {
             return Err(HalError::Backend(e));
         }
         Ok(())
+    }
+}
+
+impl Stepped for BaxterDriver {
+    /// Lock step only ([`RosSettings::lockstep`]): sends the step's last
+    /// command per arm and for the base, asks the served robot to advance
+    /// by `dt`, and waits at most [`RosSettings::step_timeout`] for its
+    /// state after the step.
+    fn advance(&mut self, dt: f64) -> Result<(), HalError> {
+        let Some(link) = &mut self.link else {
+            return Err(HalError::Backend(
+                "advance needs lock step (RosSettings::lockstep); a streaming Baxter moves on its own"
+                    .into(),
+            ));
+        };
+        if !(dt >= 0.0) || !dt.is_finite() {
+            return Err(HalError::NonFinite {
+                what: "step length".into(),
+            });
+        }
+        let seq = link.seq + 1;
+        self.runtime
+            .block_on(link.send(&self.settings, &self.names, seq, dt))?;
+        link.seq = seq;
+        let deadline = Instant::now() + Duration::from_secs_f64(self.settings.step_timeout);
+        loop {
+            if lock(&self.shared)
+                .stepped
+                .as_ref()
+                .is_some_and(|m| m.seq == seq)
+            {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                return Err(HalError::Backend(format!(
+                    "lock step: no answer to step {seq} on {} within {} s",
+                    self.settings.stepped_topic, self.settings.step_timeout
+                )));
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
     }
 }

@@ -18,6 +18,10 @@
 //!   `docs/conventions.md` by the camera's mounting on the robot.
 //! - The safety decorators of `sag-hal` wrap the driver exactly as they wrap
 //!   the simulator.
+//! - [`LockstepServer`] serves any [`Stepped`](sag_hal::Stepped) robot (a
+//!   simulator) on Baxter's topics, and [`BaxterDriver`] drives it in lock
+//!   step ([`RosSettings::lockstep`]): a seeded run over ROS is then the
+//!   simulator's run, command for command (what the tests check).
 //! - Every topic name, rate and timeout is a [`RosSettings`] field.
 //!
 //! The message types are generated at build time by roslibrust's codegen
@@ -37,6 +41,7 @@ pub mod convert;
 mod driver;
 mod error;
 mod kinect;
+mod lockstep;
 mod node;
 mod settings;
 mod stream;
@@ -57,5 +62,6 @@ pub mod msg {
 pub use driver::BaxterDriver;
 pub use error::RosError;
 pub use kinect::{Assembler, KinectSource, openni_frame_names};
+pub use lockstep::{LockstepServer, ServerStatus};
 pub use settings::{BaseHandle, RosSettings, baxter_head_camera};
 pub use stream::CommandStream;

@@ -60,6 +60,22 @@ pub struct RosSettings {
     pub sides: Sides,
     /// A user not seen for this long is forgotten, seconds.
     pub user_timeout: f64,
+    /// Lock step instead of streaming (for a simulator served over ROS by
+    /// [`crate::LockstepServer`], never a real Baxter): no command stream;
+    /// each `advance` of the driver publishes the step's last command per
+    /// arm and for the base, then a `sag_msgs/Step` on `step_topic`, and
+    /// waits for the robot's `sag_msgs/Stepped` on `stepped_topic`, whose
+    /// state (and time) the driver then reports. Default: off.
+    pub lockstep: bool,
+    /// Lock step: where steps are asked for (`sag_msgs/Step`).
+    pub step_topic: String,
+    /// Lock step: where the robot answers (`sag_msgs/Stepped`).
+    pub stepped_topic: String,
+    /// Lock step: base goals (`geometry_msgs/Pose2D`, which the served
+    /// robot servoes to itself); base velocities go on `base_topic`.
+    pub base_goal_topic: String,
+    /// Lock step: how long a step's answer may take, seconds.
+    pub step_timeout: f64,
 }
 
 impl Default for RosSettings {
@@ -92,6 +108,11 @@ impl Default for RosSettings {
             camera_mount: baxter_head_camera(),
             sides: Sides::Auto,
             user_timeout: 1.0,
+            lockstep: false,
+            step_topic: "/sag/step".into(),
+            stepped_topic: "/sag/stepped".into(),
+            base_goal_topic: "/sag/base_goal".into(),
+            step_timeout: 5.0,
         }
     }
 }
@@ -135,6 +156,7 @@ impl RosSettings {
         positive("base_speed", self.base_speed)?;
         positive("base_turn", self.base_turn)?;
         positive("user_timeout", self.user_timeout)?;
+        positive("step_timeout", self.step_timeout)?;
         if self.command_rate < 100.0 {
             return Err(RosError::Setting {
                 name: "command_rate",

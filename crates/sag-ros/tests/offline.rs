@@ -9,8 +9,9 @@ use glam::{DQuat, DVec3};
 use sag_hal::BaseVelocity;
 use sag_kinematics::{BasePose, Pose};
 use sag_ros::convert::{
-    OPENNI_FRAMES, POSITION_MODE, Sides, arm_state, integrate_base, joint_command,
-    skeleton_from_openni,
+    OPENNI_FRAMES, POSITION_MODE, Sides, arm_state, arm_states, base_pose_of, command_of,
+    integrate_base, joint_command, joint_state_msg, pose2d, skeleton_from_openni, twist,
+    velocity_of,
 };
 use sag_ros::msg::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs};
 use sag_ros::{Assembler, CommandStream, RosSettings, baxter_head_camera, openni_frame_names};
@@ -30,6 +31,60 @@ fn a_joint_command_is_position_mode_with_the_names_given() {
     assert_eq!(POSITION_MODE, 1);
     assert_eq!(c.names, names("left"));
     assert_eq!(c.command, vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
+}
+
+#[test]
+fn what_lock_step_sends_comes_back_bit_for_bit() {
+    // Values with every bit of the mantissa in use.
+    let v = BaseVelocity {
+        vx: 0.1 + 1e-17,
+        vy: -std::f64::consts::FRAC_1_SQRT_2,
+        wz: std::f64::consts::PI / 7.0,
+    };
+    assert_eq!(velocity_of(&twist(v)), v);
+    let t = twist(v);
+    assert_eq!((t.linear.x, t.linear.y, t.angular.z), (v.vx, v.vy, v.wz));
+    let p = BasePose {
+        x: 1.0 / 3.0,
+        y: -2.0 / 7.0,
+        yaw: -3.0,
+    };
+    assert_eq!(base_pose_of(&pose2d(p)), p);
+    assert_eq!(pose2d(p).theta, p.yaw);
+    // Both arms through one joint state, positions and velocities.
+    let arms = [0.0, 1.0].map(|k| sag_hal::ArmState {
+        names: names(if k == 0.0 { "left" } else { "right" }),
+        position: (0..7).map(|i| k + i as f64 / 9.0).collect(),
+        velocity: (0..7).map(|i| -(k + i as f64) / 11.0).collect(),
+    });
+    let msg = joint_state_msg(&arms);
+    assert_eq!(msg.name.len(), 14);
+    let back = arm_states(&msg, [&names("left"), &names("right")], "/t").unwrap();
+    assert_eq!(back, arms);
+    // A command received is the command sent, for the arm of its topic.
+    let q = [0.1, -0.2, 0.3, 1.0 / 3.0, 0.5, -0.6, 0.7];
+    let c = command_of(
+        &joint_command(&names("right"), &q),
+        sag_hal::ArmSide::Right,
+        "/r",
+    )
+    .unwrap();
+    assert_eq!(c.arm, sag_hal::ArmSide::Right);
+    assert_eq!(c.names, names("right"));
+    assert_eq!(c.positions, q.to_vec());
+    // Only position mode, and names paired with values.
+    let mut bad = joint_command(&names("left"), &q);
+    bad.mode = 2;
+    let e = command_of(&bad, sag_hal::ArmSide::Left, "/l")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/l") && e.contains("mode 2"), "{e}");
+    let mut bad = joint_command(&names("left"), &q);
+    bad.command.pop();
+    let e = command_of(&bad, sag_hal::ArmSide::Left, "/l")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("7 names but 6 values"), "{e}");
 }
 
 #[test]

@@ -42,7 +42,7 @@ use sag_skeleton::{Joint, Sequence};
 use serde::{Deserialize, Serialize};
 
 mod live;
-pub use live::{LiveSummary, run_live};
+pub use live::{LiveSummary, run_live, run_stepped};
 
 /// What can go wrong.
 #[derive(Debug, thiserror::Error)]

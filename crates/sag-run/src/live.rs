@@ -11,8 +11,8 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sag_aog::Grammar;
 use sag_hal::{
-    ArmSide, Clock, DummyDriver, JointCommand, RobotDriver, RobotGeometry, SkeletonSource,
-    WallClock, Watchdog,
+    ArmSide, Clock, DummyDriver, JointCommand, RobotDriver, RobotGeometry, SafetyStack, SimClock,
+    SkeletonSource, Stepped, WallClock, Watchdog,
 };
 use sag_kinematics::Baxter;
 use sag_sim::record::{Recorder, RobotRecord, Step, human_record};
@@ -52,14 +52,15 @@ pub struct LiveSummary {
 
 /// Runs Alg. 1 under `grammar` for `duration` seconds of wall-clock time:
 /// every control period, the human's newest frame from `source`, a tick of
-/// the [`Runner`], commands through the [`SafetyStack`] around `driver`
-/// (Baxter's limits, the collision guard, the watchdog that holds the robot
-/// when the skeleton stream stalls: it triggers one control period before
-/// Baxter's 0.2 s, since a streaming driver takes that period to reach the
-/// hold). The robot is enabled first and held
-/// where it is at the end. Writes `out/recording.jsonl` (as `sag run`'s)
-/// and `out/summary.json`, and returns the summary. Unlike
-/// [`sag_infer::run`], each tick records the robot as measured.
+/// the [`Runner`](sag_infer::Runner), commands through the
+/// [`SafetyStack`](sag_hal::SafetyStack) around `driver` (Baxter's limits,
+/// the collision guard, the watchdog that holds the robot when the
+/// skeleton stream stalls: it triggers one control period before Baxter's
+/// 0.2 s, since a streaming driver takes that period to reach the hold).
+/// The robot is enabled first and held where it is at the end. Writes
+/// `out/recording.jsonl` (as `sag run`'s) and `out/summary.json`, and
+/// returns the summary. Unlike [`sag_infer::run`], each tick records the
+/// robot as measured.
 pub fn run_live<D: RobotDriver>(
     grammar: &Grammar,
     source: &mut dyn SkeletonSource,
@@ -68,18 +69,99 @@ pub fn run_live<D: RobotDriver>(
     duration: f64,
     out: &Path,
 ) -> Result<LiveSummary, RunError> {
-    if !(duration > 0.0) || !duration.is_finite() {
-        return Err(RunError::Input("the duration must be positive".into()));
-    }
     let period = opts.runner.inference.period;
-    let b = Baxter::load().map_err(sag_sim::SimError::from)?;
-    let geometry = RobotGeometry::baxter(&b)?;
     let clock = Arc::new(WallClock::new());
-    let clock_epoch_unix_s = std::time::SystemTime::now()
+    let epoch = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0)
         - clock.now();
+    let start = Instant::now();
+    let mut next = start;
+    drive(
+        grammar,
+        source,
+        driver,
+        clock,
+        epoch,
+        opts,
+        // A driver that streams interpolates towards the watchdog's hold
+        // over one control period: it triggers that much earlier, so that
+        // the robot is held within Baxter's 0.2 s.
+        Watchdog::<DummyDriver, WallClock>::DEFAULT_TIMEOUT - period,
+        duration,
+        out,
+        |_, _| {
+            next += Duration::from_secs_f64(period);
+            let now = Instant::now();
+            if next > now {
+                std::thread::sleep(next - now);
+                Ok(false)
+            } else {
+                Ok(true)
+            }
+        },
+    )
+}
+
+/// Runs Alg. 1 as [`run_live`] does, but on the robot's time: after each
+/// tick the robot is advanced by one control period ([`Stepped`]) and the
+/// loop's clock is set to the time the robot then reports. A seeded run is
+/// the same however long each step took, on any [`Stepped`] driver: the
+/// simulator itself, or the simulator served over ROS and driven by
+/// `sag-ros` in lock step, which is how the ROS backend is checked
+/// against the simulator command for command. `duration` is in the
+/// robot's seconds; the watchdog has Baxter's 0.2 s (nothing streams);
+/// `clock_epoch_unix_s` is 0.
+pub fn run_stepped<D: Stepped>(
+    grammar: &Grammar,
+    source: &mut dyn SkeletonSource,
+    mut driver: D,
+    opts: &RunOptions,
+    duration: f64,
+    out: &Path,
+) -> Result<LiveSummary, RunError> {
+    let period = opts.runner.inference.period;
+    let clock = Arc::new(SimClock::starting_at(driver.state()?.t));
+    let c = clock.clone();
+    drive(
+        grammar,
+        source,
+        driver,
+        clock,
+        0.0,
+        opts,
+        Watchdog::<DummyDriver, SimClock>::DEFAULT_TIMEOUT,
+        duration,
+        out,
+        move |robot, _| {
+            robot.driver_mut().advance(period)?;
+            c.set(robot.driver_mut().state()?.t);
+            Ok(false)
+        },
+    )
+}
+
+/// The loop both share: ticks until `clock` has run `duration`, calling
+/// `pace` after each (true: the tick was late).
+#[allow(clippy::too_many_arguments)]
+fn drive<D: RobotDriver, C: Clock + Send + Sync + 'static>(
+    grammar: &Grammar,
+    source: &mut dyn SkeletonSource,
+    driver: D,
+    clock: Arc<C>,
+    clock_epoch_unix_s: f64,
+    opts: &RunOptions,
+    watchdog_timeout: f64,
+    duration: f64,
+    out: &Path,
+    mut pace: impl FnMut(&mut SafetyStack<D, Arc<C>>, f64) -> Result<bool, RunError>,
+) -> Result<LiveSummary, RunError> {
+    if !(duration > 0.0) || !duration.is_finite() {
+        return Err(RunError::Input("the duration must be positive".into()));
+    }
+    let b = Baxter::load().map_err(sag_sim::SimError::from)?;
+    let geometry = RobotGeometry::baxter(&b)?;
     let (mut runner, mut robot) = crate::runner_and_stack(
         grammar,
         &b,
@@ -87,10 +169,7 @@ pub fn run_live<D: RobotDriver>(
         driver,
         clock.clone(),
         opts,
-        // A driver that streams interpolates towards the watchdog's hold
-        // over one control period: it triggers that much earlier, so that
-        // the robot is held within Baxter's 0.2 s.
-        Watchdog::<DummyDriver, WallClock>::DEFAULT_TIMEOUT - period,
+        watchdog_timeout,
     )?;
     robot.enable()?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(opts.seed);
@@ -110,9 +189,8 @@ pub fn run_live<D: RobotDriver>(
     };
     let mut times = Vec::new();
     let mut last_frame = None;
-    let start = Instant::now();
-    let mut next = start;
-    while start.elapsed().as_secs_f64() < duration {
+    let t0 = clock.now();
+    while clock.now() - t0 < duration {
         let t = clock.now();
         let state = robot.state()?;
         let tick = runner.tick(t, source, &mut robot, &mut rng)?;
@@ -156,11 +234,7 @@ pub fn run_live<D: RobotDriver>(
             interventions: tick.interventions.clone(),
             choice,
         })?;
-        next += Duration::from_secs_f64(period);
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        } else {
+        if pace(&mut robot, t)? {
             summary.late_ticks += 1;
         }
     }
@@ -171,7 +245,7 @@ pub fn run_live<D: RobotDriver>(
         }
     }
     recorder.finish()?;
-    summary.duration = start.elapsed().as_secs_f64();
+    summary.duration = clock.now() - t0;
     times.sort_by(f64::total_cmp);
     summary.step_time_median_s = percentile(&times, 0.5).unwrap_or(0.0);
     summary.step_time_p99_s = percentile(&times, 0.99).unwrap_or(0.0);

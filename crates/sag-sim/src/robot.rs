@@ -5,7 +5,7 @@ use std::sync::Arc;
 use sag_dist::wrap_angle;
 use sag_hal::{
     ArmSide, ArmState, BaseCommand, BaseVelocity, Clock, HalError, JointCommand, RobotDriver,
-    RobotState, SimClock,
+    RobotState, SimClock, Stepped,
 };
 use sag_kinematics::{BasePose, Baxter, Chain, JointLimits};
 
@@ -282,6 +282,13 @@ impl RobotDriver for SimBaxter {
         }
         self.base_command = None;
         self.base_velocity = BaseVelocity::ZERO;
+        Ok(())
+    }
+}
+
+impl Stepped for SimBaxter {
+    fn advance(&mut self, dt: f64) -> Result<(), HalError> {
+        SimBaxter::advance(self, dt);
         Ok(())
     }
 }
