@@ -45,6 +45,10 @@ fn ci() -> Result<(), String> {
         "--workspace",
         "--all-targets",
         "--all-features",
+        // The tests' profile: the proc macros and build scripts built for
+        // clippy are then the ones the tests use.
+        "--profile",
+        "test",
         "--",
         "-D",
         "warnings",
