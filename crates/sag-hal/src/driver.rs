@@ -89,6 +89,32 @@ impl BaseVelocity {
     pub fn is_finite(&self) -> bool {
         self.vx.is_finite() && self.vy.is_finite() && self.wz.is_finite()
     }
+
+    /// A base's goal servo (the simulator's, and what `sag-ros` sends a
+    /// base that takes only velocities): proportional with time constant
+    /// `tau` seconds, from `at` towards `goal`, in the base's own frame.
+    /// Cap it with [`BaseVelocity::capped`].
+    pub fn towards(at: &BasePose, goal: &BasePose, tau: f64) -> BaseVelocity {
+        let (s, c) = at.yaw.sin_cos();
+        let (dx, dy) = (goal.x - at.x, goal.y - at.y);
+        BaseVelocity {
+            vx: (c * dx + s * dy) / tau,
+            vy: (-s * dx + c * dy) / tau,
+            wz: sag_dist::wrap_angle(goal.yaw - at.yaw) / tau,
+        }
+    }
+
+    /// Scaled down to at most `speed` m/s in the plane (direction kept)
+    /// and clamped to `turn` rad/s.
+    pub fn capped(self, speed: f64, turn: f64) -> BaseVelocity {
+        let planar = self.vx.hypot(self.vy);
+        let k = if planar > speed { speed / planar } else { 1.0 };
+        BaseVelocity {
+            vx: self.vx * k,
+            vy: self.vy * k,
+            wz: self.wz.clamp(-turn, turn),
+        }
+    }
 }
 
 /// The robot as measured.
@@ -193,6 +219,16 @@ pub enum BaseCommand {
     Velocity(BaseVelocity),
     /// Go to this pose in the world and stop there.
     Goal(BasePose),
+}
+
+impl BaseCommand {
+    /// Whether every number of it is finite (what a driver accepts).
+    pub fn is_finite(&self) -> bool {
+        match self {
+            BaseCommand::Velocity(v) => v.is_finite(),
+            BaseCommand::Goal(g) => g.x.is_finite() && g.y.is_finite() && g.yaw.is_finite(),
+        }
+    }
 }
 
 /// A change a safety decorator made to a command.

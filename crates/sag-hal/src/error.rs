@@ -41,6 +41,18 @@ pub enum HalError {
 }
 
 impl HalError {
+    /// Whether a robot in this state takes commands: an emergency stop
+    /// refuses them until `enable`, and so does a disabled robot.
+    pub fn check_ready(enabled: bool, stopped: bool) -> Result<(), HalError> {
+        if stopped {
+            Err(HalError::NotEnabled("emergency-stopped"))
+        } else if !enabled {
+            Err(HalError::NotEnabled("disabled"))
+        } else {
+            Ok(())
+        }
+    }
+
     /// [`HalError::UnknownJoint`] for a joint of an arm.
     pub fn unknown_joint(arm: crate::ArmSide, joint: &str) -> Self {
         HalError::UnknownJoint {

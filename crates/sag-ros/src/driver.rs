@@ -356,15 +356,22 @@ impl BaxterDriver {
         }
     }
 
+    /// Forgets every command not yet sent (disabled or stopped): the
+    /// streams stop, the base gets nothing more.
+    fn halt(&mut self) {
+        let mut g = lock(&self.shared);
+        g.base_command = None;
+        for s in &mut g.streams {
+            s.clear();
+        }
+        if let Some(link) = &mut self.link {
+            link.clear();
+        }
+    }
+
     /// Checks that commands may be sent now.
     fn ready(g: &Shared) -> Result<(), HalError> {
-        if g.stopped {
-            Err(HalError::NotEnabled("emergency-stopped"))
-        } else if !g.enabled {
-            Err(HalError::NotEnabled("disabled"))
-        } else {
-            Ok(())
-        }
+        HalError::check_ready(g.enabled, g.stopped)
     }
 }
 
@@ -378,31 +385,12 @@ fn base_velocity(g: &mut Shared, s: &RosSettings) -> BaseVelocity {
     let fresh = g
         .last_base_command
         .is_some_and(|t| t.elapsed().as_secs_f64() <= s.command_timeout);
-    let v = match g.base_command {
+    match g.base_command {
         Some(BaseCommand::Velocity(v)) if fresh => v,
-        Some(BaseCommand::Goal(goal)) => {
-            let (sn, c) = g.base.yaw.sin_cos();
-            let (dx, dy) = (goal.x - g.base.x, goal.y - g.base.y);
-            let tau = s.base_tau;
-            BaseVelocity {
-                vx: (c * dx + sn * dy) / tau,
-                vy: (-sn * dx + c * dy) / tau,
-                wz: sag_dist::wrap_angle(goal.yaw - g.base.yaw) / tau,
-            }
-        }
+        Some(BaseCommand::Goal(goal)) => BaseVelocity::towards(&g.base, &goal, s.base_tau),
         _ => BaseVelocity::ZERO,
-    };
-    let speed = v.vx.hypot(v.vy);
-    let k = if speed > s.base_speed {
-        s.base_speed / speed
-    } else {
-        1.0
-    };
-    BaseVelocity {
-        vx: v.vx * k,
-        vy: v.vy * k,
-        wz: v.wz.clamp(-s.base_turn, s.base_turn),
     }
+    .capped(s.base_speed, s.base_turn)
 }
 
 impl RobotDriver for BaxterDriver {
@@ -456,11 +444,7 @@ impl RobotDriver for BaxterDriver {
     }
 
     fn command_base(&mut self, cmd: &BaseCommand) -> Result<(), HalError> {
-        let finite = match cmd {
-            BaseCommand::Velocity(v) => v.is_finite(),
-            BaseCommand::Goal(p) => p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite(),
-        };
-        if !finite {
+        if !cmd.is_finite() {
             return Err(HalError::NonFinite {
                 what: "base command".into(),
             });
@@ -496,14 +480,8 @@ impl RobotDriver for BaxterDriver {
         {
             let mut g = lock(&self.shared);
             g.enabled = false;
-            g.base_command = None;
-            for s in &mut g.streams {
-                s.clear();
-            }
         }
-        if let Some(link) = &mut self.link {
-            link.clear();
-        }
+        self.halt();
         self.publish_enable(false)
     }
 
@@ -511,16 +489,12 @@ impl RobotDriver for BaxterDriver {
         {
             let mut g = lock(&self.shared);
             g.stopped = true;
-            g.base_command = None;
-            for s in &mut g.streams {
-                s.clear();
-            }
         }
+        self.halt();
         self.runtime
             .block_on(self.stop.publish(&std_msgs::Empty {}))
             .map_err(|e| HalError::Backend(format!("{}: {e}", self.settings.stop_topic)))?;
         if let Some(link) = &mut self.link {
-            link.clear();
             link.sent.stop += 1;
         }
         Ok(())

@@ -178,28 +178,11 @@ impl SimBaxter {
         let v = match (moving, self.base_command) {
             (true, Some(BaseCommand::Velocity(v))) if !stale => v,
             (true, Some(BaseCommand::Goal(g))) => {
-                let (s, c) = self.base.yaw.sin_cos();
-                let (dx, dy) = (g.x - self.base.x, g.y - self.base.y);
-                let tau = self.cfg.base_tau;
-                BaseVelocity {
-                    vx: (c * dx + s * dy) / tau,
-                    vy: (-s * dx + c * dy) / tau,
-                    wz: wrap_angle(g.yaw - self.base.yaw) / tau,
-                }
+                BaseVelocity::towards(&self.base, &g, self.cfg.base_tau)
             }
             _ => BaseVelocity::ZERO,
-        };
-        let speed = v.vx.hypot(v.vy);
-        let k = if speed > self.cfg.base_speed {
-            self.cfg.base_speed / speed
-        } else {
-            1.0
-        };
-        let v = BaseVelocity {
-            vx: v.vx * k,
-            vy: v.vy * k,
-            wz: v.wz.clamp(-self.cfg.base_turn, self.cfg.base_turn),
-        };
+        }
+        .capped(self.cfg.base_speed, self.cfg.base_turn);
         let (s, c) = self.base.yaw.sin_cos();
         self.base.x += (c * v.vx - s * v.vy) * h;
         self.base.y += (s * v.vx + c * v.vy) * h;
@@ -208,13 +191,7 @@ impl SimBaxter {
     }
 
     fn ready(&self) -> Result<(), HalError> {
-        if self.stopped {
-            Err(HalError::NotEnabled("emergency-stopped"))
-        } else if !self.enabled {
-            Err(HalError::NotEnabled("disabled"))
-        } else {
-            Ok(())
-        }
+        HalError::check_ready(self.enabled, self.stopped)
     }
 }
 
@@ -245,11 +222,7 @@ impl RobotDriver for SimBaxter {
 
     fn command_base(&mut self, cmd: &BaseCommand) -> Result<(), HalError> {
         self.ready()?;
-        let ok = match cmd {
-            BaseCommand::Velocity(v) => v.is_finite(),
-            BaseCommand::Goal(g) => g.x.is_finite() && g.y.is_finite() && g.yaw.is_finite(),
-        };
-        if !ok {
+        if !cmd.is_finite() {
             return Err(HalError::NonFinite {
                 what: "base command".into(),
             });
