@@ -270,6 +270,16 @@ pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
     sorted.get(k).copied()
 }
 
+/// A tick's `choice` in `recording.jsonl`: the pair executed, or
+/// `{"hold": why}` when the robot held (docs/formats.md).
+pub(crate) fn choice_record(tick: &sag_infer::Tick) -> Option<serde_json::Value> {
+    match (&tick.choice, &tick.hold) {
+        (Some(c), _) => serde_json::to_value(c).ok(),
+        (None, Some(why)) => Some(serde_json::json!({ "hold": why })),
+        _ => None,
+    }
+}
+
 /// The controller's settings: `d_safe` widened by the planning margin
 /// (both margins checked).
 fn planning_settings(opts: &RunOptions) -> Result<sag_control::Settings, RunError> {
@@ -522,11 +532,6 @@ pub fn run_in_sim(
         } else {
             contact_run = 0.0;
         }
-        let choice = match (&tick.choice, &tick.hold) {
-            (Some(c), _) => serde_json::to_value(c).ok(),
-            (None, Some(why)) => Some(serde_json::json!({ "hold": why })),
-            _ => None,
-        };
         let step = Step {
             t,
             robot: RobotRecord::of(&state, robot.driver()),
@@ -534,7 +539,7 @@ pub fn run_in_sim(
             human_t: tick.human.as_ref().map(|h| h.t),
             cup: cup_at.map(|c| c.to_array()),
             interventions: tick.interventions.clone(),
-            choice,
+            choice: choice_record(&tick),
         };
         recorder.push(&step)?;
         steps.push(step);

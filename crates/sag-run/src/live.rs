@@ -212,27 +212,14 @@ fn drive<D: RobotDriver, C: Clock + Send + Sync + 'static>(
             summary.frames += 1;
             last_frame = frame_t;
         }
-        let choice = match (&tick.choice, &tick.hold) {
-            (Some(c), _) => serde_json::to_value(c).ok(),
-            (None, Some(why)) => Some(serde_json::json!({ "hold": why })),
-            _ => None,
-        };
         recorder.push(&Step {
             t,
-            robot: RobotRecord {
-                joints: state
-                    .arms
-                    .iter()
-                    .flat_map(|a| a.names.iter().cloned().zip(a.position.iter().copied()))
-                    .collect(),
-                commanded: BTreeMap::new(),
-                base: [state.base.x, state.base.y, state.base.yaw],
-            },
+            robot: RobotRecord::measured(&state),
             human: human_record(tick.human.as_ref()),
             human_t: tick.human.as_ref().map(|h| h.t),
             cup: None,
             interventions: tick.interventions.clone(),
-            choice,
+            choice: crate::choice_record(&tick),
         })?;
         if pace(&mut robot, t)? {
             summary.late_ticks += 1;

@@ -23,24 +23,30 @@ pub struct RobotRecord {
 }
 
 impl RobotRecord {
-    /// The record of `state`, with the targets `sim` last received.
-    pub fn of(state: &RobotState, sim: &crate::SimBaxter) -> Self {
-        let mut commanded = BTreeMap::new();
-        for side in ArmSide::BOTH {
-            let (names, targets) = sim.commanded(side);
-            for (n, v) in names.iter().zip(targets) {
-                commanded.insert(n.clone(), *v);
-            }
-        }
+    /// The record of `state` as measured, with no targets (a robot that
+    /// does not say what it was told).
+    pub fn measured(state: &RobotState) -> Self {
         RobotRecord {
             joints: state
                 .arms
                 .iter()
                 .flat_map(|a| a.names.iter().cloned().zip(a.position.iter().copied()))
                 .collect(),
-            commanded,
+            commanded: BTreeMap::new(),
             base: [state.base.x, state.base.y, state.base.yaw],
         }
+    }
+
+    /// The record of `state`, with the targets `sim` last received.
+    pub fn of(state: &RobotState, sim: &crate::SimBaxter) -> Self {
+        let mut r = RobotRecord::measured(state);
+        for side in ArmSide::BOTH {
+            let (names, targets) = sim.commanded(side);
+            for (n, v) in names.iter().zip(targets) {
+                r.commanded.insert(n.clone(), *v);
+            }
+        }
+        r
     }
 }
 
