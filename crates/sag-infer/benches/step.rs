@@ -1,7 +1,8 @@
 //! Benches: one whole decision of Alg. 1 (every compatible pair sampled
 //! and scored, eq. 13 solved for both arms of the pair executed) for each
 //! interaction, at 40 % of a held-out recording, the robot where the
-//! recorded agent 2 is; and one frame of agent 1's recogniser.
+//! recorded agent 2 is; one frame of agent 1's recogniser; and one frame
+//! of the interaction recogniser over the five grammars and a background.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -11,7 +12,9 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sag_control::{ClarabelSqp, desired_from_arm_angles};
 use sag_hal::{RobotGeometry, human_points};
-use sag_infer::{Inference, InferenceConfig, Observation, RobotNow};
+use sag_infer::{
+    Inference, InferenceConfig, InteractionConfig, InteractionRecognizer, Observation, RobotNow,
+};
 use sag_kinematics::{BasePose, Baxter};
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::clean::{CleanConfig, clean};
@@ -21,6 +24,8 @@ use sag_synth::{Category, SynthConfig, generate, protocol_split};
 fn bench(c: &mut Criterion) {
     let b = Baxter::load().unwrap();
     let geometry = RobotGeometry::baxter(&b).unwrap();
+    let mut grammars = Vec::new();
+    let mut frame = None;
     for cat in Category::ALL {
         let (train, test) = protocol_split(cat);
         let seqs: Vec<_> = train
@@ -30,6 +35,7 @@ fn bench(c: &mut Criterion) {
         let grammar = learn(cat.name(), &seqs, &LearnConfig::default(), &Silent)
             .unwrap()
             .grammar;
+        grammars.push(grammar.clone());
         let (c2, s, i) = test[0];
         let mut seq = generate(c2, s, i, 2017, &SynthConfig::default()).unwrap();
         clean(&mut seq, &CleanConfig::default()).unwrap();
@@ -83,6 +89,7 @@ fn bench(c: &mut Criterion) {
             )
         });
         if cat == Category::ShakeHands {
+            frame = Some((seq.clone(), k));
             let rec = inference.recognizer().clone();
             c.bench_function("recogniser frame shake-hands", |bch| {
                 bch.iter_batched(
@@ -93,6 +100,34 @@ fn bench(c: &mut Criterion) {
             });
         }
     }
+
+    // The interaction recogniser: five grammars and a background (here the
+    // first grammar again under another name: its cost is what counts),
+    // both agents, at 40 % of a Shake Hands recording.
+    let (seq, k) = frame.unwrap();
+    let mut background = grammars[0].clone();
+    background.category = sag_infer::NONE.to_owned();
+    let mut rec =
+        InteractionRecognizer::new(grammars, Some(background), &InteractionConfig::default())
+            .unwrap();
+    for f in 0..k {
+        rec.push(seq.timestamps[f], &seq.agent1[f], seq.agent2.get(f))
+            .unwrap();
+    }
+    let f = k;
+    c.bench_function("interaction recogniser frame, 5 grammars + none", |bch| {
+        bch.iter_batched(
+            || rec.clone(),
+            |mut r| {
+                black_box(
+                    r.push(seq.timestamps[f], &seq.agent1[f], seq.agent2.get(f))
+                        .map(|b| b.best)
+                        .unwrap(),
+                )
+            },
+            BatchSize::SmallInput,
+        )
+    });
 }
 
 criterion_group!(benches, bench);

@@ -9,6 +9,9 @@
 //! - [`recognize`]: agent 1's atomic action frame by frame, a semi-Markov
 //!   Viterbi over the grammar's actions with a bounded look-back, so each
 //!   frame costs the same however long the interaction.
+//! - [`interaction`]: which interaction the human is starting: an online
+//!   posterior over several grammars (and a background grammar for "none
+//!   of these"), each scoring agent 1's frames by the forward algorithm.
 //! - [`status`]: the robot status sampler of Sec. VII-B: base position and
 //!   facing from the sub-task's relation terms (likelihoods at least 0.05
 //!   and 0.3, the previous base kept while it still meets them), desired
@@ -37,6 +40,7 @@
 //! (it talks to robots only through `sag-hal`), or `sag-learn`.
 
 pub mod candidates;
+pub mod interaction;
 pub mod parse;
 pub mod recognize;
 pub mod runner;
@@ -44,8 +48,11 @@ pub mod status;
 pub mod step;
 
 pub use candidates::{Previous, compatible};
+pub use interaction::{
+    Belief, InteractionConfig, InteractionRecognizer, NONE, fit_temperature, posterior, prior,
+};
 pub use parse::{RobotParse, Terms, robot_frame};
-pub use recognize::{ActionRecognizer, Recognition, RecognizerConfig, in_graph};
+pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};
 pub use runner::{Runner, RunnerConfig, Tick, run};
 pub use status::{Agent1, ArmTarget, RobotStatus, StatusConfig, sample_status};
 pub use step::{
@@ -80,6 +87,10 @@ pub enum InferError {
     /// A setting out of range.
     #[error("bad setting: {0}")]
     Setting(&'static str),
+    /// The interaction recogniser's grammars, settings or a frame given it
+    /// cannot be used.
+    #[error("interaction recognition: {0}")]
+    Interaction(String),
     /// The robot's state does not fit its geometry.
     #[error("robot: {0}")]
     Robot(String),

@@ -47,6 +47,39 @@ pub struct Recognition {
     pub scores: Vec<f64>,
 }
 
+/// How the recogniser combines the parses that end in the same state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Combine {
+    /// The best parse (semi-Markov Viterbi): what Alg. 1 recognises.
+    #[default]
+    Best,
+    /// The sum over every parse (the semi-Markov forward algorithm): the
+    /// probability of the frames so far under the grammar, what the
+    /// interaction recogniser compares grammars by.
+    Total,
+}
+
+impl Combine {
+    fn add(self, a: f64, b: f64) -> f64 {
+        match self {
+            Combine::Best => a.max(b),
+            Combine::Total => log_add(a, b),
+        }
+    }
+}
+
+/// `ln(e^a + e^b)` without overflow; `-inf` is the zero.
+pub(crate) fn log_add(a: f64, b: f64) -> f64 {
+    let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+    if hi == f64::NEG_INFINITY {
+        return hi;
+    }
+    if hi.is_nan() || lo.is_nan() {
+        return f64::NAN;
+    }
+    hi + (lo - hi).exp().ln_1p()
+}
+
 /// One frame the recogniser keeps.
 #[derive(Debug, Clone)]
 struct Kept {
@@ -87,6 +120,7 @@ pub struct ActionRecognizer {
     /// Per action, whether the pruned graph can put it in a parse (see
     /// [`in_graph`]); the others are never the answer.
     in_graph: Vec<bool>,
+    combine: Combine,
     last: Option<Recognition>,
 }
 
@@ -120,8 +154,30 @@ impl ActionRecognizer {
                 .map(|row| row.iter().map(|&p| ln(p)).collect())
                 .collect(),
             in_graph: in_graph(grammar, agent),
+            combine: Combine::Best,
             last: None,
         }
+    }
+
+    /// The same recogniser combining parses as `combine` says: with
+    /// [`Combine::Total`] the scores are the log probability of the frames
+    /// so far summed over every parse whose open interval carries each
+    /// action (the answer is still the action of the largest).
+    pub fn combining(mut self, combine: Combine) -> Self {
+        self.combine = combine;
+        self
+    }
+
+    /// The log probability of every frame so far under the grammar: the
+    /// parses' scores combined over the open interval's action (the best
+    /// parse's with [`Combine::Best`], the sum with [`Combine::Total`]);
+    /// `-inf` before the first frame.
+    pub fn ln_evidence(&self) -> f64 {
+        self.last.as_ref().map_or(f64::NEG_INFINITY, |r| {
+            r.scores
+                .iter()
+                .fold(f64::NEG_INFINITY, |a, &b| self.combine.add(a, b))
+        })
     }
 
     /// The longest interval considered, frames.
@@ -158,7 +214,7 @@ impl ActionRecognizer {
                     (0..k)
                         .filter(|&sp| sp != s)
                         .map(|sp| prev.closed[sp] + self.ln_trans[sp][s])
-                        .fold(f64::NEG_INFINITY, f64::max)
+                        .fold(f64::NEG_INFINITY, |a, b| self.combine.add(a, b))
                 })
                 .collect(),
         };
@@ -193,11 +249,11 @@ impl ActionRecognizer {
                 let base = start.into[s] + a.ln_likelihood_prepared(&f);
                 let v = base + a.duration.ln_survival(d);
                 if v > open[s] {
-                    open[s] = v;
                     since[s] = first_index + i;
                 }
+                open[s] = self.combine.add(open[s], v);
                 if d >= self.min_frames - 1e-6 {
-                    closed[s] = closed[s].max(base + a.duration.ln_pdf(d));
+                    closed[s] = self.combine.add(closed[s], base + a.duration.ln_pdf(d));
                 }
             }
         }

@@ -5,7 +5,7 @@
 mod common;
 
 use sag_aog::{ActionFeatures, Grammar};
-use sag_infer::{ActionRecognizer, RecognizerConfig};
+use sag_infer::{ActionRecognizer, Combine, RecognizerConfig};
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::Agent;
 use sag_skeleton::clean::{CleanConfig, clean};
@@ -23,6 +23,21 @@ fn ln(p: f64) -> f64 {
 /// between consecutive intervals; only actions of the pruned graph as
 /// labels.
 fn enumerate(g: &Grammar, t: &[f64], frames: &[AgentFrame]) -> Vec<f64> {
+    enumerate_as(g, t, frames, false)
+}
+
+fn log_add(a: f64, b: f64) -> f64 {
+    let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+    if hi == f64::NEG_INFINITY {
+        hi
+    } else {
+        hi + (lo - hi).exp().ln_1p()
+    }
+}
+
+/// [`enumerate`], or with `total` the log of the sum over every parse
+/// instead of the best.
+fn enumerate_as(g: &Grammar, t: &[f64], frames: &[AgentFrame], total: bool) -> Vec<f64> {
     let fps = g.provenance.frame_rate_or_default();
     let actions = &g.actions[0];
     let k = actions.len();
@@ -79,7 +94,11 @@ fn enumerate(g: &Grammar, t: &[f64], frames: &[AgentFrame]) -> Vec<f64> {
                     }
                 }
                 let last = labels[m - 1];
-                best[last] = best[last].max(s);
+                best[last] = if total {
+                    log_add(best[last], s)
+                } else {
+                    best[last].max(s)
+                };
             }
             // Next labelling.
             let mut i = 0;
@@ -147,6 +166,37 @@ fn recognition_equals_exact_enumeration_of_every_parse() {
                 .unwrap()
                 .0;
             assert_eq!(got.action, best, "frame {m}");
+        }
+    }
+}
+
+#[test]
+fn the_total_equals_the_exact_sum_over_every_parse() {
+    // The forward algorithm the interaction recogniser compares grammars
+    // by: per action, the log of the sum over every parse of the frames so
+    // far whose open interval carries it.
+    let g = common::shake();
+    for index in [0, 3] {
+        let (t, frames) = agent1_frames(Category::ShakeHands, index, 5);
+        let mut cfg = RecognizerConfig::default();
+        cfg.min_seconds = 0.0;
+        let mut r = ActionRecognizer::new(g, Agent::One, &cfg).combining(Combine::Total);
+        let mut best = ActionRecognizer::new(g, Agent::One, &cfg);
+        for m in 1..=frames.len() {
+            let got = r.push(g, t[m - 1], frames[m - 1]);
+            let viterbi = best.push(g, t[m - 1], frames[m - 1]);
+            let want = enumerate_as(g, &t[..m], &frames[..m], true);
+            for (s, (a, b)) in got.scores.iter().zip(&want).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.abs().max(1.0) || (a.is_infinite() && a == b),
+                    "frame {m}, action {s}: recogniser {a}, enumeration {b}"
+                );
+                // A sum of positive terms is at least its largest.
+                assert!(*a >= viterbi.scores[s] - 1e-9);
+            }
+            let evidence = want.iter().fold(f64::NEG_INFINITY, |a, &b| log_add(a, b));
+            assert!((r.ln_evidence() - evidence).abs() <= 1e-9 * evidence.abs().max(1.0));
+            assert!(r.ln_evidence() >= best.ln_evidence() - 1e-9, "frame {m}");
         }
     }
 }
@@ -292,5 +342,83 @@ fn an_action_outside_the_pruned_graph_is_never_the_answer() {
         let got = r.push(&g, t[k], frames[k]);
         assert_ne!(got.action, top, "frame {k}");
         assert_eq!(got.scores[top], f64::NEG_INFINITY);
+    }
+}
+
+mod interaction {
+    use proptest::prelude::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use sag_infer::{fit_temperature, posterior};
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The posterior is a distribution: non-negative, summing to 1,
+        /// ordered as prior plus tempered evidence; an option without
+        /// evidence gets 0, and none with any gives the prior.
+        #[test]
+        fn the_posterior_sums_to_one(
+            e in proptest::collection::vec(-1e4f64..1e4, 2..9),
+            t in 0.01f64..1e3,
+            dead in proptest::option::of(0usize..8),
+        ) {
+            let k = e.len();
+            let mut e = e;
+            if let Some(d) = dead.filter(|&d| d < k) {
+                e[d] = f64::NEG_INFINITY;
+            }
+            let prior: Vec<f64> = (0..k).map(|i| ((i + 1) as f64 / (k * (k + 1) / 2) as f64).ln()).collect();
+            let p = posterior(&e, &prior, t);
+            let sum: f64 = p.iter().sum();
+            prop_assert!((sum - 1.0).abs() < 1e-9, "{p:?}");
+            prop_assert!(p.iter().all(|&x| (0.0..=1.0).contains(&x)));
+            for i in 0..k {
+                for j in 0..k {
+                    let (li, lj) = (prior[i] + e[i] / t, prior[j] + e[j] / t);
+                    if li > lj + 1e-9 { prop_assert!(p[i] >= p[j]); }
+                }
+                if e[i] == f64::NEG_INFINITY { prop_assert_eq!(p[i], 0.0); }
+            }
+            let none = posterior(&vec![f64::NEG_INFINITY; k], &prior, t);
+            for (a, b) in none.iter().zip(&prior) {
+                prop_assert!((a - b.exp()).abs() < 1e-12);
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+        /// With labels drawn from `softmax(prior + e / T)`, the fitted
+        /// temperature is the maximum-likelihood one: 2000 cases put it
+        /// within 25 % of the true `T` (its standard error there is about
+        /// 4 %, so a miss is a six-sigma event, not chance).
+        #[test]
+        fn the_fitted_temperature_is_the_one_that_made_the_labels(
+            ln_t in (0.1f64).ln()..(300.0f64).ln(),
+            seed in 0u64..1_000_000,
+        ) {
+            let t = ln_t.exp();
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let k = 5;
+            let prior = vec![(1.0 / k as f64).ln(); k];
+            let cases: Vec<(Vec<f64>, usize)> = (0..2000)
+                .map(|_| {
+                    // Evidence on the scale of the temperature, so the
+                    // labels are neither certain nor random.
+                    let e: Vec<f64> = (0..k).map(|_| t * 2.0 * (rng.random::<f64>() - 0.5) * 3.0).collect();
+                    let p = posterior(&e, &prior, t);
+                    let u: f64 = rng.random();
+                    let mut acc = 0.0;
+                    let mut label = k - 1;
+                    for (i, q) in p.iter().enumerate() {
+                        acc += q;
+                        if u < acc { label = i; break; }
+                    }
+                    (e, label)
+                })
+                .collect();
+            let fit = fit_temperature(&cases, &prior);
+            prop_assert!((fit / t - 1.0).abs() < 0.25, "true {t}, fitted {fit}");
+        }
     }
 }

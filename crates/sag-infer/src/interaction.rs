@@ -1,0 +1,336 @@
+//! Which interaction is the human starting? An online posterior over a set
+//! of learned grammars, from agent 1's motion as it unfolds.
+//!
+//! Each grammar scores the frames so far by the semi-Markov forward
+//! algorithm over its atomic actions for agent 1 (an [`ActionRecognizer`]
+//! with [`Combine::Total`]: every parse summed, the interval still open at
+//! the newest frame scored by its duration's survival), at a cost per frame
+//! that does not grow with the length of the interaction. The posterior is
+//! the normalised product of a prior and the evidence, tempered:
+//! `p(g | frames) ∝ π_g exp(ln p(frames | g) / T)`. The grammars' terms
+//! treat the many correlated numbers of a frame as independent, so the raw
+//! evidence is overconfident; the temperature `T` undoes that, and
+//! [`fit_temperature`] chooses it by the log loss on labelled recordings
+//! the grammars were not learned from. A background grammar, learned from
+//! every interaction's recordings pooled, is the "none of these" option: it
+//! wins when the motion fits no single interaction better than it fits
+//! interactions in general.
+
+use sag_aog::Grammar;
+use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder};
+use sag_skeleton::{Agent, Skeleton};
+
+use crate::InferError;
+use crate::recognize::{ActionRecognizer, Combine, RecognizerConfig, log_add};
+
+/// The category name of the "none of these" option.
+pub const NONE: &str = "none";
+
+/// The interaction recogniser's settings.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct InteractionConfig {
+    /// Each grammar's action recogniser (the look-back bound, the shortest
+    /// interval).
+    pub recognizer: RecognizerConfig,
+    /// The temperature `T` (at least 1e-3): the evidence is divided by it.
+    /// Default 1 (the grammars' own probabilities); fit it with
+    /// [`fit_temperature`].
+    pub temperature: f64,
+    /// The prior weight of "none of these", when there is a background
+    /// grammar, against 1 for each interaction (default 1: every option
+    /// equally likely before any motion is seen).
+    pub none_weight: f64,
+    /// Whether agent 2's motion counts too when a recording has it (the
+    /// robot itself sees only agent 1).
+    pub use_agent2: bool,
+    /// How the skeletons are grounded.
+    pub grounding: GroundingConfig,
+}
+
+impl Default for InteractionConfig {
+    fn default() -> Self {
+        InteractionConfig {
+            recognizer: RecognizerConfig::default(),
+            temperature: 1.0,
+            none_weight: 1.0,
+            use_agent2: true,
+            grounding: GroundingConfig::default(),
+        }
+    }
+}
+
+/// What the recogniser believes after a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Belief {
+    /// The frame's time, seconds.
+    pub t: f64,
+    /// Per option (the grammars in order, then "none" if there is a
+    /// background grammar), the posterior probability; they sum to 1.
+    pub probabilities: Vec<f64>,
+    /// Per option, `ln p(frames so far | grammar)` (untempered).
+    pub ln_evidence: Vec<f64>,
+    /// The most probable option.
+    pub best: usize,
+}
+
+/// One option: a grammar and its recognisers of agent 1's and agent 2's
+/// actions.
+#[derive(Debug, Clone)]
+struct Option_ {
+    grammar: Grammar,
+    recognizers: [ActionRecognizer; 2],
+    /// The last time a frame of each agent went into its recogniser
+    /// (frames come at the grammar's own rate).
+    last: [f64; 2],
+}
+
+impl Option_ {
+    fn new(grammar: Grammar, cfg: &RecognizerConfig) -> Self {
+        let r = |agent| ActionRecognizer::new(&grammar, agent, cfg).combining(Combine::Total);
+        Option_ {
+            recognizers: [r(Agent::One), r(Agent::Two)],
+            grammar,
+            last: [f64::NEG_INFINITY; 2],
+        }
+    }
+
+    /// The evidence of the frames so far: agent 1's, plus agent 2's when
+    /// any of agent 2 was seen.
+    fn ln_evidence(&self) -> f64 {
+        let [a, b] = &self.recognizers;
+        let e2 = if b.frames() > 0 { b.ln_evidence() } else { 0.0 };
+        a.ln_evidence() + e2
+    }
+}
+
+/// The online posterior over a set of grammars (see the module docs).
+#[derive(Debug, Clone)]
+pub struct InteractionRecognizer {
+    names: Vec<String>,
+    options: Vec<Option_>,
+    ln_prior: Vec<f64>,
+    temperature: f64,
+    grounders: [OnlineGrounder; 2],
+    cfg: InteractionConfig,
+    latest: Option<Belief>,
+}
+
+impl InteractionRecognizer {
+    /// A recogniser over `grammars` (distinct categories), with
+    /// `background` as "none of these" if given.
+    pub fn new(
+        grammars: Vec<Grammar>,
+        background: Option<Grammar>,
+        cfg: &InteractionConfig,
+    ) -> Result<Self, InferError> {
+        if grammars.is_empty() {
+            return Err(InferError::Interaction(
+                "at least one grammar is needed".into(),
+            ));
+        }
+        if !(cfg.temperature >= 1e-3) || !cfg.temperature.is_finite() {
+            return Err(InferError::Interaction(format!(
+                "temperature must be at least 1e-3, got {}",
+                cfg.temperature
+            )));
+        }
+        let has_none = background.is_some();
+        if has_none && !(cfg.none_weight > 0.0 && cfg.none_weight.is_finite()) {
+            return Err(InferError::Interaction(format!(
+                "none_weight must be positive, got {}",
+                cfg.none_weight
+            )));
+        }
+        let mut names: Vec<String> = grammars.iter().map(|g| g.category.clone()).collect();
+        for (i, n) in names.iter().enumerate() {
+            if names[..i].contains(n) {
+                return Err(InferError::Interaction(format!(
+                    "two grammars of the same interaction: {n}"
+                )));
+            }
+            if n == NONE {
+                return Err(InferError::Interaction(format!(
+                    "an interaction may not be called {NONE:?} (it is the background's option)"
+                )));
+            }
+        }
+        let n = grammars.len();
+        let mut ln_prior = prior(n, has_none.then_some(cfg.none_weight));
+        let none_ln_prior = if has_none { ln_prior.pop() } else { None };
+        let mut all = grammars;
+        if let (Some(b), Some(p)) = (background, none_ln_prior) {
+            all.push(b);
+            names.push(NONE.to_owned());
+            ln_prior.push(p);
+        }
+        let options = all
+            .into_iter()
+            .map(|grammar| Option_::new(grammar, &cfg.recognizer))
+            .collect();
+        Ok(InteractionRecognizer {
+            names,
+            options,
+            ln_prior,
+            temperature: cfg.temperature,
+            grounders: [
+                OnlineGrounder::new(1, cfg.grounding.clone()),
+                OnlineGrounder::new(2, cfg.grounding.clone()),
+            ],
+            cfg: cfg.clone(),
+            latest: None,
+        })
+    }
+
+    /// The options' names: the grammars' categories, then [`NONE`] when
+    /// there is a background grammar.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The grammar of option `i` (the background's for [`NONE`]).
+    pub fn grammar(&self, i: usize) -> Option<&Grammar> {
+        self.options.get(i).map(|o| &o.grammar)
+    }
+
+    /// The latest belief (`None` before the first frame).
+    pub fn latest(&self) -> Option<&Belief> {
+        self.latest.as_ref()
+    }
+
+    /// Forgets every frame (a new person, say).
+    pub fn reset(&mut self) {
+        for o in &mut self.options {
+            *o = Option_::new(o.grammar.clone(), &self.cfg.recognizer);
+        }
+        self.grounders = [
+            OnlineGrounder::new(1, self.cfg.grounding.clone()),
+            OnlineGrounder::new(2, self.cfg.grounding.clone()),
+        ];
+        self.latest = None;
+    }
+
+    /// Takes agent 1's next skeleton, at `t` seconds, and agent 2's of the
+    /// same moment when there is one (a recording of two people; a robot
+    /// sees only agent 1) and [`InteractionConfig::use_agent2`] says so. A
+    /// skeleton of agent 1 the grounding cannot use (a joint missing) is an
+    /// error and changes nothing; one of agent 2 is skipped.
+    pub fn push(
+        &mut self,
+        t: f64,
+        agent1: &Skeleton,
+        agent2: Option<&Skeleton>,
+    ) -> Result<&Belief, InferError> {
+        let a1 = self.grounders[0]
+            .push(t, agent1)
+            .map_err(|e| InferError::Interaction(e.to_string()))?;
+        let a2 = agent2
+            .filter(|_| self.cfg.use_agent2)
+            .and_then(|s| self.grounders[1].push(t, s).ok());
+        Ok(self.push_grounded(t, a1, a2))
+    }
+
+    /// Takes the agents' next frames, grounded already, at `t` seconds.
+    /// Each grammar takes frames at its own rate (a frame within 0.9 of its
+    /// period after the last it took is skipped by it).
+    pub fn push_grounded(
+        &mut self,
+        t: f64,
+        agent1: AgentFrame,
+        agent2: Option<AgentFrame>,
+    ) -> &Belief {
+        for o in &mut self.options {
+            let fps = o.grammar.provenance.frame_rate_or_default();
+            for (i, f) in [Some(agent1), agent2].into_iter().enumerate() {
+                if let Some(f) = f
+                    && t - o.last[i] >= 0.9 / fps
+                {
+                    o.last[i] = t;
+                    o.recognizers[i].push(&o.grammar, t, f);
+                }
+            }
+        }
+        let ln_evidence: Vec<f64> = self.options.iter().map(Option_::ln_evidence).collect();
+        let probabilities = posterior(&ln_evidence, &self.ln_prior, self.temperature);
+        let best = crate::recognize::argmax(&probabilities);
+        self.latest.insert(Belief {
+            t,
+            probabilities,
+            ln_evidence,
+            best,
+        })
+    }
+}
+
+/// The log prior over `interactions` options and, with a weight, "none of
+/// these" last (each interaction weighing 1), normalised. Without a weight
+/// there are only the interactions.
+pub fn prior(interactions: usize, none_weight: Option<f64>) -> Vec<f64> {
+    let n = interactions as f64;
+    let z = n + none_weight.unwrap_or(0.0);
+    let mut p = vec![(1.0 / z).ln(); interactions];
+    if let Some(w) = none_weight {
+        p.push((w / z).ln());
+    }
+    p
+}
+
+/// `p_g ∝ exp(ln_prior_g + ln_evidence_g / T)`, normalised; options with no
+/// evidence (`-inf`) get 0; all equal to the prior when none has any.
+pub fn posterior(ln_evidence: &[f64], ln_prior: &[f64], temperature: f64) -> Vec<f64> {
+    let logits: Vec<f64> = ln_evidence
+        .iter()
+        .zip(ln_prior)
+        .map(|(&e, &p)| p + e / temperature)
+        .collect();
+    let z = logits.iter().fold(f64::NEG_INFINITY, |a, &b| log_add(a, b));
+    if !z.is_finite() {
+        let z = ln_prior
+            .iter()
+            .fold(f64::NEG_INFINITY, |a, &b| log_add(a, b));
+        return ln_prior.iter().map(|&p| (p - z).exp()).collect();
+    }
+    logits.iter().map(|&l| (l - z).exp()).collect()
+}
+
+/// The temperature that minimises the mean log loss of the true
+/// interaction over `cases`: each case the per-option evidence at some
+/// point of a labelled recording and the index of its true option. A
+/// golden-section search over `ln T` in `[ln 1e-2, ln 1e4]`; 1 when there
+/// are no cases.
+pub fn fit_temperature(cases: &[(Vec<f64>, usize)], ln_prior: &[f64]) -> f64 {
+    if cases.is_empty() {
+        return 1.0;
+    }
+    let loss = |ln_t: f64| -> f64 {
+        let t = ln_t.exp();
+        cases
+            .iter()
+            .map(|(e, truth)| {
+                let p = posterior(e, ln_prior, t);
+                -p.get(*truth).copied().unwrap_or(0.0).max(1e-300).ln()
+            })
+            .sum::<f64>()
+            / cases.len() as f64
+    };
+    let (mut a, mut b) = (1e-2f64.ln(), 1e4f64.ln());
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (loss(c), loss(d));
+    for _ in 0..80 {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - r * (b - a);
+            fc = loss(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + r * (b - a);
+            fd = loss(d);
+        }
+    }
+    (0.5 * (a + b)).exp()
+}
