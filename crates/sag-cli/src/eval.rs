@@ -61,6 +61,105 @@ fn spread(mut v: Vec<Sequence>, limit: Option<usize>) -> Vec<Sequence> {
     }
 }
 
+/// `sag eval --recognize`: grammars of every interaction (and the
+/// background) learned from the training recordings, the recogniser's
+/// temperature fitted on them by cross-validation, and its answers on the
+/// test recordings at 10-100 % of each: `recognition.json`,
+/// `recognition.md`, `recognition.svg`.
+pub(crate) fn recognize(
+    data: Data,
+    limit: Option<usize>,
+    seed: u64,
+    out: &Path,
+) -> Result<(), String> {
+    use sag_eval::recognition;
+    if limit == Some(0) {
+        return Err("--limit must be at least 1".into());
+    }
+    let (train, test): (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) = match data {
+        Data::Synthetic(cats) => {
+            let mut train = BTreeMap::new();
+            let mut test = Vec::new();
+            for c in cats {
+                let s = sag_eval::synthetic_split(c, seed, limit).map_err(|e| e.to_string())?;
+                s.check().map_err(|e| e.to_string())?;
+                train.insert(s.category, s.train);
+                test.extend(s.test);
+            }
+            (train, test)
+        }
+        Data::Folders {
+            train,
+            test,
+            categories,
+        } => {
+            let keep = |c: &String| categories.is_empty() || categories.contains(c);
+            let train: BTreeMap<String, Vec<Sequence>> = by_category(read_dirs(&train)?)
+                .into_iter()
+                .filter(|(c, _)| keep(c))
+                .collect();
+            let mut kept = Vec::new();
+            for (c, seqs) in by_category(read_dirs(&test)?) {
+                if !keep(&c) {
+                    continue;
+                }
+                if !train.contains_key(&c) {
+                    say!("{c}: no training recordings; its test recordings are skipped");
+                    continue;
+                }
+                kept.extend(spread(seqs, limit));
+            }
+            (train, kept)
+        }
+    };
+    if train.len() < 2 {
+        return Err("recognition needs at least two interactions with training recordings".into());
+    }
+    if test.is_empty() {
+        return Err("no test recordings".into());
+    }
+    let names: std::collections::BTreeSet<&str> = train
+        .values()
+        .flatten()
+        .map(|s| s.meta.name.as_str())
+        .collect();
+    if let Some(s) = test.iter().find(|s| names.contains(s.meta.name.as_str())) {
+        return Err(format!(
+            "{} is both a training and a test recording",
+            s.meta.name
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut learn = sag_learn::LearnConfig::default();
+    learn.seed = seed;
+    say!(
+        "learning {} grammars and the background from {} recordings",
+        train.len(),
+        train.values().map(Vec::len).sum::<usize>()
+    );
+    let (grammars, background) =
+        recognition::learn_grammars(&train, &learn).map_err(|e| e.to_string())?;
+    let mut cfg = sag_infer::InteractionConfig::default();
+    cfg.temperature =
+        recognition::fit_cross_validated(&train, &learn, &cfg).map_err(|e| e.to_string())?;
+    let test: Vec<Sequence> = test
+        .iter()
+        .map(|s| recognition::prepared(s, &learn))
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    let r = recognition::evaluate_recognition(&grammars, &background, &test, &cfg)
+        .map_err(|e| e.to_string())?;
+    recognition::write(&r, out).map_err(|e| e.to_string())?;
+    for line in recognition::markdown(&r).lines() {
+        say!("{line}");
+    }
+    say!(
+        "\nwrote {0}/recognition.json, {0}/recognition.md, {0}/recognition.svg",
+        out.display()
+    );
+    Ok(())
+}
+
 pub(crate) fn eval(
     data: Data,
     limit: Option<usize>,

@@ -1,7 +1,7 @@
 //! `sag learn` and `sag show`.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -44,12 +44,17 @@ impl Observer for Bar {
 /// `CATEGORY.json` each.
 pub(crate) fn learn(
     categories: &[String],
-    data: &Path,
+    data_dirs: &[PathBuf],
     out: &Path,
     cfg: &LearnConfig,
     report: bool,
+    recognizer: bool,
 ) -> Result<(), String> {
-    let files = crate::inspect::find(data)?;
+    let mut files = Vec::new();
+    for d in data_dirs {
+        files.extend(crate::inspect::find(d)?);
+    }
+    let data = Dirs(data_dirs);
     let mut by_category: BTreeMap<String, Vec<Sequence>> = BTreeMap::new();
     for f in &files {
         let s = read_any(f).map_err(|e| e.to_string())?;
@@ -82,20 +87,25 @@ pub(crate) fn learn(
         w
     };
     if wanted.is_empty() {
-        return Err(format!("{}: no recordings; found: none", data.display()));
+        return Err(format!("{}: no recordings; found: none", data));
     }
     let mut jobs: Vec<(&str, &[Sequence])> = Vec::with_capacity(wanted.len());
     for c in &wanted {
         let Some(seqs) = by_category.get(c) else {
             return Err(format!(
                 "{}: no recordings of category {c:?}; found: {}",
-                data.display(),
+                data,
                 found()
             ));
         };
         jobs.push((c.as_str(), seqs.as_slice()));
     }
     let single = wanted.len() == 1 && !all;
+    if recognizer && single {
+        return Err(
+            "--recognizer needs several categories (repeat --category, or give all)".into(),
+        );
+    }
     let bar = ProgressBar::new_spinner();
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed}] {msg}")
@@ -157,10 +167,26 @@ pub(crate) fn learn(
             jobs.len()
         );
     }
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(format!("learning failed for {}", failed.join(", ")))
+    if !failed.is_empty() {
+        return Err(format!("learning failed for {}", failed.join(", ")));
+    }
+    if recognizer {
+        let train: BTreeMap<String, Vec<Sequence>> = jobs
+            .iter()
+            .map(|(c, s)| ((*c).to_owned(), s.to_vec()))
+            .collect();
+        crate::recognize::learn_recognizer(&train, cfg, out)?;
+    }
+    Ok(())
+}
+
+/// Folders, shown in messages as `a, b`.
+struct Dirs<'a>(&'a [PathBuf]);
+
+impl std::fmt::Display for Dirs<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<String> = self.0.iter().map(|d| d.display().to_string()).collect();
+        f.write_str(&names.join(", "))
     }
 }
 

@@ -24,6 +24,7 @@ macro_rules! say {
 mod eval;
 mod grammar;
 mod inspect;
+mod recognize;
 mod replay;
 mod run;
 
@@ -135,9 +136,9 @@ enum Command {
         /// categories in parallel; --out is then a folder.
         #[arg(long, required = true, value_delimiter = ',')]
         category: Vec<String>,
-        /// Folder of recordings.
-        #[arg(long)]
-        data: PathBuf,
+        /// Folders of recordings (one or more).
+        #[arg(long, required = true, num_args = 1..)]
+        data: Vec<PathBuf>,
         /// Output grammar file (JSON); with several categories, a folder that
         /// receives one CATEGORY.json each.
         #[arg(long)]
@@ -164,6 +165,32 @@ enum Command {
         /// Shortest joint sub-task interval proposed from turning points, seconds.
         #[arg(long, default_value_t = sag_learn::LearnConfig::default().subtask_seconds.0)]
         subtask_seconds: f64,
+        /// With several categories: also learn the background grammar ("none of these",
+        /// none.json) and fit the interaction recogniser's temperature by two-fold
+        /// cross-validation (recognizer.json), so that `sag recognize --grammars OUT` works.
+        #[arg(long)]
+        recognizer: bool,
+    },
+    /// Recognise which interaction each recording's first person is starting.
+    #[command(
+        long_about = "Recognise the interaction of each recording (any format sag reads; folders are \
+        searched recursively) from its agent 1's motion as it unfolds, and agent 2's when the \
+        recording has one: an online posterior over the grammars of --grammars (every *.json; \
+        the one of category none, from `sag learn --recognizer`, is the \"none of these\" option), \
+        tempered by its recognizer.json. Prints per file the answer and the leader at 10, 25, 50, \
+        75 and 100 % of the recording; --json prints one object per file per line (file, truth, \
+        recognized, probabilities, timeline)."
+    )]
+    Recognize {
+        /// Folder of grammars (`sag learn --category all --recognizer --out DIR`).
+        #[arg(long)]
+        grammars: PathBuf,
+        /// One JSON object per file per line (docs/formats.md).
+        #[arg(long)]
+        json: bool,
+        /// Recordings or folders.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
     },
     /// Summarise a learned grammar and draw it (DOT, and SVG/PNG through Graphviz).
     Show {
@@ -287,6 +314,12 @@ enum Command {
         /// Keep every run's recording under OUT/runs.
         #[arg(long)]
         keep_runs: bool,
+        /// Measure recognising the interaction instead: grammars of every category (and the
+        /// background) from the training recordings, accuracy against the fraction of each
+        /// test recording observed (10, 25, 50, 75, 100 %), confusion matrices and
+        /// reliability (recognition.json, recognition.md, recognition.svg).
+        #[arg(long, conflicts_with = "keep_runs")]
+        recognize: bool,
     },
 }
 
@@ -473,6 +506,7 @@ fn main() -> ExitCode {
             seed,
             report,
             subtask_seconds,
+            recognizer,
         } => {
             let cfg = {
                 let mut value = sag_learn::LearnConfig::default();
@@ -484,8 +518,13 @@ fn main() -> ExitCode {
                 value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
                 value
             };
-            grammar::learn(&category, &data, &out, &cfg, report)
+            grammar::learn(&category, &data, &out, &cfg, report, recognizer)
         }
+        Command::Recognize {
+            grammars,
+            json,
+            files,
+        } => recognize::recognize(&grammars, &files, json),
         Command::Show {
             grammar,
             dot,
@@ -530,6 +569,7 @@ fn main() -> ExitCode {
             limit,
             seed,
             keep_runs,
+            recognize,
         } => (|| {
             let data = match (train.is_empty(), test.is_empty()) {
                 (false, false) => eval::Data::Folders {
@@ -548,7 +588,11 @@ fn main() -> ExitCode {
                         .collect::<Result<_>>()?,
                 ),
             };
-            eval::eval(data, limit, seed, &out, keep_runs)
+            if recognize {
+                eval::recognize(data, limit, seed, &out)
+            } else {
+                eval::eval(data, limit, seed, &out, keep_runs)
+            }
         })(),
     };
     match result {

@@ -30,6 +30,14 @@ fn ok(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).unwrap()
 }
 
+/// The names of the files in `dir`, sorted.
+fn file_names(dir: &Path) -> Vec<String> {
+    files(dir)
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect()
+}
+
 fn files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
@@ -572,10 +580,7 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
     args.extend(test.iter().map(String::as_str));
     let text = ok(&sag(&args));
     assert!(text.contains("| sag |"), "{text}");
-    let names: Vec<String> = files(&out)
-        .iter()
-        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
+    let names: Vec<String> = file_names(&out);
     assert_eq!(
         names,
         [
@@ -629,5 +634,184 @@ fn eval_on_the_shipped_sbu_clips_writes_the_documented_results() {
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 2 * 8);
     assert!(csv.starts_with("category,recording,method,mean_joint_angle_difference,success,"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_json() {
+    // Actors s01-s03 of both SBU folders train; two recordings of s04 test.
+    let train: Vec<String> = ["sbu", "sbu-more"]
+        .iter()
+        .flat_map(|d| {
+            ["s01s02", "s01s03", "s02s01", "s02s03", "s03s02"]
+                .iter()
+                .map(move |s| fixtures().join(d).join(s).display().to_string())
+        })
+        .collect();
+    let out = tmp("recognizer");
+    let mut args = vec!["learn", "--category", "all", "--recognizer", "--out"];
+    let o = out.display().to_string();
+    args.push(&o);
+    args.push("--data");
+    args.extend(train.iter().map(String::as_str));
+    let text = ok(&sag(&args));
+    assert!(text.contains("temperature"), "{text}");
+    let names: Vec<String> = file_names(&out);
+    assert_eq!(
+        names,
+        [
+            "approaching.json",
+            "departing.json",
+            "hand-over.json",
+            "hugging.json",
+            "kicking.json",
+            "none.json",
+            "punching.json",
+            "pushing.json",
+            "recognizer.json",
+            "shake-hands.json"
+        ]
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("recognizer.json")).unwrap())
+            .unwrap();
+    assert!(r["temperature"].as_f64().unwrap() > 1.0, "{r}");
+    assert_eq!(r["fitted_on"], 69);
+    assert_eq!(r["interactions"].as_array().unwrap().len(), 8);
+
+    let a = fixtures().join("sbu/s04s02/05/001/skeleton_pos.txt");
+    let b = fixtures().join("sbu-more/s04s02/01/001/skeleton_pos.txt");
+    let text = ok(&sag(&[
+        "recognize",
+        "--grammars",
+        &o,
+        "--json",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+    ]));
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    for (v, truth) in lines.iter().zip(["shake-hands", "approaching"]) {
+        assert_eq!(v["truth"], truth);
+        let p = v["probabilities"].as_object().unwrap();
+        assert_eq!(p.len(), 9, "eight interactions and none");
+        let sum: f64 = p.values().map(|x| x.as_f64().unwrap()).sum();
+        assert!((sum - 1.0).abs() < 1e-9);
+        let best = p
+            .iter()
+            .max_by(|x, y| x.1.as_f64().unwrap().total_cmp(&y.1.as_f64().unwrap()))
+            .unwrap()
+            .0;
+        assert_eq!(v["recognized"].as_str().unwrap(), best);
+        let timeline = v["timeline"].as_array().unwrap();
+        assert!(timeline.len() >= 10);
+        let ts: Vec<f64> = timeline.iter().map(|m| m["t"].as_f64().unwrap()).collect();
+        assert!(ts.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(
+            timeline.last().unwrap()["probabilities"],
+            v["probabilities"]
+        );
+    }
+    // The text form names every file; a folder is searched.
+    let text = ok(&sag(&[
+        "recognize",
+        "--grammars",
+        &o,
+        fixtures().join("sbu/s04s02").to_str().unwrap(),
+    ]));
+    assert_eq!(text.lines().count(), 3, "{text}");
+    assert!(text.contains("over time: 10 %"), "{text}");
+    // Refused: a folder without grammars, a recogniser of one interaction.
+    let empty = tmp("no-grammars");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = sag(&[
+        "recognize",
+        "--grammars",
+        empty.to_str().unwrap(),
+        a.to_str().unwrap(),
+    ]);
+    assert!(!e.status.success());
+    assert!(String::from_utf8_lossy(&e.stderr).contains("no grammars"));
+    let e = sag(&[
+        "learn",
+        "--category",
+        "shake-hands",
+        "--recognizer",
+        "--data",
+        &train[0],
+        "--out",
+        out.join("x.json").to_str().unwrap(),
+    ]);
+    assert!(!e.status.success());
+    assert!(String::from_utf8_lossy(&e.stderr).contains("several categories"));
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&empty);
+}
+
+#[test]
+fn eval_recognize_on_sbus_eight_classes_writes_the_documented_files() {
+    // Actors s01-s03 train, the sets with s04 or s05 test, both folders;
+    // two test recordings per class.
+    let sets = |names: &[&str]| -> Vec<String> {
+        ["sbu", "sbu-more"]
+            .iter()
+            .flat_map(|d| names.iter().map(move |s| fixtures().join(d).join(s)))
+            .filter(|p| p.exists())
+            .map(|p| p.display().to_string())
+            .collect()
+    };
+    let train = sets(&["s01s02", "s01s03", "s02s01", "s02s03", "s03s02"]);
+    let test = sets(&["s03s04", "s03s05", "s04s02", "s04s03", "s05s02", "s05s03"]);
+    let out = tmp("eval-recognize");
+    let o = out.display().to_string();
+    let mut args = vec![
+        "eval",
+        "--recognize",
+        "--limit",
+        "2",
+        "--out",
+        &o,
+        "--train",
+    ];
+    args.extend(train.iter().map(String::as_str));
+    args.push("--test");
+    args.extend(test.iter().map(String::as_str));
+    let text = ok(&sag(&args));
+    assert!(text.contains("| accuracy |"), "{text}");
+    assert!(text.contains("Confusion at 100 %"), "{text}");
+    let names: Vec<String> = file_names(&out);
+    assert_eq!(
+        names,
+        ["recognition.json", "recognition.md", "recognition.svg"]
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("recognition.json")).unwrap())
+            .unwrap();
+    assert_eq!(r["fractions"].as_array().unwrap().len(), 5);
+    assert_eq!(r["accuracy"].as_array().unwrap().len(), 5);
+    assert_eq!(r["options"].as_array().unwrap().len(), 9);
+    assert_eq!(r["files"].as_array().unwrap().len(), 16, "two per class");
+    assert!((r["chance"].as_f64().unwrap() - 0.125).abs() < 1e-12);
+    let confusion = &r["confusion"][4];
+    let total: u64 = confusion
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|row| row.as_array().unwrap().iter().map(|c| c.as_u64().unwrap()))
+        .sum();
+    assert_eq!(total, 16);
+    for key in [
+        "reliability",
+        "expected_calibration_error",
+        "log_loss",
+        "temperature",
+    ] {
+        assert!(!r[key].is_null(), "{key}");
+    }
+    let svg = std::fs::read_to_string(out.join("recognition.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("chance"));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -19,7 +19,10 @@
 //! controller allows) and the trivial references of [`reference`]
 //! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
 //! scores into `results.json`, `results.csv` and a Markdown table in the
-//! layout of Table II; [`plot`] draws them (plotters, SVG).
+//! layout of Table II; [`plot`] draws them (plotters, SVG). [`recognition`]
+//! measures which interaction the recogniser picks (`sag eval
+//! --recognize`): accuracy against the fraction observed, confusion,
+//! reliability.
 //!
 //! Depends on: `sag-run` (Alg. 1 in the simulator), `sag-infer` (its
 //! decisions, which B2 plans from), `sag-sim` (the tracking loop the
@@ -39,6 +42,7 @@ pub mod methods;
 pub mod metric;
 pub mod plot;
 pub mod promp;
+pub mod recognition;
 pub mod reference;
 pub mod report;
 

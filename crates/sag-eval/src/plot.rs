@@ -165,3 +165,56 @@ pub fn over_time(
     legend(&mut chart)?;
     root.present().map_err(err)
 }
+
+/// `recognition.svg`: the share of test recordings recognised right
+/// against the fraction of each observed, with chance.
+pub fn recognition(r: &crate::recognition::RecognitionResults, path: &Path) -> Result<(), String> {
+    let root = SVGBackend::new(path, (640, 400)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "recognising the interaction ({} options, {} test recordings)",
+                r.options.len(),
+                r.files.len()
+            ),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0f64..1f64, 0f64..1f64)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("fraction of the interaction observed")
+        .y_desc("accuracy")
+        .draw()
+        .map_err(err)?;
+    let points: Vec<(f64, f64)> = r
+        .fractions
+        .iter()
+        .copied()
+        .zip(r.accuracy.iter().copied())
+        .collect();
+    let color = Palette99::pick(0).to_rgba();
+    chart
+        .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+        .map_err(err)?
+        .label("sag (online)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(2)));
+    chart
+        .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+        .map_err(err)?;
+    let grey = BLACK.mix(0.5);
+    chart
+        .draw_series(LineSeries::new(
+            vec![(0.0, r.chance), (1.0, r.chance)],
+            grey.stroke_width(1),
+        ))
+        .map_err(err)?
+        .label("chance")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], grey.stroke_width(1)));
+    legend(&mut chart)?;
+    root.present().map_err(err)
+}

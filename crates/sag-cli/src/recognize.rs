@@ -1,0 +1,220 @@
+//! `sag recognize`: which interaction each recording's agent 1 is starting,
+//! over the grammars of a folder (`sag learn --category all --recognizer`
+//! writes one), and the recogniser's files.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use sag_aog::Grammar;
+use sag_eval::recognition::{
+    FRACTIONS, at_fraction, background_sample, fit_cross_validated, prepared, timeline,
+};
+use sag_infer::{InteractionConfig, InteractionRecognizer, NONE};
+use sag_learn::{LearnConfig, Silent};
+use sag_skeleton::{Sequence, read_any};
+use serde::{Deserialize, Serialize};
+
+/// `recognizer.json` in a grammars folder: how the recogniser is set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct RecognizerFile {
+    /// The temperature the evidence is divided by.
+    pub temperature: f64,
+    /// The prior weight of "none of these" against 1 per interaction.
+    pub none_weight: f64,
+    /// The interactions it was fitted for.
+    pub interactions: Vec<String>,
+    /// Training recordings the temperature was fitted on (two-fold
+    /// cross-validation).
+    pub fitted_on: usize,
+}
+
+const RECOGNIZER_FILE: &str = "recognizer.json";
+
+/// `sag learn --recognizer`: the background grammar (`none.json`) and the
+/// temperature (`recognizer.json`) beside the interactions' grammars in
+/// `out`.
+pub(crate) fn learn_recognizer(
+    train: &BTreeMap<String, Vec<Sequence>>,
+    cfg: &LearnConfig,
+    out: &Path,
+) -> Result<(), String> {
+    let sample = background_sample(train);
+    let learned = sag_learn::learn(NONE, &sample, cfg, &Silent).map_err(|e| e.to_string())?;
+    let path = out.join(format!("{NONE}.json"));
+    learned
+        .grammar
+        .write_file(&path)
+        .map_err(|e| e.to_string())?;
+    say!(
+        "learned the background (none of these) from {} recordings of every interaction; grammar written to {}",
+        sample.len(),
+        path.display()
+    );
+    let icfg = InteractionConfig::default();
+    let temperature = fit_cross_validated(train, cfg, &icfg).map_err(|e| e.to_string())?;
+    let file = RecognizerFile {
+        temperature,
+        none_weight: icfg.none_weight,
+        interactions: train.keys().cloned().collect(),
+        fitted_on: train.values().map(Vec::len).sum(),
+    };
+    let path = out.join(RECOGNIZER_FILE);
+    let json = serde_json::to_string_pretty(&file).map_err(|e| e.to_string())?;
+    sag_run::write_atomic(&path, |partial| {
+        std::fs::write(partial, json.as_bytes()).map_err(|e| e.to_string())
+    })
+    .map_err(|e| e.to_string())?;
+    say!(
+        "fitted the recogniser's temperature ({temperature:.1}) by two-fold cross-validation; written to {}",
+        path.display()
+    );
+    Ok(())
+}
+
+/// The recogniser of a grammars folder: every `*.json` grammar in it (the
+/// one of category `none` is the background), set by its
+/// `recognizer.json` when there is one.
+pub(crate) fn load(dir: &Path) -> Result<(InteractionRecognizer, Option<RecognizerFile>), String> {
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter(|p| p.file_name().is_some_and(|n| n != RECOGNIZER_FILE))
+        .collect();
+    paths.sort();
+    let mut grammars = Vec::new();
+    let mut background = None;
+    for p in &paths {
+        let g = Grammar::read_file(p).map_err(|e| e.to_string())?;
+        if g.category == NONE {
+            background = Some(g);
+        } else {
+            grammars.push(g);
+        }
+    }
+    if grammars.is_empty() {
+        return Err(format!(
+            "{}: no grammars (sag learn writes them)",
+            dir.display()
+        ));
+    }
+    let file = match std::fs::read_to_string(dir.join(RECOGNIZER_FILE)) {
+        Ok(text) => Some(
+            serde_json::from_str::<RecognizerFile>(&text)
+                .map_err(|e| format!("{}: {e}", dir.join(RECOGNIZER_FILE).display()))?,
+        ),
+        Err(_) => None,
+    };
+    let mut cfg = InteractionConfig::default();
+    if let Some(f) = &file {
+        cfg.temperature = f.temperature;
+        cfg.none_weight = f.none_weight;
+    }
+    let rec = InteractionRecognizer::new(grammars, background, &cfg).map_err(|e| e.to_string())?;
+    Ok((rec, file))
+}
+
+/// One recording's answer, as `--json` prints it.
+#[derive(Debug, Clone, Serialize)]
+struct Answer {
+    file: String,
+    /// The recording's own interaction label, if it has one.
+    truth: Option<String>,
+    recognized: String,
+    probabilities: BTreeMap<String, f64>,
+    timeline: Vec<Moment>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct Moment {
+    t: f64,
+    probabilities: BTreeMap<String, f64>,
+}
+
+/// `sag recognize`.
+pub(crate) fn recognize(grammars: &Path, inputs: &[PathBuf], json: bool) -> Result<(), String> {
+    let (mut rec, file) = load(grammars)?;
+    if file.is_none() && !json {
+        eprintln!(
+            "sag: {} has no {RECOGNIZER_FILE}: the probabilities are the grammars' own, untempered (sag learn --recognizer fits the temperature)",
+            grammars.display()
+        );
+    }
+    let names = rec.names().to_vec();
+    let mut files = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            files.extend(crate::inspect::find(p)?);
+        } else {
+            files.push(p.clone());
+        }
+    }
+    if files.is_empty() {
+        return Err("no recordings given".into());
+    }
+    let clean_cfg = LearnConfig::default();
+    let mut stdout = std::io::stdout().lock();
+    for f in &files {
+        let seq = read_any(f).map_err(|e| e.to_string())?;
+        let seq = prepared(&seq, &clean_cfg).map_err(|e| format!("{}: {e}", f.display()))?;
+        let beliefs = timeline(&mut rec, &seq).map_err(|e| format!("{}: {e}", f.display()))?;
+        let by_name = |p: &[f64]| -> BTreeMap<String, f64> {
+            names.iter().cloned().zip(p.iter().copied()).collect()
+        };
+        let Some(last) = beliefs.last() else {
+            continue;
+        };
+        let truth = (!seq.meta.category.is_empty()).then(|| seq.meta.category.clone());
+        if json {
+            let a = Answer {
+                file: f.display().to_string(),
+                truth,
+                recognized: names[last.best].clone(),
+                probabilities: by_name(&last.probabilities),
+                timeline: beliefs
+                    .iter()
+                    .map(|b| Moment {
+                        t: b.t,
+                        probabilities: by_name(&b.probabilities),
+                    })
+                    .collect(),
+            };
+            let line = serde_json::to_string(&a).map_err(|e| e.to_string())?;
+            if writeln!(stdout, "{line}").is_err() {
+                // The reader went away (`| head`): nothing more to say.
+                return Ok(());
+            }
+        } else {
+            let over: Vec<String> = FRACTIONS
+                .iter()
+                .filter_map(|&fr| {
+                    at_fraction(&beliefs, fr).map(|b| {
+                        format!(
+                            "{:.0} %: {} ({:.2})",
+                            fr * 100.0,
+                            names[b.best],
+                            b.probabilities[b.best]
+                        )
+                    })
+                })
+                .collect();
+            let truth = truth
+                .map(|t| format!(" [labelled {t}]"))
+                .unwrap_or_default();
+            if writeln!(
+                stdout,
+                "{}: {} (p = {:.2}){truth}; over time: {}",
+                f.display(),
+                names[last.best],
+                last.probabilities[last.best],
+                over.join(", ")
+            )
+            .is_err()
+            {
+                return Ok(());
+            }
+        }
+    }
+    Ok(())
+}

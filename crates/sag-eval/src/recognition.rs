@@ -1,0 +1,438 @@
+//! Recognising the interaction (`sag eval --recognize`): grammars learned
+//! per interaction from training recordings, a background grammar from all
+//! of them, the online posterior of [`sag_infer::InteractionRecognizer`]
+//! run over agent 1 of each test recording, and its accuracy against the
+//! fraction of the interaction observed, the confusion matrices and the
+//! reliability of its probabilities.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+use sag_aog::Grammar;
+use sag_infer::{Belief, InteractionConfig, InteractionRecognizer, NONE, fit_temperature};
+use sag_learn::{LearnConfig, Silent, learn};
+use sag_skeleton::Sequence;
+use sag_skeleton::clean::clean;
+use serde::{Deserialize, Serialize};
+
+use crate::EvalError;
+
+/// The fractions of each test recording at which recognition is scored.
+pub const FRACTIONS: [f64; 5] = [0.1, 0.25, 0.5, 0.75, 1.0];
+
+/// The category of the background grammar (the "none of these" option).
+pub const BACKGROUND: &str = NONE;
+
+fn input(what: &str, why: impl std::fmt::Display) -> EvalError {
+    EvalError::Input {
+        what: what.to_owned(),
+        why: why.to_string(),
+    }
+}
+
+/// The grammars of a recogniser: one per interaction (by category, in
+/// name order) and the background grammar (category [`BACKGROUND`]),
+/// learned from [`background_sample`]. In parallel.
+pub fn learn_grammars(
+    train: &BTreeMap<String, Vec<Sequence>>,
+    cfg: &LearnConfig,
+) -> Result<(Vec<Grammar>, Grammar), EvalError> {
+    if train.is_empty() {
+        return Err(input("training set", "no recordings"));
+    }
+    let pooled = background_sample(train);
+    let mut jobs: Vec<(&str, &[Sequence])> = train
+        .iter()
+        .map(|(c, s)| (c.as_str(), s.as_slice()))
+        .collect();
+    jobs.push((BACKGROUND, pooled.as_slice()));
+    let learned: Vec<Result<Grammar, EvalError>> = jobs
+        .par_iter()
+        .map(|(c, s)| {
+            learn(c, s, cfg, &Silent)
+                .map(|l| l.grammar)
+                .map_err(|e| input(c, e))
+        })
+        .collect();
+    let mut grammars = learned.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let background = grammars
+        .pop()
+        .ok_or_else(|| input("training set", "no background grammar"))?;
+    Ok((grammars, background))
+}
+
+/// The background grammar's recordings: as many as the median interaction
+/// has, taken in turn from every interaction (the first of each, then the
+/// second, ...), so that the background is learned from as much data as
+/// any one interaction's grammar. Learned from everything pooled, it would
+/// describe new people better than grammars learned from a few recordings
+/// each do, and "none of these" would win every time.
+pub fn background_sample(train: &BTreeMap<String, Vec<Sequence>>) -> Vec<Sequence> {
+    let mut sizes: Vec<usize> = train.values().map(Vec::len).collect();
+    sizes.sort_unstable();
+    let want = sizes.get(sizes.len() / 2).copied().unwrap_or(0).max(1);
+    let mut out = Vec::with_capacity(want);
+    let longest = sizes.last().copied().unwrap_or(0);
+    'fill: for k in 0..longest {
+        for v in train.values() {
+            if let Some(s) = v.get(k) {
+                out.push(s.clone());
+                if out.len() == want {
+                    break 'fill;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Agent 1 of `seq` cleaned as the learner cleans it: what the recogniser
+/// is given, frame by frame.
+pub fn prepared(seq: &Sequence, cfg: &LearnConfig) -> Result<Sequence, EvalError> {
+    let mut s = seq.clone();
+    clean(&mut s, &cfg.clean).map_err(|e| input(&seq.meta.name, e))?;
+    Ok(s)
+}
+
+/// The recogniser's belief after each frame of `seq` (agent 1's, with
+/// agent 2's as the recogniser's settings say; frames the grounding cannot
+/// use are skipped; `seq` cleaned already). The recogniser is reset first.
+pub fn timeline(rec: &mut InteractionRecognizer, seq: &Sequence) -> Result<Vec<Belief>, EvalError> {
+    rec.reset();
+    let mut out = Vec::with_capacity(seq.len());
+    for (i, sk) in seq.agent1.iter().enumerate() {
+        let t = i as f64 / seq.fps;
+        if let Ok(b) = rec.push(t, sk, seq.agent2.get(i)) {
+            out.push(b.clone());
+        }
+    }
+    if out.is_empty() {
+        return Err(input(
+            &seq.meta.name,
+            "no frame of agent 1 could be grounded",
+        ));
+    }
+    Ok(out)
+}
+
+/// The belief once `fraction` of the recording has been seen (its frame
+/// `ceil(fraction * n) - 1`, at least the first).
+pub fn at_fraction(beliefs: &[Belief], fraction: f64) -> Option<&Belief> {
+    let n = beliefs.len();
+    if n == 0 {
+        return None;
+    }
+    let k = ((fraction * n as f64).ceil() as usize).clamp(1, n) - 1;
+    beliefs.get(k)
+}
+
+/// One test recording's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileResult {
+    /// The recording.
+    pub source: String,
+    /// Its interaction.
+    pub truth: String,
+    /// The option recognised at each of [`FRACTIONS`].
+    pub recognized: Vec<String>,
+    /// The probability of each option at the end.
+    pub probabilities: BTreeMap<String, f64>,
+}
+
+/// One bin of the reliability diagram.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReliabilityBin {
+    /// The bin's range of the top probability.
+    pub range: [f64; 2],
+    /// Beliefs in the bin.
+    pub count: usize,
+    /// Their mean top probability.
+    pub confidence: f64,
+    /// How often their top option was right.
+    pub accuracy: f64,
+}
+
+/// What `sag eval --recognize` measures (`recognition.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecognitionResults {
+    /// The options, in the order of the confusion matrices' rows and
+    /// columns (the interactions, then `none`).
+    pub options: Vec<String>,
+    /// The temperature used.
+    pub temperature: f64,
+    /// [`FRACTIONS`].
+    pub fractions: Vec<f64>,
+    /// Per fraction, the share of test recordings recognised right.
+    pub accuracy: Vec<f64>,
+    /// Chance: one over the number of interactions.
+    pub chance: f64,
+    /// Per fraction, `[truth][recognised]` counts.
+    pub confusion: Vec<Vec<Vec<usize>>>,
+    /// The reliability of the top probability over every fraction's
+    /// belief, ten bins.
+    pub reliability: Vec<ReliabilityBin>,
+    /// Expected calibration error: the bins' `|accuracy - confidence|`
+    /// weighted by their counts.
+    pub expected_calibration_error: f64,
+    /// Mean log loss of the true interaction at each fraction (nats).
+    pub log_loss: Vec<f64>,
+    /// Per test recording.
+    pub files: Vec<FileResult>,
+}
+
+/// The evidence cases of `held_out` (labelled by category, cleaned) under
+/// a recogniser over `grammars` and `background`: at every fraction of
+/// [`FRACTIONS`] of each recording, its options' evidence and the index of
+/// its true interaction (recordings of other interactions are left out).
+pub fn cases_on(
+    grammars: &[Grammar],
+    background: &Grammar,
+    held_out: &[Sequence],
+    cfg: &InteractionConfig,
+) -> Result<Vec<(Vec<f64>, usize)>, EvalError> {
+    let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
+        .map_err(|e| input("recogniser", e))?;
+    let names = rec.names().to_vec();
+    let cases: Vec<Vec<(Vec<f64>, usize)>> = held_out
+        .par_iter()
+        .map(|seq| -> Result<Vec<(Vec<f64>, usize)>, EvalError> {
+            let Some(truth) = names.iter().position(|n| *n == seq.meta.category) else {
+                return Ok(Vec::new());
+            };
+            let mut rec = rec.clone();
+            let beliefs = timeline(&mut rec, seq)?;
+            Ok(FRACTIONS
+                .iter()
+                .filter_map(|&f| at_fraction(&beliefs, f))
+                .map(|b| (b.ln_evidence.clone(), truth))
+                .collect())
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(cases.into_iter().flatten().collect())
+}
+
+/// The temperature by two-fold cross-validation on the training
+/// recordings: each interaction's recordings split in two by their order,
+/// grammars (and a background) learned on one half score the other, and
+/// the temperature minimises the log loss of the true interaction over
+/// both ([`sag_infer::fit_temperature`]), so that it is chosen on
+/// recordings the grammars did not see. Every interaction needs at least
+/// two recordings.
+pub fn fit_cross_validated(
+    train: &BTreeMap<String, Vec<Sequence>>,
+    learn_cfg: &LearnConfig,
+    cfg: &InteractionConfig,
+) -> Result<f64, EvalError> {
+    if let Some((c, _)) = train.iter().find(|(_, v)| v.len() < 2) {
+        return Err(input(
+            c,
+            "fitting the temperature needs at least two training recordings of each interaction",
+        ));
+    }
+    let mut cases = Vec::new();
+    for fold in 0..2 {
+        let half = |keep: usize| -> BTreeMap<String, Vec<Sequence>> {
+            train
+                .iter()
+                .map(|(c, v)| {
+                    let part = v
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| i % 2 == keep)
+                        .map(|(_, s)| s.clone())
+                        .collect();
+                    (c.clone(), part)
+                })
+                .collect()
+        };
+        let (fit, score) = (half(fold), half(1 - fold));
+        let (grammars, background) = learn_grammars(&fit, learn_cfg)?;
+        let scored: Vec<Sequence> = score
+            .values()
+            .flatten()
+            .map(|s| prepared(s, learn_cfg))
+            .collect::<Result<_, _>>()?;
+        cases.extend(cases_on(&grammars, &background, &scored, cfg)?);
+    }
+    Ok(fit_temperature(&cases, &prior(train.len(), cfg)))
+}
+
+/// The recogniser's log prior over its options (the interactions, then
+/// none), as [`InteractionRecognizer`] sets it.
+pub fn prior(interactions: usize, cfg: &InteractionConfig) -> Vec<f64> {
+    sag_infer::prior(interactions, Some(cfg.none_weight))
+}
+
+/// Recognition of every recording of `test` (labelled by category; cleaned
+/// already, see [`prepared`]) by a recogniser over `grammars` and
+/// `background`, scored at each of [`FRACTIONS`].
+pub fn evaluate_recognition(
+    grammars: &[Grammar],
+    background: &Grammar,
+    test: &[Sequence],
+    cfg: &InteractionConfig,
+) -> Result<RecognitionResults, EvalError> {
+    let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
+        .map_err(|e| input("recogniser", e))?;
+    let options = rec.names().to_vec();
+    let k = options.len();
+    let per_file: Vec<(FileResult, Vec<Belief>, usize)> = test
+        .par_iter()
+        .map(|seq| -> Result<_, EvalError> {
+            let truth = options
+                .iter()
+                .position(|n| *n == seq.meta.category)
+                .ok_or_else(|| {
+                    input(
+                        &seq.meta.name,
+                        format!("its interaction {:?} has no grammar", seq.meta.category),
+                    )
+                })?;
+            let mut rec = rec.clone();
+            let beliefs = timeline(&mut rec, seq)?;
+            let at: Vec<Belief> = FRACTIONS
+                .iter()
+                .filter_map(|&f| at_fraction(&beliefs, f).cloned())
+                .collect();
+            let last = beliefs.last().cloned();
+            let file = FileResult {
+                source: seq.meta.name.clone(),
+                truth: seq.meta.category.clone(),
+                recognized: at.iter().map(|b| options[b.best].clone()).collect(),
+                probabilities: last
+                    .map(|b| options.iter().cloned().zip(b.probabilities).collect())
+                    .unwrap_or_default(),
+            };
+            Ok((file, at, truth))
+        })
+        .collect::<Result<_, _>>()?;
+    let m = FRACTIONS.len();
+    let mut confusion = vec![vec![vec![0usize; k]; k]; m];
+    let mut log_loss = vec![0.0; m];
+    let mut tops: Vec<(f64, bool)> = Vec::new();
+    for (_, at, truth) in &per_file {
+        for (i, b) in at.iter().enumerate() {
+            confusion[i][*truth][b.best] += 1;
+            log_loss[i] -= b.probabilities[*truth].max(1e-300).ln();
+            tops.push((b.probabilities[b.best], b.best == *truth));
+        }
+    }
+    let n = per_file.len().max(1) as f64;
+    for l in &mut log_loss {
+        *l /= n;
+    }
+    let accuracy = confusion
+        .iter()
+        .map(|c| (0..k).map(|i| c[i][i]).sum::<usize>() as f64 / n)
+        .collect();
+    let reliability: Vec<ReliabilityBin> = (0..10)
+        .map(|b| {
+            let (lo, hi) = (b as f64 / 10.0, (b + 1) as f64 / 10.0);
+            let inside: Vec<&(f64, bool)> = tops
+                .iter()
+                .filter(|(p, _)| *p >= lo && (*p < hi || (b == 9 && *p <= hi)))
+                .collect();
+            let count = inside.len();
+            let c = count.max(1) as f64;
+            ReliabilityBin {
+                range: [lo, hi],
+                count,
+                confidence: inside.iter().map(|(p, _)| p).sum::<f64>() / c,
+                accuracy: inside.iter().filter(|(_, ok)| *ok).count() as f64 / c,
+            }
+        })
+        .collect();
+    let total = tops.len().max(1) as f64;
+    let ece = reliability
+        .iter()
+        .map(|b| b.count as f64 / total * (b.accuracy - b.confidence).abs())
+        .sum();
+    Ok(RecognitionResults {
+        chance: 1.0 / grammars.len().max(1) as f64,
+        options,
+        temperature: cfg.temperature,
+        fractions: FRACTIONS.to_vec(),
+        accuracy,
+        confusion,
+        reliability,
+        expected_calibration_error: ece,
+        log_loss,
+        files: per_file.into_iter().map(|(f, _, _)| f).collect(),
+    })
+}
+
+/// `recognition.md`: accuracy against the fraction observed, and the
+/// confusion matrices at half and at the whole recording.
+pub fn markdown(r: &RecognitionResults) -> String {
+    let mut s = String::new();
+    s.push_str("| observed | ");
+    s.push_str(
+        &r.fractions
+            .iter()
+            .map(|f| format!("{:.0} %", f * 100.0))
+            .collect::<Vec<_>>()
+            .join(" | "),
+    );
+    s.push_str(" |\n|---|");
+    s.push_str(&"---:|".repeat(r.fractions.len()));
+    let row = |label: &str, values: &[f64], digits: usize| -> String {
+        let cells: Vec<String> = values.iter().map(|v| format!("{v:.digits$}")).collect();
+        format!("\n| {label} | {}", cells.join(" | "))
+    };
+    s.push_str(&row("accuracy", &r.accuracy, 3));
+    s.push_str(" |");
+    s.push_str(&row("log loss (nats)", &r.log_loss, 2));
+    s.push_str(&format!(
+        " |\n\n{} test recordings; chance {:.3}; temperature {:.1}; expected calibration error {:.3}.\n",
+        r.files.len(),
+        r.chance,
+        r.temperature,
+        r.expected_calibration_error
+    ));
+    for (i, f) in r.fractions.iter().enumerate() {
+        if (*f - 0.5).abs() > 1e-9 && (*f - 1.0).abs() > 1e-9 {
+            continue;
+        }
+        s.push_str(&format!(
+            "\nConfusion at {:.0} % (rows: truth, columns: recognised)\n\n| | {} |\n|---|{}\n",
+            f * 100.0,
+            r.options.join(" | "),
+            "---:|".repeat(r.options.len())
+        ));
+        for (t, row) in r.confusion[i].iter().enumerate() {
+            if row.iter().sum::<usize>() == 0 {
+                continue;
+            }
+            s.push_str(&format!(
+                "| {} | {} |\n",
+                r.options[t],
+                row.iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            ));
+        }
+    }
+    s
+}
+
+/// Writes `recognition.json`, `recognition.md` and `recognition.svg`
+/// (accuracy against the fraction observed, with chance) into `dir`, each
+/// whole or not at all.
+pub fn write(r: &RecognitionResults, dir: &std::path::Path) -> Result<(), EvalError> {
+    let io = |path: &std::path::Path, e: String| EvalError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    };
+    let json = serde_json::to_string_pretty(r).map_err(|e| io(dir, e.to_string()))?;
+    for (name, text) in [("recognition.json", json), ("recognition.md", markdown(r))] {
+        let path = dir.join(name);
+        sag_run::write_atomic(&path, |p| {
+            std::fs::write(p, text.as_bytes()).map_err(|e| e.to_string())
+        })
+        .map_err(|e| io(&path, e.to_string()))?;
+    }
+    let path = dir.join("recognition.svg");
+    sag_run::write_atomic(&path, |p| crate::plot::recognition(r, p))
+        .map_err(|e| io(&path, e.to_string()))
+}

@@ -1,0 +1,177 @@
+//! Which interaction is the human starting: the online posterior over
+//! learned grammars, measured on SBU's eight classes (actors s01-s03 train,
+//! s04-s05 test) and on the synthetic corpus's five interactions.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::print_stderr
+)]
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use sag_eval::recognition::{
+    RecognitionResults, evaluate_recognition, fit_cross_validated, learn_grammars, prepared,
+};
+use sag_infer::InteractionConfig;
+use sag_learn::LearnConfig;
+use sag_skeleton::Sequence;
+use sag_skeleton::datasets::sbu;
+
+fn fixtures(dir: &str) -> Vec<Sequence> {
+    sbu::read(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures")
+            .join(dir),
+    )
+    .unwrap()
+}
+
+/// Every shipped SBU recording: those of actors s01-s03 only (train) and
+/// those with s04 or s05 (test).
+fn sbu_split() -> (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) {
+    let mut train: BTreeMap<String, Vec<Sequence>> = BTreeMap::new();
+    let mut test = Vec::new();
+    for s in fixtures("sbu").into_iter().chain(fixtures("sbu-more")) {
+        let set = s.meta.name.split('/').next().unwrap_or_default().to_owned();
+        if set.contains("s04") || set.contains("s05") {
+            test.push(s);
+        } else {
+            train.entry(s.meta.category.clone()).or_default().push(s);
+        }
+    }
+    (train, test)
+}
+
+fn show(what: &str, r: &RecognitionResults) {
+    eprintln!(
+        "{what}: T = {:.3}, accuracy at {:?} = {:?} (chance {:.3}), log loss {:?}, ECE {:.3}",
+        r.temperature,
+        r.fractions,
+        r.accuracy
+            .iter()
+            .map(|a| (a * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>(),
+        r.chance,
+        r.log_loss
+            .iter()
+            .map(|a| (a * 100.0).round() / 100.0)
+            .collect::<Vec<_>>(),
+        r.expected_calibration_error
+    );
+    eprintln!("options {:?}", r.options);
+    for row in r.confusion.last().unwrap() {
+        eprintln!("  {row:?}");
+    }
+}
+
+/// The synthetic corpus: 8 training recordings per interaction from
+/// Sec. VIII's training split, 6 test recordings from its test split.
+fn synthetic_split() -> (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) {
+    use sag_synth::{Category, RecordingId, SynthConfig, generate, protocol_split};
+    let mut train: BTreeMap<String, Vec<Sequence>> = BTreeMap::new();
+    let mut test = Vec::new();
+    let pick = |v: &[RecordingId], n: usize| -> Vec<RecordingId> {
+        let n = n.min(v.len());
+        (0..n).map(|k| v[k * v.len() / n]).collect()
+    };
+    for c in Category::ALL {
+        let (tr, te) = protocol_split(c);
+        for (c2, s, i) in pick(&tr, 8) {
+            let seq = generate(c2, s, i, 2017, &SynthConfig::default()).unwrap();
+            train.entry(c.name().to_owned()).or_default().push(seq);
+        }
+        for (c2, s, i) in pick(&te, 6) {
+            test.push(generate(c2, s, i, 2017, &SynthConfig::default()).unwrap());
+        }
+    }
+    (train, test)
+}
+
+/// Learns, fits the temperature by cross-validation on the training set,
+/// and scores the test set, at T = 1 and at the fitted T.
+fn measure(
+    what: &str,
+    train: &BTreeMap<String, Vec<Sequence>>,
+    test: &[Sequence],
+) -> (RecognitionResults, RecognitionResults) {
+    let learn = LearnConfig::default();
+    let (grammars, background) = learn_grammars(train, &learn).unwrap();
+    let test: Vec<Sequence> = test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
+    let mut cfg = InteractionConfig::default();
+    let raw = evaluate_recognition(&grammars, &background, &test, &cfg).unwrap();
+    show(&format!("{what}, T = 1"), &raw);
+    cfg.temperature = fit_cross_validated(train, &learn, &cfg).unwrap();
+    let fitted = evaluate_recognition(&grammars, &background, &test, &cfg).unwrap();
+    show(&format!("{what}, fitted"), &fitted);
+    (raw, fitted)
+}
+
+/// What every evaluation must show: the probabilities are distributions,
+/// the tempered ones are no worse than knowing nothing and better
+/// calibrated than the raw ones, and the temperature changes no answer
+/// (every option has the same prior).
+fn common_checks(raw: &RecognitionResults, fitted: &RecognitionResults) {
+    for f in &fitted.files {
+        let sum: f64 = f.probabilities.values().sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{}: {sum}", f.source);
+    }
+    let uniform = (fitted.options.len() as f64).ln();
+    for l in &fitted.log_loss {
+        assert!(
+            *l < uniform + 0.05,
+            "log loss {l} against {uniform} for knowing nothing"
+        );
+    }
+    assert!(
+        fitted.expected_calibration_error < 0.5 * raw.expected_calibration_error,
+        "calibration: {} fitted, {} raw",
+        fitted.expected_calibration_error,
+        raw.expected_calibration_error
+    );
+    assert_eq!(raw.accuracy, fitted.accuracy);
+    assert!(
+        fitted.temperature > 1.0,
+        "the raw evidence is overconfident"
+    );
+}
+
+#[test]
+fn sbu_eight_classes_are_recognised_above_chance() {
+    // Actors s01-s03 train (69 recordings), the sets with s04 or s05 test
+    // (78). Chance is 1/8. Measured: 0.28-0.32 at every fraction, the log
+    // loss of the fitted probabilities 2.0-2.1 nats (2.20 for knowing
+    // nothing), ECE 0.15 fitted, 0.65 raw. The thresholds: 18 of 78 right
+    // has probability 0.007 under chance.
+    let (train, test) = sbu_split();
+    assert_eq!(train.values().map(Vec::len).sum::<usize>(), 69);
+    assert_eq!(test.len(), 78);
+    assert_eq!(train.len(), 8);
+    let (raw, fitted) = measure("SBU", &train, &test);
+    common_checks(&raw, &fitted);
+    for (f, a) in fitted.fractions.iter().zip(&fitted.accuracy) {
+        if *f >= 0.5 {
+            assert!(*a >= 18.0 / 78.0, "accuracy {a} at {f} of the interaction");
+        }
+    }
+    assert!(fitted.expected_calibration_error < 0.2);
+}
+
+#[test]
+fn the_five_synthetic_interactions_are_recognised_above_chance() {
+    // 8 training recordings per interaction, 6 held out. Chance is 1/5.
+    // Measured: 0.27 at a tenth, 0.43 at half, 0.67 at three quarters,
+    // 0.50 at the end (the return to rest looks alike in every
+    // interaction). The threshold: 12 of 30 right has probability 0.01
+    // under chance.
+    let (train, test) = synthetic_split();
+    assert_eq!(test.len(), 30);
+    let (raw, fitted) = measure("synthetic", &train, &test);
+    common_checks(&raw, &fitted);
+    for (f, a) in fitted.fractions.iter().zip(&fitted.accuracy) {
+        if *f >= 0.5 {
+            assert!(*a >= 12.0 / 30.0, "accuracy {a} at {f} of the interaction");
+        }
+    }
+}
