@@ -17,7 +17,7 @@
 //! interactions in general.
 
 use sag_aog::Grammar;
-use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder};
+use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder, relation_frame};
 use sag_skeleton::{Agent, Skeleton};
 
 use crate::InferError;
@@ -44,6 +44,13 @@ pub struct InteractionConfig {
     /// Whether agent 2's motion counts too when a recording has it (the
     /// robot itself sees only agent 1).
     pub use_agent2: bool,
+    /// Whether, with agent 2, the relations between the two (the joint
+    /// sub-tasks' terms: relative facing and position, hand-hand vectors)
+    /// count too.
+    pub use_relations: bool,
+    /// The share of intervals taken to be outliers
+    /// ([`ActionRecognizer::with_outliers`]; default 0.01).
+    pub outliers: f64,
     /// How the skeletons are grounded.
     pub grounding: GroundingConfig,
 }
@@ -55,6 +62,8 @@ impl Default for InteractionConfig {
             temperature: 1.0,
             none_weight: 1.0,
             use_agent2: true,
+            use_relations: true,
+            outliers: 0.01,
             grounding: GroundingConfig::default(),
         }
     }
@@ -74,33 +83,38 @@ pub struct Belief {
     pub best: usize,
 }
 
-/// One option: a grammar and its recognisers of agent 1's and agent 2's
-/// actions.
+/// One option: a grammar and its recognisers of agent 1's actions, agent
+/// 2's actions, and the pair's joint sub-tasks.
 #[derive(Debug, Clone)]
 struct Option_ {
     grammar: Grammar,
-    recognizers: [ActionRecognizer; 2],
-    /// The last time a frame of each agent went into its recogniser
-    /// (frames come at the grammar's own rate).
-    last: [f64; 2],
+    recognizers: [ActionRecognizer; 3],
+    /// The last time a frame went into each recogniser (frames come at the
+    /// grammar's own rate).
+    last: [f64; 3],
 }
 
 impl Option_ {
-    fn new(grammar: Grammar, cfg: &RecognizerConfig) -> Self {
-        let r = |agent| ActionRecognizer::new(&grammar, agent, cfg).combining(Combine::Total);
+    fn new(grammar: Grammar, cfg: &RecognizerConfig, outliers: f64) -> Self {
+        let total = |r: ActionRecognizer| r.combining(Combine::Total).with_outliers(outliers);
         Option_ {
-            recognizers: [r(Agent::One), r(Agent::Two)],
+            recognizers: [
+                total(ActionRecognizer::new(&grammar, Agent::One, cfg)),
+                total(ActionRecognizer::new(&grammar, Agent::Two, cfg)),
+                total(ActionRecognizer::of_subtasks(&grammar, cfg)),
+            ],
             grammar,
-            last: [f64::NEG_INFINITY; 2],
+            last: [f64::NEG_INFINITY; 3],
         }
     }
 
-    /// The evidence of the frames so far: agent 1's, plus agent 2's when
-    /// any of agent 2 was seen.
+    /// The evidence of the frames so far: agent 1's, plus agent 2's and
+    /// the pair's when agent 2 was seen (each track's own forward
+    /// evidence; the grammar's coupling of the tracks is left out).
     fn ln_evidence(&self) -> f64 {
-        let [a, b] = &self.recognizers;
-        let e2 = if b.frames() > 0 { b.ln_evidence() } else { 0.0 };
-        a.ln_evidence() + e2
+        let [a, b, pair] = &self.recognizers;
+        let more = |r: &ActionRecognizer| if r.frames() > 0 { r.ln_evidence() } else { 0.0 };
+        a.ln_evidence() + more(b) + more(pair)
     }
 }
 
@@ -166,7 +180,7 @@ impl InteractionRecognizer {
         }
         let options = all
             .into_iter()
-            .map(|grammar| Option_::new(grammar, &cfg.recognizer))
+            .map(|grammar| Option_::new(grammar, &cfg.recognizer, cfg.outliers))
             .collect();
         Ok(InteractionRecognizer {
             names,
@@ -201,7 +215,7 @@ impl InteractionRecognizer {
     /// Forgets every frame (a new person, say).
     pub fn reset(&mut self) {
         for o in &mut self.options {
-            *o = Option_::new(o.grammar.clone(), &self.cfg.recognizer);
+            *o = Option_::new(o.grammar.clone(), &self.cfg.recognizer, self.cfg.outliers);
         }
         self.grounders = [
             OnlineGrounder::new(1, self.cfg.grounding.clone()),
@@ -239,6 +253,7 @@ impl InteractionRecognizer {
         agent1: AgentFrame,
         agent2: Option<AgentFrame>,
     ) -> &Belief {
+        let pair = agent2.map(|a2| relation_frame(&agent1, &a2, None));
         for o in &mut self.options {
             let fps = o.grammar.provenance.frame_rate_or_default();
             for (i, f) in [Some(agent1), agent2].into_iter().enumerate() {
@@ -248,6 +263,13 @@ impl InteractionRecognizer {
                     o.last[i] = t;
                     o.recognizers[i].push(&o.grammar, t, f);
                 }
+            }
+            if self.cfg.use_relations
+                && let Some(p) = pair
+                && t - o.last[2] >= 0.9 / fps
+            {
+                o.last[2] = t;
+                o.recognizers[2].push_pair(&o.grammar, t, p);
             }
         }
         let ln_evidence: Vec<f64> = self.options.iter().map(Option_::ln_evidence).collect();

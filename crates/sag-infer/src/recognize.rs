@@ -3,9 +3,9 @@
 
 use std::collections::VecDeque;
 
-use sag_aog::{ActionFeatures, Grammar};
+use sag_aog::{ActionFeatures, Grammar, SubtaskFeatures};
 use sag_skeleton::Agent;
-use sag_skeleton::grounding::AgentFrame;
+use sag_skeleton::grounding::{AgentFrame, RelationFrame};
 
 /// The recogniser's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,11 +80,38 @@ pub(crate) fn log_add(a: f64, b: f64) -> f64 {
     hi + (lo - hi).exp().ln_1p()
 }
 
+/// The ln-density of a relation interval's features spread uniformly over
+/// where they can be: the facing over the circle (`-ln 2 pi`), the base
+/// position over 6 m x 6 m (`-ln 36`), the four final hand-hand vectors
+/// and their four changes each in a ball of 2 m radius (`-ln 33.5` each).
+/// The outlier component of [`ActionRecognizer::with_outliers`].
+pub const LN_UNIFORM_RELATIONS: f64 = -1.8379 - 3.5835 - 8.0 * 3.5119;
+
+/// The same for an agent's action interval: per arm four angle changes and
+/// four final angles over the circle (`-ln 2 pi` each), the hand's move
+/// and final position each in a ball of 1 m radius (`-ln 4.19` each).
+pub const LN_UNIFORM_ACTION: f64 = 2.0 * (-8.0 * 1.8379 - 2.0 * 1.4324);
+
+/// What a recogniser parses: one agent's atomic actions, or the pair's
+/// joint sub-tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Track {
+    Actions(Agent),
+    Subtasks,
+}
+
+/// A frame of the stream a recogniser parses.
+#[derive(Debug, Clone, Copy)]
+enum Frame {
+    Agent(AgentFrame),
+    Pair(RelationFrame),
+}
+
 /// One frame the recogniser keeps.
 #[derive(Debug, Clone)]
 struct Kept {
     t: f64,
-    frame: AgentFrame,
+    frame: Frame,
     /// `max over s' != s of closed[s'] + ln p(s | s')` of the frame before
     /// this one, per `s`: the best way into an interval starting here (0 for
     /// the first frame of all).
@@ -108,7 +135,7 @@ struct Kept {
 /// of the interaction.
 #[derive(Debug, Clone)]
 pub struct ActionRecognizer {
-    agent: Agent,
+    track: Track,
     fps: f64,
     bound: usize,
     kept: VecDeque<Kept>,
@@ -120,6 +147,11 @@ pub struct ActionRecognizer {
     /// Per action, whether the pruned graph can put it in a parse (see
     /// [`in_graph`]); the others are never the answer.
     in_graph: Vec<bool>,
+    /// Each label's duration prior, frames.
+    durations: Vec<sag_dist::LogNormal>,
+    /// The weight of the uniform outlier component in each interval's
+    /// likelihood (0: none).
+    outliers: f64,
     combine: Combine,
     last: Option<Recognition>,
 }
@@ -132,28 +164,68 @@ impl ActionRecognizer {
     /// A recogniser of `agent`'s actions under `grammar`, whose durations
     /// are in frames at `grammar.provenance`'s frame rate.
     pub fn new(grammar: &Grammar, agent: Agent, cfg: &RecognizerConfig) -> Self {
-        let fps = grammar.provenance.frame_rate_or_default();
-        let actions = &grammar.actions[agent.index()];
-        // Where the survival of the longest-lasting action drops below `tail`.
-        let z = inverse_normal_tail(cfg.tail.clamp(1e-12, 0.5));
-        let longest = actions
+        let durations: Vec<_> = grammar.actions[agent.index()]
             .iter()
-            .map(|a| (a.duration.mu() + z * a.duration.sigma()).exp())
+            .map(|a| a.duration)
+            .collect();
+        Self::of(
+            grammar,
+            Track::Actions(agent),
+            &durations,
+            &grammar.action_transitions[agent.index()],
+            in_graph(grammar, agent),
+            cfg,
+        )
+    }
+
+    /// A recogniser of the pair's joint sub-tasks under `grammar`, from the
+    /// relations between the two agents (eq. 6 on an interval's first and
+    /// last frames, the sub-tasks' duration priors and transitions): what a
+    /// recording of both people says beyond each one's actions. Every
+    /// sub-task is a label. Give it frames with [`ActionRecognizer::push_pair`].
+    pub fn of_subtasks(grammar: &Grammar, cfg: &RecognizerConfig) -> Self {
+        let durations: Vec<_> = grammar.subtasks.iter().map(|j| j.duration).collect();
+        Self::of(
+            grammar,
+            Track::Subtasks,
+            &durations,
+            &grammar.subtask_transitions,
+            vec![true; durations.len()],
+            cfg,
+        )
+    }
+
+    fn of(
+        grammar: &Grammar,
+        track: Track,
+        durations: &[sag_dist::LogNormal],
+        transitions: &[Vec<f64>],
+        in_graph: Vec<bool>,
+        cfg: &RecognizerConfig,
+    ) -> Self {
+        let fps = grammar.provenance.frame_rate_or_default();
+        // Where the survival of the longest-lasting label drops below `tail`.
+        let z = inverse_normal_tail(cfg.tail.clamp(1e-12, 0.5));
+        let longest = durations
+            .iter()
+            .map(|d| (d.mu() + z * d.sigma()).exp())
             .fold(1.0, f64::max);
         let cap = (cfg.max_seconds * fps).max(2.0);
         let bound = longest.min(cap).ceil().max(2.0) as usize;
         ActionRecognizer {
-            agent,
+            track,
             fps,
             bound,
             kept: VecDeque::with_capacity(bound + 1),
             pushed: 0,
             min_frames: (cfg.min_seconds * fps).round().clamp(1.0, bound as f64),
-            ln_trans: grammar.action_transitions[agent.index()]
+            ln_trans: transitions
                 .iter()
                 .map(|row| row.iter().map(|&p| ln(p)).collect())
                 .collect(),
-            in_graph: in_graph(grammar, agent),
+            in_graph,
+            durations: durations.to_vec(),
+            outliers: 0.0,
             combine: Combine::Best,
             last: None,
         }
@@ -165,6 +237,22 @@ impl ActionRecognizer {
     /// action (the answer is still the action of the largest).
     pub fn combining(mut self, combine: Combine) -> Self {
         self.combine = combine;
+        self
+    }
+
+    /// The same recogniser with each interval's likelihood a mixture: the
+    /// label's, and with weight `share` (clamped to `[0, 0.5]`) the features
+    /// spread uniformly over where they can be ([`LN_UNIFORM_ACTION`],
+    /// [`LN_UNIFORM_RELATIONS`]). Terms fitted on a few intervals can be so
+    /// concentrated that one odd interval costs thousands of nats; with
+    /// outliers it costs at most `-ln share` plus the uniform's density.
+    /// Alg. 1's own recogniser has none.
+    pub fn with_outliers(mut self, share: f64) -> Self {
+        self.outliers = if share.is_finite() {
+            share.clamp(0.0, 0.5)
+        } else {
+            0.0
+        };
         self
     }
 
@@ -202,10 +290,85 @@ impl ActionRecognizer {
     }
 
     /// Takes the next frame of the agent, grounded, at `t` seconds, and
-    /// returns the recognition.
+    /// returns the recognition. (Ignored by a recogniser of sub-tasks,
+    /// which returns its latest.)
     pub fn push(&mut self, grammar: &Grammar, t: f64, frame: AgentFrame) -> Recognition {
-        let actions = &grammar.actions[self.agent.index()];
-        let k = actions.len();
+        if self.track == Track::Subtasks {
+            return self.latest_or_empty();
+        }
+        self.push_frame(grammar, t, Frame::Agent(frame))
+    }
+
+    /// Takes the next relations between the two agents, at `t` seconds, and
+    /// returns the recognition of joint sub-tasks. (Ignored by a recogniser
+    /// of one agent's actions, which returns its latest.)
+    pub fn push_pair(&mut self, grammar: &Grammar, t: f64, frame: RelationFrame) -> Recognition {
+        if self.track != Track::Subtasks {
+            return self.latest_or_empty();
+        }
+        self.push_frame(grammar, t, Frame::Pair(frame))
+    }
+
+    fn latest_or_empty(&self) -> Recognition {
+        self.last.clone().unwrap_or(Recognition {
+            action: 0,
+            since: 0,
+            scores: Vec::new(),
+        })
+    }
+
+    /// Each label's ln-likelihood of the interval from `first` to `last`
+    /// (`frames` long) into `out`.
+    fn interval(
+        &self,
+        grammar: &Grammar,
+        first: &Frame,
+        last: &Frame,
+        frames: usize,
+        out: &mut [f64],
+    ) {
+        match (self.track, first, last) {
+            (Track::Actions(agent), Frame::Agent(a), Frame::Agent(b)) => {
+                let f = ActionFeatures::between(a, b, frames).prepare();
+                for (o, m) in out.iter_mut().zip(&grammar.actions[agent.index()]) {
+                    *o = m.ln_likelihood_prepared(&f);
+                }
+            }
+            (Track::Subtasks, Frame::Pair(a), Frame::Pair(b)) => {
+                let f = SubtaskFeatures::between(a, b, a.object.zip(b.object), frames).prepare();
+                for (o, m) in out.iter_mut().zip(&grammar.subtasks) {
+                    *o = m.ln_likelihood_prepared(&f);
+                }
+            }
+            _ => out.iter_mut().for_each(|o| *o = f64::NEG_INFINITY),
+        }
+        if self.outliers > 0.0 {
+            let ln_u = match self.track {
+                Track::Actions(_) => LN_UNIFORM_ACTION,
+                Track::Subtasks => LN_UNIFORM_RELATIONS,
+            };
+            let (keep, odd) = ((1.0 - self.outliers).ln(), self.outliers.ln() + ln_u);
+            for o in out.iter_mut() {
+                *o = log_add(keep + *o, odd);
+            }
+        }
+    }
+
+    fn push_frame(&mut self, grammar: &Grammar, t: f64, frame: Frame) -> Recognition {
+        let durations = std::mem::take(&mut self.durations);
+        let r = self.push_with(grammar, t, frame, &durations);
+        self.durations = durations;
+        r
+    }
+
+    fn push_with(
+        &mut self,
+        grammar: &Grammar,
+        t: f64,
+        frame: Frame,
+        durations: &[sag_dist::LogNormal],
+    ) -> Recognition {
+        let k = durations.len();
         // The best way into an interval that starts at this frame.
         let into = match self.kept.back() {
             None => vec![0.0; k],
@@ -233,6 +396,7 @@ impl ActionRecognizer {
         let mut open = vec![f64::NEG_INFINITY; k];
         let mut closed = vec![f64::NEG_INFINITY; k];
         let mut since = vec![self.pushed - 1; k];
+        let mut lik = vec![f64::NEG_INFINITY; k];
         let first_index = self.pushed - self.kept.len();
         // Until the first interval can be complete, it is the only one.
         let young = (self.pushed as f64) < self.min_frames;
@@ -241,19 +405,19 @@ impl ActionRecognizer {
             if d < self.min_frames - 1e-6 && !(young && i == 0) {
                 continue;
             }
-            let f = ActionFeatures::between(&start.frame, &frame, d.round() as usize).prepare();
-            for (s, a) in actions.iter().enumerate() {
+            self.interval(grammar, &start.frame, &frame, d.round() as usize, &mut lik);
+            for (s, dur) in durations.iter().enumerate() {
                 if !self.in_graph.get(s).copied().unwrap_or(false) {
                     continue;
                 }
-                let base = start.into[s] + a.ln_likelihood_prepared(&f);
-                let v = base + a.duration.ln_survival(d);
+                let base = start.into[s] + lik[s];
+                let v = base + dur.ln_survival(d);
                 if v > open[s] {
                     since[s] = first_index + i;
                 }
                 open[s] = self.combine.add(open[s], v);
                 if d >= self.min_frames - 1e-6 {
-                    closed[s] = self.combine.add(closed[s], base + a.duration.ln_pdf(d));
+                    closed[s] = self.combine.add(closed[s], base + dur.ln_pdf(d));
                 }
             }
         }

@@ -202,6 +202,74 @@ fn the_total_equals_the_exact_sum_over_every_parse() {
 }
 
 #[test]
+fn the_joint_subtasks_are_parsed_from_the_pairs_relations_with_outliers_bounded() {
+    // Two frames of relations between the agents, intervals of any length:
+    // the forward scores by hand from the sub-tasks' own terms, with the
+    // uniform outlier component mixed in.
+    use sag_aog::SubtaskFeatures;
+    use sag_infer::recognize::LN_UNIFORM_RELATIONS;
+    use sag_skeleton::grounding::relation_frame;
+    let g = common::shake();
+    let k = g.subtasks.len();
+    assert!(k >= 2);
+    let mut seq = generate(Category::ShakeHands, 1, 0, 2017, &SynthConfig::default()).unwrap();
+    clean(&mut seq, &CleanConfig::default()).unwrap();
+    let batch = ground(&seq, &GroundingConfig::default()).unwrap();
+    let f = seq.len() / 2;
+    let rel = [0, 1].map(|i| relation_frame(&batch.agent1[f + i], &batch.agent2[f + i], None));
+    let t = [seq.timestamps[f], seq.timestamps[f + 1]];
+    let fps = g.provenance.frame_rate_or_default();
+    let eps = 0.01;
+    let mut cfg = RecognizerConfig::default();
+    cfg.min_seconds = 0.0;
+    let mut r = ActionRecognizer::of_subtasks(g, &cfg)
+        .combining(Combine::Total)
+        .with_outliers(eps);
+    let lik = |a: usize, b: usize, j: usize| {
+        let fe = SubtaskFeatures::between(&rel[a], &rel[b], None, b - a + 1);
+        log_add(
+            (1.0 - eps).ln() + g.subtasks[j].ln_likelihood(&fe),
+            eps.ln() + LN_UNIFORM_RELATIONS,
+        )
+    };
+    let one = r.push_pair(g, t[0], rel[0]);
+    for j in 0..k {
+        let want = lik(0, 0, j) + g.subtasks[j].duration.ln_survival(1.0);
+        assert!((one.scores[j] - want).abs() < 1e-9, "frame 1, sub-task {j}");
+    }
+    let two = r.push_pair(g, t[1], rel[1]);
+    let d = (t[1] - t[0]) * fps + 1.0;
+    for j in 0..k {
+        // One interval over both frames, or a closed one and then j.
+        let mut want = lik(0, 1, j) + g.subtasks[j].duration.ln_survival(d);
+        for jp in (0..k).filter(|&jp| jp != j) {
+            let p = g.subtask_transitions[jp][j];
+            if p > 0.0 {
+                let path = lik(0, 0, jp)
+                    + g.subtasks[jp].duration.ln_pdf(1.0)
+                    + p.ln()
+                    + lik(1, 1, j)
+                    + g.subtasks[j].duration.ln_survival(1.0);
+                want = log_add(want, path);
+            }
+        }
+        assert!(
+            (two.scores[j] - want).abs() < 1e-9 * want.abs().max(1.0),
+            "frame 2, sub-task {j}: {} against {want}",
+            two.scores[j]
+        );
+    }
+    // The outlier component bounds what one interval can cost.
+    for j in 0..k {
+        assert!(lik(0, 1, j) >= eps.ln() + LN_UNIFORM_RELATIONS - 1e-12);
+    }
+    // Agent frames go nowhere in it.
+    let before = r.ln_evidence();
+    r.push(g, t[1], batch.agent1[f]);
+    assert_eq!(r.ln_evidence(), before);
+}
+
+#[test]
 fn intervals_longer_than_the_bound_are_not_considered() {
     // With a bound of 2 frames, the recogniser's scores equal enumeration
     // over parses whose intervals have at most 2 frames.
