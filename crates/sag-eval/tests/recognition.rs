@@ -184,3 +184,23 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     }
     assert!(fitted.expected_calibration_error < 0.2);
 }
+
+/// Over learner seeds (`cargo test --release -p sag-eval --test
+/// recognition -- --ignored --nocapture`): SBU's accuracy, temperature and
+/// calibration per seed, for docs/evaluation.md.
+#[test]
+#[ignore = "a measurement over seeds, minutes"]
+fn sbu_over_seeds() {
+    let (train, test) = sbu_split();
+    for seed in [2017u64, 1, 2, 3, 4] {
+        let mut learn = LearnConfig::default();
+        learn.seed = seed;
+        let (grammars, background) = learn_grammars(&train, &learn).unwrap();
+        let prepared_test: Vec<Sequence> =
+            test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
+        let mut cfg = InteractionConfig::default();
+        cfg.temperature = fit_cross_validated(&train, &learn, &cfg).unwrap();
+        let r = evaluate_recognition(&grammars, &background, &prepared_test, &cfg).unwrap();
+        show(&format!("SBU, seed {seed}"), &r);
+    }
+}
