@@ -12,6 +12,8 @@
 //! - [`interaction`]: which interaction the human is starting: an online
 //!   posterior over several grammars (and a background grammar for "none
 //!   of these"), each scoring agent 1's frames by the forward algorithm.
+//! - [`chooser`]: Alg. 1 without a given interaction: a neutral pose until
+//!   the recogniser is sure, then the chosen grammar's loop.
 //! - [`status`]: the robot status sampler of Sec. VII-B: base position and
 //!   facing from the sub-task's relation terms (likelihoods at least 0.05
 //!   and 0.3, the previous base kept while it still meets them), desired
@@ -40,6 +42,7 @@
 //! (it talks to robots only through `sag-hal`), or `sag-learn`.
 
 pub mod candidates;
+pub mod chooser;
 pub mod interaction;
 pub mod parse;
 pub mod recognize;
@@ -48,6 +51,7 @@ pub mod status;
 pub mod step;
 
 pub use candidates::{Previous, compatible};
+pub use chooser::{Chooser, ChooserConfig, ChooserTick};
 pub use interaction::{
     Belief, InteractionConfig, InteractionRecognizer, NONE, fit_temperature, posterior, prior,
 };

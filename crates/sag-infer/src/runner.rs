@@ -114,6 +114,37 @@ impl<S: ArmSolver> Runner<S> {
         })
     }
 
+    /// A loop around `inference` that shares the human and the heartbeat
+    /// another loop hands out (several grammars' loops behind one safety
+    /// stack, as [`crate::Chooser`] has them).
+    pub fn sharing(
+        inference: Inference<S>,
+        cfg: RunnerConfig,
+        human: SharedHuman,
+        heartbeat: Heartbeat,
+    ) -> Result<Self, InferError> {
+        let mut r = Runner::new(inference, cfg)?;
+        r.human = human;
+        r.heartbeat = heartbeat;
+        Ok(r)
+    }
+
+    /// Reads every frame `source` has due at `t` into the loop (the human,
+    /// agent 1's parse) without deciding or commanding anything: what a
+    /// loop that is not acting does to keep up.
+    pub fn observe(&mut self, t: f64, source: &mut dyn SkeletonSource) -> Result<(), InferError> {
+        Ok(self.read(t, source)?)
+    }
+
+    /// Forgets what the loop last commanded and planned, so that its next
+    /// tick starts from the robot as measured (a loop taking over from
+    /// another, or from a hold of its own long ago).
+    pub fn resume(&mut self) {
+        self.commanded = None;
+        self.plan = None;
+        self.next_decision = f64::NEG_INFINITY;
+    }
+
     /// The human the loop sees: give it to the [`sag_hal::CollisionGuard`].
     pub fn human(&self) -> SharedHuman {
         self.human.clone()
