@@ -246,8 +246,17 @@ enum Command {
     )]
     Run {
         /// The grammar (`sag learn`'s output).
-        #[arg(long)]
-        grammar: PathBuf,
+        #[arg(long, required_unless_present = "grammars")]
+        grammar: Option<PathBuf>,
+        /// Instead of --grammar, a folder of grammars (`sag learn --category all
+        /// --recognizer`): the robot holds a neutral pose until one interaction's probability
+        /// reaches --threshold, acts on it, and changes its mind when another's does (the
+        /// simulator's backend only).
+        #[arg(long, conflicts_with = "grammar")]
+        grammars: Option<PathBuf>,
+        /// With --grammars: the probability at which an interaction is acted on.
+        #[arg(long, default_value_t = 0.5)]
+        threshold: f64,
         /// The recording whose agent 1 is the human (.sagseq, SBU or NTU);
         /// the simulator's backend only.
         #[arg(long, required_if_eq("backend", "sim"))]
@@ -539,6 +548,8 @@ fn main() -> ExitCode {
         } => replay::run(&file, &out, stall_at.map(|a| (a, stall_for))),
         Command::Run {
             grammar,
+            grammars,
+            threshold,
             human,
             backend,
             master,
@@ -549,7 +560,11 @@ fn main() -> ExitCode {
             seed,
             samples,
         } => run::run(
-            &grammar,
+            match (&grammar, &grammars) {
+                (_, Some(dir)) => run::Which::Choose(dir, threshold),
+                (Some(g), None) => run::Which::One(g),
+                (None, None) => run::Which::None,
+            },
             &run::Where {
                 backend,
                 human,

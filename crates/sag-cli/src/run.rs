@@ -24,8 +24,19 @@ pub(crate) struct Where {
     pub(crate) duration: f64,
 }
 
+/// Which grammar the robot runs.
+pub(crate) enum Which<'a> {
+    /// This one.
+    One(&'a Path),
+    /// The one the recogniser over this folder's grammars picks, once its
+    /// probability reaches the threshold.
+    Choose(&'a Path, f64),
+    /// None given.
+    None,
+}
+
 pub(crate) fn run(
-    grammar: &Path,
+    which: Which<'_>,
     place: &Where,
     out: &Path,
     [rate, control_rate]: [f64; 2],
@@ -43,12 +54,17 @@ pub(crate) fn run(
     if samples == 0 {
         return Err("--samples must be at least 1".into());
     }
-    let g = Grammar::read_file(grammar).map_err(|e| e.to_string())?;
     let mut opts = RunOptions::default();
     opts.seed = seed;
     opts.runner.rate = rate;
     opts.runner.inference.period = 1.0 / control_rate;
     opts.runner.inference.samples = samples;
+    let grammar = match which {
+        Which::One(g) => g,
+        Which::Choose(dir, threshold) => return choose(dir, threshold, place, &opts, out),
+        Which::None => return Err("--grammar or --grammars is needed".into()),
+    };
+    let g = Grammar::read_file(grammar).map_err(|e| e.to_string())?;
     let human = match (place.backend, &place.human) {
         (Backend::Ros, _) => {
             if !(place.duration > 0.0) || !place.duration.is_finite() {
@@ -81,6 +97,59 @@ pub(crate) fn run(
         "wrote {}/recording.jsonl, summary.json, run.svg, run.gif",
         out.display()
     );
+    Ok(())
+}
+
+/// `sag run --grammars DIR --human FILE`: the chooser in the simulator.
+fn choose(
+    dir: &Path,
+    threshold: f64,
+    place: &Where,
+    opts: &RunOptions,
+    out: &Path,
+) -> Result<(), String> {
+    if !matches!(place.backend, Backend::Sim) {
+        return Err("--grammars runs in the simulator only (--backend sim)".into());
+    }
+    if !(threshold > 0.0 && threshold <= 1.0) {
+        return Err(format!("--threshold must be in (0, 1], got {threshold}"));
+    }
+    let Some(human) = &place.human else {
+        return Err("--human is needed with --backend sim".into());
+    };
+    let (rec, _) = crate::recognize::load(dir)?;
+    let grammars: Vec<Grammar> = (0..rec.names().len())
+        .filter_map(|i| rec.grammar(i).cloned())
+        .filter(|g| g.category != sag_infer::NONE)
+        .collect();
+    let seq = sag_skeleton::read_any(human).map_err(|e| e.to_string())?;
+    let seq = sag_eval::recognition::prepared(&seq, &sag_learn::LearnConfig::default())
+        .map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let s = sag_run::run_choosing(rec, &grammars, &seq, opts, threshold, out)
+        .map_err(|e| e.to_string())?;
+    match &s.first_acting_at {
+        Some(t) => say!(
+            "{}: acted from {t:.2} s on; at the end on {} (the recording is labelled {})",
+            human.display(),
+            s.final_acting
+                .as_deref()
+                .unwrap_or("nothing (back to neutral)"),
+            s.truth
+        ),
+        None => say!(
+            "{}: no interaction reached {threshold}; the robot held its neutral pose (the recording is labelled {})",
+            human.display(),
+            s.truth
+        ),
+    }
+    for (t, what, p) in &s.changes {
+        say!(
+            "  {t:.2} s: {} (p = {p:.2})",
+            what.as_deref().unwrap_or("neutral")
+        );
+    }
+    say!("wrote {}/recording.jsonl, summary.json", out.display());
     Ok(())
 }
 

@@ -724,6 +724,50 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
     ]));
     assert_eq!(text.lines().count(), 3, "{text}");
     assert!(text.contains("over time: 10 %"), "{text}");
+    // The robot choosing the interaction itself, in the simulator.
+    let run = tmp("run-grammars");
+    let text = ok(&sag(&[
+        "run",
+        "--grammars",
+        &o,
+        "--human",
+        a.to_str().unwrap(),
+        "--threshold",
+        "0.2",
+        "--out",
+        run.to_str().unwrap(),
+    ]));
+    assert!(text.contains("labelled shake-hands"), "{text}");
+    assert_eq!(file_names(&run), ["recording.jsonl", "summary.json"]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "source",
+        "truth",
+        "threshold",
+        "first_acting_at",
+        "final_acting",
+        "changes",
+        "decisions",
+        "max_joint_step",
+        "steps",
+    ] {
+        assert!(s.get(key).is_some(), "{key}: {s}");
+    }
+    assert_eq!(s["truth"], "shake-hands");
+    let lines = std::fs::read_to_string(run.join("recording.jsonl")).unwrap();
+    assert_eq!(lines.lines().count() as u64, s["steps"].as_u64().unwrap());
+    for bad in [
+        vec!["--threshold", "0"],
+        vec!["--backend", "ros"],
+        vec!["--grammar", "x.json"],
+    ] {
+        let mut args = vec!["run", "--grammars", &o, "--human", a.to_str().unwrap()];
+        args.extend(bad.iter().copied());
+        args.extend(["--out", run.to_str().unwrap()]);
+        assert!(!sag(&args).status.success(), "{bad:?} accepted");
+    }
+    let _ = std::fs::remove_dir_all(&run);
     // Refused: a folder without grammars, a recogniser of one interaction.
     let empty = tmp("no-grammars");
     std::fs::create_dir_all(&empty).unwrap();

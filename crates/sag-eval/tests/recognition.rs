@@ -204,3 +204,98 @@ fn sbu_over_seeds() {
         show(&format!("SBU, seed {seed}"), &r);
     }
 }
+
+#[test]
+fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
+    use sag_infer::InteractionRecognizer;
+    use sag_kinematics::Baxter;
+    let (train, test) = synthetic_split();
+    let learn = LearnConfig::default();
+    let (grammars, background) = learn_grammars(&train, &learn).unwrap();
+    let mut cfg = InteractionConfig::default();
+    cfg.temperature = fit_cross_validated(&train, &learn, &cfg).unwrap();
+    let b = Baxter::load().unwrap();
+    let opts = sag_run::RunOptions::default();
+    let period = opts.runner.inference.period;
+    let v_max = b
+        .left
+        .limits()
+        .iter()
+        .chain(b.right.limits())
+        .map(|l| l.velocity)
+        .fold(0.0, f64::max);
+    let dir = std::env::temp_dir().join(format!("sag-choose-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let threshold = 0.5;
+    let mut acted = 0;
+    let mut right = 0;
+    let picks: Vec<&Sequence> = test.iter().step_by(6).collect();
+    for seq in &picks {
+        let rec =
+            InteractionRecognizer::new(grammars.clone(), Some(background.clone()), &cfg).unwrap();
+        let prepared_seq = prepared(seq, &learn).unwrap();
+        let s =
+            sag_run::run_choosing(rec, &grammars, &prepared_seq, &opts, threshold, &dir).unwrap();
+        eprintln!(
+            "{} ({}): first acting at {:?}, changes {:?}, max joint step {:.4} rad",
+            s.source, s.truth, s.first_acting_at, s.changes, s.max_joint_step
+        );
+        // No jump: the velocity limiter's bound per tick, whatever the
+        // chooser switched between.
+        assert!(
+            s.max_joint_step <= v_max * period + 1e-6,
+            "{}: {} rad in one tick",
+            s.source,
+            s.max_joint_step
+        );
+        let steps: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("recording.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        // Joint by joint, within its own velocity limit from one tick to
+        // the next, across every switch.
+        for chain in [&b.left, &b.right] {
+            for (name, l) in chain.joint_names().iter().zip(chain.limits()) {
+                for w in steps.windows(2) {
+                    let dq = (w[1]["robot"]["joints"][name].as_f64().unwrap()
+                        - w[0]["robot"]["joints"][name].as_f64().unwrap())
+                    .abs();
+                    assert!(
+                        dq <= l.velocity * period + 1e-6,
+                        "{}: {name} moved {dq} rad in one tick",
+                        s.source
+                    );
+                }
+            }
+        }
+        // It changes its mind only when the recogniser is sure enough.
+        for (t, _, p) in &s.changes {
+            assert!(
+                *p >= threshold,
+                "{}: changed at {t} s with p = {p}",
+                s.source
+            );
+        }
+        // Until it acts, it does not decide anything.
+        let until = s.first_acting_at.unwrap_or(f64::INFINITY);
+        for st in steps.iter().filter(|st| st["t"].as_f64().unwrap() < until) {
+            assert!(
+                st["choice"].get("j").is_none(),
+                "a decision before acting: {st}"
+            );
+        }
+        if s.first_acting_at.is_some() {
+            acted += 1;
+            assert!(s.decisions > 0);
+            if s.final_acting.as_deref() == Some(s.truth.as_str()) {
+                right += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{acted} of {} acted, {right} on the right interaction at the end",
+        picks.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -41,7 +41,9 @@ use sag_sim::{SimBaxter, SimConfig, render};
 use sag_skeleton::{Joint, Sequence};
 use serde::{Deserialize, Serialize};
 
+mod choose;
 mod live;
+pub use choose::{ChoosingSummary, run_choosing};
 pub use live::{LiveSummary, run_live, run_stepped};
 
 /// What can go wrong.
@@ -270,6 +272,24 @@ pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
     sorted.get(k).copied()
 }
 
+/// Where the robot starts: agent 2's first frame, or in front of agent 1.
+pub(crate) fn start_pose(
+    g: Option<&sag_skeleton::grounding::Grounding>,
+    seq: &Sequence,
+) -> Result<BasePose, RunError> {
+    Ok(match g {
+        Some(g) => {
+            let f = &g.agent2[0].base;
+            BasePose {
+                x: f.origin.x,
+                y: f.origin.y,
+                yaw: f.yaw,
+            }
+        }
+        None => standby_pose(seq)?,
+    })
+}
+
 /// A tick's `choice` in `recording.jsonl`: the pair executed, or
 /// `{"hold": why}` when the robot held (docs/formats.md).
 pub(crate) fn choice_record(tick: &sag_infer::Tick) -> Option<serde_json::Value> {
@@ -364,18 +384,7 @@ pub fn run_in_sim(
     let geometry = RobotGeometry::baxter(&b)?;
     let planning = planning_settings(opts)?;
     let clock = Arc::new(SimClock::starting_at(0.0));
-    // Where the robot starts: agent 2's first frame, or in front of agent 1.
-    let start = match &g {
-        Some(g) => {
-            let f = &g.agent2[0].base;
-            BasePose {
-                x: f.origin.x,
-                y: f.origin.y,
-                yaw: f.yaw,
-            }
-        }
-        None => standby_pose(seq)?,
-    };
+    let start = start_pose(g.as_ref(), seq)?;
     let mut sim = SimBaxter::new(&b, start, clock.clone(), SimConfig::default());
     // Clear of the body by the planner's margin and a centimetre more, so
     // that the first solves do not start too close.
