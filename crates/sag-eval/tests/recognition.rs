@@ -89,6 +89,34 @@ fn synthetic_split() -> (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) {
     (train, test)
 }
 
+/// The synthetic split with its grammars and fitted recogniser settings,
+/// learned once for every test of this file that runs the chooser.
+struct Synthetic {
+    test: Vec<Sequence>,
+    grammars: Vec<sag_aog::Grammar>,
+    background: sag_aog::Grammar,
+    cfg: InteractionConfig,
+    learn: LearnConfig,
+}
+
+fn synthetic() -> &'static Synthetic {
+    static ONCE: std::sync::OnceLock<Synthetic> = std::sync::OnceLock::new();
+    ONCE.get_or_init(|| {
+        let (train, test) = synthetic_split();
+        let learn = LearnConfig::default();
+        let (grammars, background) = learn_grammars(&train, &learn).unwrap();
+        let mut cfg = InteractionConfig::default();
+        cfg.temperature = fit_cross_validated(&train, &learn, &cfg).unwrap();
+        Synthetic {
+            test,
+            grammars,
+            background,
+            cfg,
+            learn,
+        }
+    })
+}
+
 /// Learns, fits the temperature by cross-validation on the training set,
 /// and scores the test set, at T = 1 and at the fitted T.
 fn measure(
@@ -205,15 +233,44 @@ fn sbu_over_seeds() {
     }
 }
 
+/// The run's `recording.jsonl` in `dir`, after checking that every arm
+/// joint stayed within its own velocity limit from one tick to the next
+/// (across every switch of the chooser).
+fn within_velocity_limits(dir: &Path, source: &str, period: f64) -> Vec<serde_json::Value> {
+    let b = sag_kinematics::Baxter::load().unwrap();
+    let steps: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("recording.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    for chain in [&b.left, &b.right] {
+        for (name, l) in chain.joint_names().iter().zip(chain.limits()) {
+            for w in steps.windows(2) {
+                let dq = (w[1]["robot"]["joints"][name].as_f64().unwrap()
+                    - w[0]["robot"]["joints"][name].as_f64().unwrap())
+                .abs();
+                assert!(
+                    dq <= l.velocity * period + 1e-6,
+                    "{source}: {name} moved {dq} rad in one tick"
+                );
+            }
+        }
+    }
+    steps
+}
+
 #[test]
 fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
     use sag_infer::InteractionRecognizer;
     use sag_kinematics::Baxter;
-    let (train, test) = synthetic_split();
-    let learn = LearnConfig::default();
-    let (grammars, background) = learn_grammars(&train, &learn).unwrap();
-    let mut cfg = InteractionConfig::default();
-    cfg.temperature = fit_cross_validated(&train, &learn, &cfg).unwrap();
+    let Synthetic {
+        test,
+        grammars,
+        background,
+        cfg,
+        learn,
+        ..
+    } = synthetic();
     let b = Baxter::load().unwrap();
     let opts = sag_run::RunOptions::default();
     let period = opts.runner.inference.period;
@@ -232,10 +289,10 @@ fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
     let picks: Vec<&Sequence> = test.iter().step_by(6).collect();
     for seq in &picks {
         let rec =
-            InteractionRecognizer::new(grammars.clone(), Some(background.clone()), &cfg).unwrap();
-        let prepared_seq = prepared(seq, &learn).unwrap();
+            InteractionRecognizer::new(grammars.clone(), Some(background.clone()), cfg).unwrap();
+        let prepared_seq = prepared(seq, learn).unwrap();
         let s =
-            sag_run::run_choosing(rec, &grammars, &prepared_seq, &opts, threshold, &dir).unwrap();
+            sag_run::run_choosing(rec, grammars, &prepared_seq, &opts, threshold, &dir).unwrap();
         eprintln!(
             "{} ({}): first acting at {:?}, changes {:?}, max joint step {:.4} rad",
             s.source, s.truth, s.first_acting_at, s.changes, s.max_joint_step
@@ -248,27 +305,7 @@ fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
             s.source,
             s.max_joint_step
         );
-        let steps: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("recording.jsonl"))
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
-        // Joint by joint, within its own velocity limit from one tick to
-        // the next, across every switch.
-        for chain in [&b.left, &b.right] {
-            for (name, l) in chain.joint_names().iter().zip(chain.limits()) {
-                for w in steps.windows(2) {
-                    let dq = (w[1]["robot"]["joints"][name].as_f64().unwrap()
-                        - w[0]["robot"]["joints"][name].as_f64().unwrap())
-                    .abs();
-                    assert!(
-                        dq <= l.velocity * period + 1e-6,
-                        "{}: {name} moved {dq} rad in one tick",
-                        s.source
-                    );
-                }
-            }
-        }
+        let steps = within_velocity_limits(&dir, &s.source, period);
         // It changes its mind only when the recogniser is sure enough.
         for (t, _, p) in &s.changes {
             assert!(
@@ -296,6 +333,83 @@ fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
     eprintln!(
         "{acted} of {} acted, {right} on the right interaction at the end",
         picks.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// One recording followed by another of a different interaction, agent 1
+/// continuing where the first left off in time (and moved to where the
+/// second begins).
+fn concatenated(a: &Sequence, b: &Sequence) -> Sequence {
+    let mut s = a.clone();
+    let dt = 1.0 / a.fps;
+    let t0 = a.timestamps.last().copied().unwrap_or(0.0) + dt;
+    let b0 = b.timestamps.first().copied().unwrap_or(0.0);
+    s.timestamps
+        .extend(b.timestamps.iter().map(|t| t - b0 + t0));
+    s.agent1.extend(b.agent1.iter().cloned());
+    s.agent2.extend(b.agent2.iter().cloned());
+    s.object = None;
+    s.labels = None;
+    s.meta.name = format!("{}+{}", a.meta.name, b.meta.name);
+    s
+}
+
+#[test]
+fn the_robot_changes_its_mind_when_the_person_does_something_else() {
+    use sag_infer::InteractionRecognizer;
+    let Synthetic {
+        test,
+        grammars,
+        background,
+        cfg,
+        learn,
+        ..
+    } = synthetic();
+    let pick = |c: &str| test.iter().find(|s| s.meta.category == c).unwrap();
+    let dir = std::env::temp_dir().join(format!("sag-switch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Measured: High Five then Pull Up: High Five from 2.1 s, back to
+    // neutral at 8.0 s; Pull Up then Wave Hands: Pull Up from 1.5 s, Wave
+    // Hands from 6.65 s; Wave Hands then High Five: Wave Hands from 2.8 s
+    // to the end.
+    let opts = sag_run::RunOptions::default();
+    let threshold = 0.5;
+    let mut switched = 0;
+    for (a, b) in [
+        ("high-five", "pull-up"),
+        ("pull-up", "wave-hands"),
+        ("wave-hands", "high-five"),
+    ] {
+        let (first, second) = (pick(a), pick(b));
+        let boundary = first.timestamps.last().unwrap() - first.timestamps[0];
+        let seq = prepared(&concatenated(first, second), learn).unwrap();
+        let rec =
+            InteractionRecognizer::new(grammars.clone(), Some(background.clone()), cfg).unwrap();
+        let s = sag_run::run_choosing(rec, grammars, &seq, &opts, threshold, &dir).unwrap();
+        eprintln!(
+            "{a} then {b} (at {boundary:.2} s): changes {:?}, final {:?}",
+            s.changes, s.final_acting
+        );
+        within_velocity_limits(&dir, &s.source, opts.runner.inference.period);
+        for (t, what, p) in &s.changes {
+            assert!(*p >= threshold);
+            // Never on the second interaction before it began.
+            if what.as_deref() == Some(b) {
+                assert!(
+                    *t > boundary,
+                    "{b} at {t} s, before it began at {boundary} s"
+                );
+            }
+        }
+        let acted_first = s.changes.iter().any(|c| c.1.as_deref() == Some(a));
+        if acted_first && s.final_acting.as_deref() == Some(b) {
+            switched += 1;
+        }
+    }
+    assert!(
+        switched >= 1,
+        "it never went from the first interaction to the second"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
