@@ -60,11 +60,7 @@ pub(crate) fn learn_recognizer(
         fitted_on: train.values().map(Vec::len).sum(),
     };
     let path = out.join(RECOGNIZER_FILE);
-    let json = serde_json::to_string_pretty(&file).map_err(|e| e.to_string())?;
-    sag_run::write_atomic(&path, |partial| {
-        std::fs::write(partial, json.as_bytes()).map_err(|e| e.to_string())
-    })
-    .map_err(|e| e.to_string())?;
+    sag_run::write_json(&path, &file).map_err(|e| e.to_string())?;
     say!(
         "fitted the recogniser's temperature ({temperature:.1}) by two-fold cross-validation; written to {}",
         path.display()

@@ -427,10 +427,7 @@ pub fn write(r: &RecognitionResults, dir: &std::path::Path) -> Result<(), EvalEr
     let json = serde_json::to_string_pretty(r).map_err(|e| io(dir, e.to_string()))?;
     for (name, text) in [("recognition.json", json), ("recognition.md", markdown(r))] {
         let path = dir.join(name);
-        sag_run::write_atomic(&path, |p| {
-            std::fs::write(p, text.as_bytes()).map_err(|e| e.to_string())
-        })
-        .map_err(|e| io(&path, e.to_string()))?;
+        sag_run::write_text(&path, &text).map_err(|e| io(&path, e.to_string()))?;
     }
     let path = dir.join("recognition.svg");
     sag_run::write_atomic(&path, |p| crate::plot::recognition(r, p))

@@ -234,10 +234,7 @@ pub fn write(r: &Results, methods: &[String], dir: &Path) -> Result<(), EvalErro
         ("table.md", markdown(r, methods)),
     ] {
         let path = dir.join(name);
-        sag_run::write_atomic(&path, |p| {
-            std::fs::write(p, &text).map_err(|e| format!("{}: {e}", p.display()))
-        })
-        .map_err(|e| io(&path, e.to_string()))?;
+        sag_run::write_text(&path, &text).map_err(|e| io(&path, e.to_string()))?;
     }
     let svg = |name: String, draw: &dyn Fn(&Path) -> Result<(), String>| {
         let path = dir.join(name);

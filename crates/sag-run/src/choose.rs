@@ -180,13 +180,6 @@ pub fn run_choosing(
         robot.driver_mut().advance(period);
     }
     recorder.finish()?;
-    let path = out.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    crate::write_atomic(&path, |p| {
-        std::fs::write(p, json.as_bytes()).map_err(|e| e.to_string())
-    })?;
+    crate::write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)
 }

@@ -640,6 +640,22 @@ pub fn write_atomic(
     })
 }
 
+/// Writes `text` to `path` as [`write_atomic`] does: whole or not at all.
+pub fn write_text(path: &Path, text: &str) -> Result<(), RunError> {
+    write_atomic(path, |p| {
+        std::fs::write(p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
+    })
+}
+
+/// Writes `value` to `path` as pretty JSON, whole or not at all.
+pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), RunError> {
+    let json = serde_json::to_string_pretty(value).map_err(|e| RunError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    write_text(path, &json)
+}
+
 /// Writes `run.svg` (a still), `run.gif` (the animation, 10 frames per
 /// second of simulated time) and `summary.json` (any serialisable summary)
 /// into `out`, each atomically.
@@ -650,20 +666,11 @@ pub fn write_outputs<T: Serialize>(
     out: &Path,
 ) -> Result<(), RunError> {
     let b = Baxter::load().map_err(sag_sim::SimError::from)?;
-    let svg = render::still(&b, steps)?;
-    write_atomic(&out.join("run.svg"), |p| {
-        std::fs::write(p, svg.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
-    })?;
+    write_text(&out.join("run.svg"), &render::still(&b, steps)?)?;
     let every = ((0.1 / period).round() as usize).max(1);
     write_atomic(&out.join("run.gif"), |p| {
         render::animation(&b, steps, every, 1.0 / (every as f64 * period), p)
             .map_err(|e| e.to_string())
     })?;
-    let json = serde_json::to_string_pretty(summary).map_err(|e| RunError::Io {
-        path: out.join("summary.json").display().to_string(),
-        message: e.to_string(),
-    })?;
-    write_atomic(&out.join("summary.json"), |p| {
-        std::fs::write(p, json.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
-    })
+    write_json(&out.join("summary.json"), summary)
 }

@@ -236,12 +236,6 @@ fn drive<D: RobotDriver, C: Clock + Send + Sync + 'static>(
     times.sort_by(f64::total_cmp);
     summary.step_time_median_s = percentile(&times, 0.5).unwrap_or(0.0);
     summary.step_time_p99_s = percentile(&times, 0.99).unwrap_or(0.0);
-    let path = out.join("summary.json");
-    let io = |message: String| RunError::Io {
-        path: path.display().to_string(),
-        message,
-    };
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| io(e.to_string()))?;
-    std::fs::write(&path, json).map_err(|e| io(e.to_string()))?;
+    crate::write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)
 }
