@@ -355,20 +355,7 @@ impl ActionRecognizer {
     }
 
     fn push_frame(&mut self, grammar: &Grammar, t: f64, frame: Frame) -> Recognition {
-        let durations = std::mem::take(&mut self.durations);
-        let r = self.push_with(grammar, t, frame, &durations);
-        self.durations = durations;
-        r
-    }
-
-    fn push_with(
-        &mut self,
-        grammar: &Grammar,
-        t: f64,
-        frame: Frame,
-        durations: &[sag_dist::LogNormal],
-    ) -> Recognition {
-        let k = durations.len();
+        let k = self.durations.len();
         // The best way into an interval that starts at this frame.
         let into = match self.kept.back() {
             None => vec![0.0; k],
@@ -406,7 +393,7 @@ impl ActionRecognizer {
                 continue;
             }
             self.interval(grammar, &start.frame, &frame, d.round() as usize, &mut lik);
-            for (s, dur) in durations.iter().enumerate() {
+            for (s, dur) in self.durations.iter().enumerate() {
                 if !self.in_graph.get(s).copied().unwrap_or(false) {
                     continue;
                 }
