@@ -253,7 +253,9 @@ impl InteractionRecognizer {
         agent1: AgentFrame,
         agent2: Option<AgentFrame>,
     ) -> &Belief {
-        let pair = agent2.map(|a2| relation_frame(&agent1, &a2, None));
+        let pair = agent2
+            .filter(|_| self.cfg.use_relations)
+            .map(|a2| relation_frame(&agent1, &a2, None));
         for o in &mut self.options {
             let fps = o.grammar.provenance.frame_rate_or_default();
             for (i, f) in [Some(agent1), agent2].into_iter().enumerate() {
@@ -264,8 +266,7 @@ impl InteractionRecognizer {
                     o.recognizers[i].push(&o.grammar, t, f);
                 }
             }
-            if self.cfg.use_relations
-                && let Some(p) = pair
+            if let Some(p) = pair
                 && t - o.last[2] >= 0.9 / fps
             {
                 o.last[2] = t;
