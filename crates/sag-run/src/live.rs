@@ -91,7 +91,7 @@ pub fn run_live<D: RobotDriver>(
         Watchdog::<DummyDriver, WallClock>::DEFAULT_TIMEOUT - period,
         duration,
         out,
-        |_, _| {
+        |_| {
             next += Duration::from_secs_f64(period);
             let now = Instant::now();
             if next > now {
@@ -134,7 +134,7 @@ pub fn run_stepped<D: Stepped>(
         Watchdog::<DummyDriver, SimClock>::DEFAULT_TIMEOUT,
         duration,
         out,
-        move |robot, _| {
+        move |robot| {
             robot.driver_mut().advance(period)?;
             c.set(robot.driver_mut().state()?.t);
             Ok(false)
@@ -155,7 +155,7 @@ fn drive<D: RobotDriver, C: Clock + Send + Sync + 'static>(
     watchdog_timeout: f64,
     duration: f64,
     out: &Path,
-    mut pace: impl FnMut(&mut SafetyStack<D, Arc<C>>, f64) -> Result<bool, RunError>,
+    mut pace: impl FnMut(&mut SafetyStack<D, Arc<C>>) -> Result<bool, RunError>,
 ) -> Result<LiveSummary, RunError> {
     if !(duration > 0.0) || !duration.is_finite() {
         return Err(RunError::Input("the duration must be positive".into()));
@@ -221,7 +221,7 @@ fn drive<D: RobotDriver, C: Clock + Send + Sync + 'static>(
             interventions: tick.interventions.clone(),
             choice: crate::choice_record(&tick),
         })?;
-        if pace(&mut robot, t)? {
+        if pace(&mut robot)? {
             summary.late_ticks += 1;
         }
     }
