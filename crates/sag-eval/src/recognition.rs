@@ -254,13 +254,10 @@ pub fn fit_cross_validated(
             .collect::<Result<_, _>>()?;
         cases.extend(cases_on(&grammars, &background, &scored, cfg)?);
     }
-    Ok(fit_temperature(&cases, &prior(train.len(), cfg)))
-}
-
-/// The recogniser's log prior over its options (the interactions, then
-/// none), as [`InteractionRecognizer`] sets it.
-pub fn prior(interactions: usize, cfg: &InteractionConfig) -> Vec<f64> {
-    sag_infer::prior(interactions, Some(cfg.none_weight))
+    Ok(fit_temperature(
+        &cases,
+        &sag_infer::prior(train.len(), Some(cfg.none_weight)),
+    ))
 }
 
 /// Recognition of every recording of `test` (labelled by category; cleaned
