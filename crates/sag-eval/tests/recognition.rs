@@ -89,58 +89,83 @@ fn synthetic_split() -> (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) {
     (train, test)
 }
 
-/// The synthetic split with its grammars and fitted recogniser settings,
-/// learned once for every test of this file that runs the chooser.
-struct Synthetic {
-    test: Vec<Sequence>,
+/// Grammars learned from a training set and the recogniser's settings
+/// with the temperature fitted by cross-validation on it.
+struct Learned {
     grammars: Vec<sag_aog::Grammar>,
     background: sag_aog::Grammar,
     cfg: InteractionConfig,
     learn: LearnConfig,
 }
 
+fn learned(train: &BTreeMap<String, Vec<Sequence>>) -> Learned {
+    let learn = LearnConfig::default();
+    let (grammars, background) = learn_grammars(train, &learn).unwrap();
+    let mut cfg = InteractionConfig::default();
+    cfg.temperature = fit_cross_validated(train, &learn, &cfg).unwrap();
+    Learned {
+        grammars,
+        background,
+        cfg,
+        learn,
+    }
+}
+
+/// The synthetic split's test recordings and what was learned from its
+/// training recordings, once for every test of this file.
+struct Synthetic {
+    test: Vec<Sequence>,
+    learned: Learned,
+}
+
 fn synthetic() -> &'static Synthetic {
     static ONCE: std::sync::OnceLock<Synthetic> = std::sync::OnceLock::new();
     ONCE.get_or_init(|| {
         let (train, test) = synthetic_split();
-        let learn = LearnConfig::default();
-        let (grammars, background) = learn_grammars(&train, &learn).unwrap();
-        let mut cfg = InteractionConfig::default();
-        cfg.temperature = fit_cross_validated(&train, &learn, &cfg).unwrap();
         Synthetic {
+            learned: learned(&train),
             test,
-            grammars,
-            background,
-            cfg,
-            learn,
         }
     })
 }
 
-/// Learns, fits the temperature by cross-validation on the training set,
-/// and scores the test set, at T = 1 and at the fitted T.
-fn measure(
-    what: &str,
-    train: &BTreeMap<String, Vec<Sequence>>,
-    test: &[Sequence],
-) -> (RecognitionResults, RecognitionResults) {
-    let learn = LearnConfig::default();
-    let (grammars, background) = learn_grammars(train, &learn).unwrap();
-    let test: Vec<Sequence> = test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
-    let mut cfg = InteractionConfig::default();
-    let raw = evaluate_recognition(&grammars, &background, &test, &cfg).unwrap();
+/// Scores the test set under what was learned, at T = 1 and at the fitted
+/// T.
+fn measure(what: &str, l: &Learned, test: &[Sequence]) -> (RecognitionResults, RecognitionResults) {
+    let test: Vec<Sequence> = test
+        .iter()
+        .map(|s| prepared(s, &l.learn).unwrap())
+        .collect();
+    let mut raw_cfg = l.cfg.clone();
+    raw_cfg.temperature = 1.0;
+    let raw = evaluate_recognition(&l.grammars, &l.background, &test, &raw_cfg).unwrap();
     show(&format!("{what}, T = 1"), &raw);
-    cfg.temperature = fit_cross_validated(train, &learn, &cfg).unwrap();
-    let fitted = evaluate_recognition(&grammars, &background, &test, &cfg).unwrap();
+    let fitted = evaluate_recognition(&l.grammars, &l.background, &test, &l.cfg).unwrap();
     show(&format!("{what}, fitted"), &fitted);
     (raw, fitted)
 }
 
-/// What every evaluation must show: the probabilities are distributions,
+/// What every evaluation must show: from half of each recording on, at
+/// least `right_from_half` recognised right; the probabilities are distributions,
 /// the tempered ones are on average over the fractions better than knowing
 /// nothing and at least twice as well calibrated as the raw ones, and the
 /// temperature changes no answer (every option has the same prior).
-fn common_checks(raw: &RecognitionResults, fitted: &RecognitionResults) {
+fn common_checks(raw: &RecognitionResults, fitted: &RecognitionResults, right_from_half: f64) {
+    for (i, (f, a)) in fitted.fractions.iter().zip(&fitted.accuracy).enumerate() {
+        // The accuracy is the share of files whose answer is their label.
+        let right = fitted
+            .files
+            .iter()
+            .filter(|x| x.recognized[i] == x.truth)
+            .count();
+        assert!((a - right as f64 / fitted.files.len() as f64).abs() < 1e-12);
+        if *f >= 0.5 {
+            assert!(
+                *a >= right_from_half,
+                "accuracy {a} at {f} of the interaction"
+            );
+        }
+    }
     for f in &fitted.files {
         let sum: f64 = f.probabilities.values().sum();
         assert!((sum - 1.0).abs() < 1e-9, "{}: {sum}", f.source);
@@ -176,13 +201,8 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     assert_eq!(train.values().map(Vec::len).sum::<usize>(), 69);
     assert_eq!(test.len(), 78);
     assert_eq!(train.len(), 8);
-    let (raw, fitted) = measure("SBU", &train, &test);
-    common_checks(&raw, &fitted);
-    for (f, a) in fitted.fractions.iter().zip(&fitted.accuracy) {
-        if *f >= 0.5 {
-            assert!(*a >= 18.0 / 78.0, "accuracy {a} at {f} of the interaction");
-        }
-    }
+    let (raw, fitted) = measure("SBU", &learned(&train), &test);
+    common_checks(&raw, &fitted, 18.0 / 78.0);
     assert!(fitted.expected_calibration_error < 0.1);
     let uniform = (fitted.options.len() as f64).ln();
     for l in &fitted.log_loss {
@@ -201,15 +221,10 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     // training one more than the cross-validation, within the training
     // scenario, can know). The threshold: 12 of 30 right has probability
     // 0.01 under chance.
-    let (train, test) = synthetic_split();
+    let Synthetic { test, learned } = synthetic();
     assert_eq!(test.len(), 30);
-    let (raw, fitted) = measure("synthetic", &train, &test);
-    common_checks(&raw, &fitted);
-    for (f, a) in fitted.fractions.iter().zip(&fitted.accuracy) {
-        if *f >= 0.5 {
-            assert!(*a >= 12.0 / 30.0, "accuracy {a} at {f} of the interaction");
-        }
-    }
+    let (raw, fitted) = measure("synthetic", learned, test);
+    common_checks(&raw, &fitted, 12.0 / 30.0);
     assert!(fitted.expected_calibration_error < 0.2);
 }
 
@@ -265,11 +280,13 @@ fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
     use sag_kinematics::Baxter;
     let Synthetic {
         test,
-        grammars,
-        background,
-        cfg,
-        learn,
-        ..
+        learned:
+            Learned {
+                grammars,
+                background,
+                cfg,
+                learn,
+            },
     } = synthetic();
     let b = Baxter::load().unwrap();
     let opts = sag_run::RunOptions::default();
@@ -360,11 +377,13 @@ fn the_robot_changes_its_mind_when_the_person_does_something_else() {
     use sag_infer::InteractionRecognizer;
     let Synthetic {
         test,
-        grammars,
-        background,
-        cfg,
-        learn,
-        ..
+        learned:
+            Learned {
+                grammars,
+                background,
+                cfg,
+                learn,
+            },
     } = synthetic();
     let pick = |c: &str| test.iter().find(|s| s.meta.category == c).unwrap();
     let dir = std::env::temp_dir().join(format!("sag-switch-{}", std::process::id()));
