@@ -41,6 +41,11 @@ pub struct InteractionConfig {
     /// grammar, against 1 for each interaction (default 1: every option
     /// equally likely before any motion is seen).
     pub none_weight: f64,
+    /// Added to the background's tempered evidence, nats (default 0): how
+    /// far the background's evidence is to be trusted against the
+    /// interactions' grammars, which were learned from fewer recordings
+    /// each. Fit it with the temperature by [`fit_calibration`].
+    pub none_bias: f64,
     /// Whether agent 2's motion counts too when a recording has it (the
     /// robot itself sees only agent 1).
     pub use_agent2: bool,
@@ -61,6 +66,7 @@ impl Default for InteractionConfig {
             recognizer: RecognizerConfig::default(),
             temperature: 1.0,
             none_weight: 1.0,
+            none_bias: 0.0,
             use_agent2: true,
             use_relations: true,
             outliers: 0.01,
@@ -156,6 +162,12 @@ impl InteractionRecognizer {
                 cfg.none_weight
             )));
         }
+        if !cfg.none_bias.is_finite() {
+            return Err(InferError::Interaction(format!(
+                "none_bias must be finite, got {}",
+                cfg.none_bias
+            )));
+        }
         let mut names: Vec<String> = grammars.iter().map(|g| g.category.clone()).collect();
         for (i, n) in names.iter().enumerate() {
             if names[..i].contains(n) {
@@ -176,7 +188,7 @@ impl InteractionRecognizer {
         if let (Some(b), Some(p)) = (background, none_ln_prior) {
             all.push(b);
             names.push(NONE.to_owned());
-            ln_prior.push(p);
+            ln_prior.push(p + cfg.none_bias);
         }
         let options = all
             .into_iter()
@@ -336,24 +348,128 @@ pub fn fit_temperature(cases: &[(Vec<f64>, usize)], ln_prior: &[f64]) -> f64 {
             .sum::<f64>()
             / cases.len() as f64
     };
-    let (mut a, mut b) = (1e-2f64.ln(), 1e4f64.ln());
+    golden(1e-2f64.ln(), 1e4f64.ln(), 80, loss).exp()
+}
+
+/// A recogniser's calibration: the temperature and the background's bias
+/// ([`InteractionConfig::temperature`], [`InteractionConfig::none_bias`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// The temperature.
+    pub temperature: f64,
+    /// The background's bias, nats.
+    pub none_bias: f64,
+}
+
+/// The mean log loss of `cases` (per option evidence, "none" last, and the
+/// index of the true option) at temperature `exp(ln_t)` and background bias
+/// `b`, under the prior of a recogniser over the case's interactions with
+/// "none" weighing `none_weight`.
+fn calibration_loss(cases: &[(Vec<f64>, usize)], none_weight: f64, ln_t: f64, b: f64) -> f64 {
+    let t = ln_t.exp();
+    let mut total = 0.0;
+    // The prior of the last case's number of options, reused while the
+    // next case has as many.
+    let mut ln_prior: Vec<f64> = Vec::new();
+    for (e, truth) in cases {
+        if ln_prior.len() != e.len() {
+            ln_prior = prior(e.len().saturating_sub(1), Some(none_weight));
+            if let Some(last) = ln_prior.last_mut() {
+                *last += b;
+            }
+        }
+        // -ln p(truth) = ln sum exp(logits) - logit(truth), without
+        // allocating: the logits are prior + evidence / T.
+        let logit = |i: usize| ln_prior[i] + e[i] / t;
+        let max = (0..e.len()).map(logit).fold(f64::NEG_INFINITY, f64::max);
+        let Some(&et) = e.get(*truth) else {
+            total += 690.0;
+            continue;
+        };
+        if !max.is_finite() || et == f64::NEG_INFINITY {
+            // No evidence for anything, or none for the truth: the prior
+            // decides, or the truth is impossible (capped like a
+            // probability of 1e-300).
+            total += if max.is_finite() {
+                690.0
+            } else {
+                -(ln_prior[*truth] - log_sum(&ln_prior))
+            };
+            continue;
+        }
+        let z: f64 = (0..e.len()).map(|i| (logit(i) - max).exp()).sum();
+        total += (max + z.ln() - logit(*truth)).min(690.0);
+    }
+    total / cases.len().max(1) as f64
+}
+
+fn log_sum(v: &[f64]) -> f64 {
+    v.iter().fold(f64::NEG_INFINITY, |a, &b| log_add(a, b))
+}
+
+/// The minimum of `f` over `[a, b]` by golden-section search (`f`
+/// unimodal there).
+fn golden(mut a: f64, mut b: f64, iterations: usize, f: impl Fn(f64) -> f64) -> f64 {
     let r = (5f64.sqrt() - 1.0) / 2.0;
     let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
-    let (mut fc, mut fd) = (loss(c), loss(d));
-    for _ in 0..80 {
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..iterations {
         if fc <= fd {
             b = d;
             d = c;
             fd = fc;
             c = b - r * (b - a);
-            fc = loss(c);
+            fc = f(c);
         } else {
             a = c;
             c = d;
             fc = fd;
             d = a + r * (b - a);
-            fd = loss(d);
+            fd = f(d);
         }
     }
-    (0.5 * (a + b)).exp()
+    0.5 * (a + b)
+}
+
+/// The temperature and the background's bias that minimise the expected
+/// log loss of the truth where people do one of `n` interactions with
+/// probability `n / (n + none_weight)` and none of them otherwise, the
+/// recogniser's own prior ([`InteractionConfig::none_weight`]):
+/// `known` are cases of people doing one (per option evidence, "none"
+/// last, and the index of the true interaction), `unknown` of people doing
+/// none (a recording scored with its own interaction's grammar left out is
+/// one; the truth is "none", the last option), their mean losses weighted
+/// by those probabilities. The bias is how far the background's evidence
+/// is to be trusted against the grammars' beyond what the prior says; for
+/// each temperature it minimises a convex loss; the temperature is searched
+/// over `ln T` in `[ln 1e-2, ln 1e4]`, the bias over `[-1e3, 1e3]` nats.
+/// Without unknown cases the bias is 0 and the temperature is
+/// [`fit_temperature`]'s; `T = 1`, no bias, without any case.
+pub fn fit_calibration(
+    known: &[(Vec<f64>, usize)],
+    unknown: &[(Vec<f64>, usize)],
+    none_weight: f64,
+) -> Calibration {
+    let n = known.first().map_or(0, |(e, _)| e.len().saturating_sub(1)) as f64;
+    if unknown.is_empty() || known.is_empty() {
+        let cases = if known.is_empty() { unknown } else { known };
+        let k = cases.first().map_or(0, |(e, _)| e.len().saturating_sub(1));
+        return Calibration {
+            temperature: fit_temperature(cases, &prior(k, Some(none_weight))),
+            none_bias: 0.0,
+        };
+    }
+    let share = none_weight / (n + none_weight);
+    let loss = |ln_t: f64, b: f64| {
+        (1.0 - share) * calibration_loss(known, none_weight, ln_t, b)
+            + share * calibration_loss(unknown, none_weight, ln_t, b)
+    };
+    let bias_at = |ln_t: f64| golden(-1e3, 1e3, 55, |b| loss(ln_t, b));
+    let ln_t = golden(1e-2f64.ln(), 1e4f64.ln(), 40, |ln_t| {
+        loss(ln_t, bias_at(ln_t))
+    });
+    Calibration {
+        temperature: ln_t.exp(),
+        none_bias: bias_at(ln_t),
+    }
 }

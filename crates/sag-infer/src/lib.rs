@@ -53,7 +53,8 @@ pub mod step;
 pub use candidates::{Previous, compatible};
 pub use chooser::{Chooser, ChooserConfig, ChooserTick};
 pub use interaction::{
-    Belief, InteractionConfig, InteractionRecognizer, NONE, fit_temperature, posterior, prior,
+    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, fit_calibration,
+    fit_temperature, posterior, prior,
 };
 pub use parse::{RobotParse, Terms, robot_frame};
 pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};

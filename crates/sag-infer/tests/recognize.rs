@@ -417,7 +417,7 @@ mod interaction {
     use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
-    use sag_infer::{fit_temperature, posterior};
+    use sag_infer::{fit_calibration, fit_temperature, posterior, prior};
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
@@ -488,5 +488,70 @@ mod interaction {
             let fit = fit_temperature(&cases, &prior);
             prop_assert!((fit / t - 1.0).abs() < 0.25, "true {t}, fitted {fit}");
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+        /// Labels drawn from `softmax(prior + e / T)`, with `b` added to
+        /// "none"'s logit and the prior of four interactions and "none"
+        /// weighing `w`: the known cases (an interaction drawn) and the
+        /// unknown ones ("none" drawn) given apart, the fit weighs them as
+        /// if "none" were drawn with the prior's probability `pi = w / (4
+        /// + w)` rather than the frequency `f` it was drawn with, which is
+        /// a change of prior odds: the fitted bias is `b + ln(pi (1 - f) /
+        /// (f (1 - pi)))` and the temperature is unchanged. 3000 cases put
+        /// the temperature within 25 % and the bias within 0.35 nats (its
+        /// standard error is about 0.07).
+        #[test]
+        fn the_fitted_calibration_is_the_one_that_made_the_labels(
+            ln_t in (0.3f64).ln()..(100.0f64).ln(),
+            b in -1.5f64..1.5,
+            w in 0.2f64..3.0,
+            seed in 0u64..1_000_000,
+        ) {
+            let t = ln_t.exp();
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let n = 4;
+            let mut ln_prior = prior(n, Some(w));
+            ln_prior[n] += b;
+            let (mut known, mut unknown) = (Vec::new(), Vec::new());
+            for _ in 0..3000 {
+                let e: Vec<f64> = (0..=n).map(|_| t * 2.0 * (rng.random::<f64>() - 0.5) * 2.0).collect();
+                let p = posterior(&e, &ln_prior, t);
+                let u: f64 = rng.random();
+                let mut acc = 0.0;
+                let mut label = n;
+                for (i, q) in p.iter().enumerate() {
+                    acc += q;
+                    if u < acc { label = i; break; }
+                }
+                if label == n { unknown.push((e, label)); } else { known.push((e, label)); }
+            }
+            let f = unknown.len() as f64 / 3000.0;
+            let pi = w / (n as f64 + w);
+            let expected = b + (pi * (1.0 - f) / (f * (1.0 - pi))).ln();
+            let fit = fit_calibration(&known, &unknown, w);
+            prop_assert!((fit.temperature / t - 1.0).abs() < 0.25, "true {t}, fitted {}", fit.temperature);
+            prop_assert!((fit.none_bias - expected).abs() < 0.35, "expected {expected}, fitted {} (b {b}, f {f}, pi {pi})", fit.none_bias);
+        }
+    }
+
+    /// Without unknown cases there is nothing to fit a bias on: it is 0 and
+    /// the temperature is `fit_temperature`'s.
+    #[test]
+    fn without_unknown_cases_the_calibration_is_the_temperature() {
+        let cases = vec![
+            (vec![1.0, 2.0, 0.5], 1),
+            (vec![3.0, 0.0, 1.0], 0),
+            (vec![0.0, 1.0, 2.0], 2),
+        ];
+        let fit = fit_calibration(&cases, &[], 1.0);
+        assert_eq!(fit.none_bias, 0.0);
+        assert_eq!(
+            fit.temperature,
+            fit_temperature(&cases, &prior(2, Some(1.0)))
+        );
+        let none = fit_calibration(&[], &[], 1.0);
+        assert_eq!((none.temperature, none.none_bias), (1.0, 0.0));
     }
 }
