@@ -70,6 +70,7 @@ pub(crate) fn recognize(
     data: Data,
     limit: Option<usize>,
     seed: u64,
+    calibrate: sag_eval::recognition::Calibrate,
     out: &Path,
 ) -> Result<(), String> {
     use sag_eval::recognition;
@@ -140,8 +141,10 @@ pub(crate) fn recognize(
     let (grammars, background) =
         recognition::learn_grammars(&train, &learn).map_err(|e| e.to_string())?;
     let mut cfg = sag_infer::InteractionConfig::default();
-    cfg.temperature =
-        recognition::fit_cross_validated(&train, &learn, &cfg).map_err(|e| e.to_string())?;
+    let fitted = recognition::fit_cross_validated(&train, &learn, &cfg, calibrate)
+        .map_err(|e| e.to_string())?;
+    cfg.temperature = fitted.temperature;
+    cfg.none_bias = fitted.none_bias;
     let test: Vec<Sequence> = test
         .iter()
         .map(|s| recognition::prepared(s, &learn))

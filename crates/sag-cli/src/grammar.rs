@@ -48,7 +48,7 @@ pub(crate) fn learn(
     out: &Path,
     cfg: &LearnConfig,
     report: bool,
-    recognizer: bool,
+    recognizer: Option<sag_eval::recognition::Calibrate>,
 ) -> Result<(), String> {
     let mut files = Vec::new();
     for d in data_dirs {
@@ -101,7 +101,7 @@ pub(crate) fn learn(
         jobs.push((c.as_str(), seqs.as_slice()));
     }
     let single = wanted.len() == 1 && !all;
-    if recognizer && single {
+    if recognizer.is_some() && single {
         return Err(
             "--recognizer needs several categories (repeat --category, or give all)".into(),
         );
@@ -170,12 +170,12 @@ pub(crate) fn learn(
     if !failed.is_empty() {
         return Err(format!("learning failed for {}", failed.join(", ")));
     }
-    if recognizer {
+    if let Some(calibrate) = recognizer {
         let train: BTreeMap<String, Vec<Sequence>> = jobs
             .iter()
             .map(|(c, s)| ((*c).to_owned(), s.to_vec()))
             .collect();
-        crate::recognize::learn_recognizer(&train, cfg, out)?;
+        crate::recognize::learn_recognizer(&train, cfg, calibrate, out)?;
     }
     Ok(())
 }

@@ -170,6 +170,12 @@ enum Command {
         /// cross-validation (recognizer.json), so that `sag recognize --grammars OUT` works.
         #[arg(long)]
         recognizer: bool,
+        /// With --recognizer: fit the background's bias too, on the training recordings
+        /// scored with their own interaction's grammar left out, so that "none of these" is
+        /// calibrated for people doing none of the interactions as often as its prior says
+        /// (one in as many options as there are). More "none" answers, fewer right ones.
+        #[arg(long, requires = "recognizer")]
+        calibrate_none: bool,
     },
     /// Recognise which interaction each recording's first person is starting.
     #[command(
@@ -329,6 +335,10 @@ enum Command {
         /// reliability (recognition.json, recognition.md, recognition.svg).
         #[arg(long, conflicts_with = "keep_runs")]
         recognize: bool,
+        /// With --recognize: fit the background's bias too (as `sag learn --recognizer
+        /// --calibrate-none`).
+        #[arg(long, requires = "recognize")]
+        calibrate_none: bool,
     },
 }
 
@@ -450,6 +460,15 @@ fn synth(
     Ok(())
 }
 
+/// What `--calibrate-none` asks the recogniser's cross-validation to fit.
+fn calibration(calibrate_none: bool) -> sag_eval::recognition::Calibrate {
+    if calibrate_none {
+        sag_eval::recognition::Calibrate::TemperatureAndBackground
+    } else {
+        sag_eval::recognition::Calibrate::Temperature
+    }
+}
+
 fn convert(from: Source, input: &Path, out: &Path) -> Result<()> {
     let seqs = match from {
         Source::Sbu => datasets::sbu::read(input).map_err(|e| e.to_string())?,
@@ -516,6 +535,7 @@ fn main() -> ExitCode {
             report,
             subtask_seconds,
             recognizer,
+            calibrate_none,
         } => {
             let cfg = {
                 let mut value = sag_learn::LearnConfig::default();
@@ -527,6 +547,7 @@ fn main() -> ExitCode {
                 value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
                 value
             };
+            let recognizer = recognizer.then_some(calibration(calibrate_none));
             grammar::learn(&category, &data, &out, &cfg, report, recognizer)
         }
         Command::Recognize {
@@ -585,6 +606,7 @@ fn main() -> ExitCode {
             seed,
             keep_runs,
             recognize,
+            calibrate_none,
         } => (|| {
             let data = match (train.is_empty(), test.is_empty()) {
                 (false, false) => eval::Data::Folders {
@@ -604,7 +626,7 @@ fn main() -> ExitCode {
                 ),
             };
             if recognize {
-                eval::recognize(data, limit, seed, &out)
+                eval::recognize(data, limit, seed, calibration(calibrate_none), &out)
             } else {
                 eval::eval(data, limit, seed, &out, keep_runs)
             }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use sag_aog::Grammar;
 use sag_eval::recognition::{
-    FRACTIONS, at_fraction, background_sample, fit_cross_validated, prepared, timeline,
+    Calibrate, FRACTIONS, at_fraction, background_sample, fit_cross_validated, prepared, timeline,
 };
 use sag_infer::{InteractionConfig, InteractionRecognizer, NONE};
 use sag_learn::{LearnConfig, Silent};
@@ -22,21 +22,26 @@ pub(crate) struct RecognizerFile {
     pub temperature: f64,
     /// The prior weight of "none of these" against 1 per interaction.
     pub none_weight: f64,
+    /// Added to the background's tempered evidence, nats (0 in files
+    /// written before it was fitted).
+    #[serde(default)]
+    pub none_bias: f64,
     /// The interactions it was fitted for.
     pub interactions: Vec<String>,
-    /// Training recordings the temperature was fitted on (two-fold
-    /// cross-validation).
+    /// Training recordings the temperature and the bias were fitted on
+    /// (two-fold cross-validation).
     pub fitted_on: usize,
 }
 
 const RECOGNIZER_FILE: &str = "recognizer.json";
 
 /// `sag learn --recognizer`: the background grammar (`none.json`) and the
-/// temperature (`recognizer.json`) beside the interactions' grammars in
+/// temperature and background bias (`recognizer.json`) beside the interactions' grammars in
 /// `out`.
 pub(crate) fn learn_recognizer(
     train: &BTreeMap<String, Vec<Sequence>>,
     cfg: &LearnConfig,
+    calibrate: Calibrate,
     out: &Path,
 ) -> Result<(), String> {
     let sample = background_sample(train);
@@ -52,17 +57,20 @@ pub(crate) fn learn_recognizer(
         path.display()
     );
     let icfg = InteractionConfig::default();
-    let temperature = fit_cross_validated(train, cfg, &icfg).map_err(|e| e.to_string())?;
+    let fitted = fit_cross_validated(train, cfg, &icfg, calibrate).map_err(|e| e.to_string())?;
     let file = RecognizerFile {
-        temperature,
+        temperature: fitted.temperature,
         none_weight: icfg.none_weight,
+        none_bias: fitted.none_bias,
         interactions: train.keys().cloned().collect(),
         fitted_on: train.values().map(Vec::len).sum(),
     };
     let path = out.join(RECOGNIZER_FILE);
     sag_run::write_json(&path, &file).map_err(|e| e.to_string())?;
     say!(
-        "fitted the recogniser's temperature ({temperature:.1}) by two-fold cross-validation; written to {}",
+        "fitted the recogniser's temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
+        fitted.temperature,
+        fitted.none_bias,
         path.display()
     );
     Ok(())
@@ -106,6 +114,7 @@ pub(crate) fn load(dir: &Path) -> Result<(InteractionRecognizer, Option<Recogniz
     if let Some(f) = &file {
         cfg.temperature = f.temperature;
         cfg.none_weight = f.none_weight;
+        cfg.none_bias = f.none_bias;
     }
     let rec = InteractionRecognizer::new(grammars, background, &cfg).map_err(|e| e.to_string())?;
     Ok((rec, file))
@@ -133,7 +142,7 @@ pub(crate) fn recognize(grammars: &Path, inputs: &[PathBuf], json: bool) -> Resu
     let (mut rec, file) = load(grammars)?;
     if file.is_none() && !json {
         eprintln!(
-            "sag: {} has no {RECOGNIZER_FILE}: the probabilities are the grammars' own, untempered (sag learn --recognizer fits the temperature)",
+            "sag: {} has no {RECOGNIZER_FILE}: the probabilities are the grammars' own, untempered (sag learn --recognizer fits the temperature and the background's bias)",
             grammars.display()
         );
     }

@@ -649,7 +649,14 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
         })
         .collect();
     let out = tmp("recognizer");
-    let mut args = vec!["learn", "--category", "all", "--recognizer", "--out"];
+    let mut args = vec![
+        "learn",
+        "--category",
+        "all",
+        "--recognizer",
+        "--calibrate-none",
+        "--out",
+    ];
     let o = out.display().to_string();
     args.push(&o);
     args.push("--data");
@@ -676,6 +683,9 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
         serde_json::from_str(&std::fs::read_to_string(out.join("recognizer.json")).unwrap())
             .unwrap();
     assert!(r["temperature"].as_f64().unwrap() > 1.0, "{r}");
+    // --calibrate-none fits the background's bias (0 without it).
+    let bias = r["none_bias"].as_f64().unwrap();
+    assert!(bias.is_finite() && bias != 0.0, "{r}");
     assert_eq!(r["fitted_on"], 69);
     assert_eq!(r["interactions"].as_array().unwrap().len(), 8);
 
@@ -854,6 +864,12 @@ fn eval_recognize_on_sbus_eight_classes_writes_the_documented_files() {
         "temperature",
     ] {
         assert!(!r[key].is_null(), "{key}");
+    }
+    // Without --calibrate-none the background has no bias; "none" with each
+    // recording's own grammar left out is measured all the same.
+    assert_eq!(r["none_bias"].as_f64(), Some(0.0));
+    for key in ["none_when_unknown", "none_log_loss"] {
+        assert_eq!(r[key].as_array().unwrap().len(), 5, "{key}");
     }
     let svg = std::fs::read_to_string(out.join("recognition.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("chance"));

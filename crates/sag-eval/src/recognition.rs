@@ -9,7 +9,10 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use sag_aog::Grammar;
-use sag_infer::{Belief, InteractionConfig, InteractionRecognizer, NONE, fit_temperature};
+use sag_infer::{
+    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, fit_calibration,
+    posterior, prior,
+};
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
 use sag_skeleton::clean::clean;
@@ -160,6 +163,8 @@ pub struct RecognitionResults {
     pub options: Vec<String>,
     /// The temperature used.
     pub temperature: f64,
+    /// The background's bias used, nats.
+    pub none_bias: f64,
     /// [`FRACTIONS`].
     pub fractions: Vec<f64>,
     /// Per fraction, the share of test recordings recognised right.
@@ -176,14 +181,35 @@ pub struct RecognitionResults {
     pub expected_calibration_error: f64,
     /// Mean log loss of the true interaction at each fraction (nats).
     pub log_loss: Vec<f64>,
+    /// Per fraction, the share of test recordings answered "none" when
+    /// their own interaction's grammar is left out of the set (the person
+    /// does none of the robot's interactions; empty with one grammar).
+    pub none_when_unknown: Vec<f64>,
+    /// Per fraction, the mean log loss of "none" then (nats).
+    pub none_log_loss: Vec<f64>,
     /// Per test recording.
     pub files: Vec<FileResult>,
 }
 
+/// `ln_evidence` (the interactions, then "none") with interaction `truth`
+/// left out: what a recogniser without that interaction's grammar would
+/// have weighed. The person then does none of its interactions.
+pub fn without(ln_evidence: &[f64], truth: usize) -> Vec<f64> {
+    ln_evidence
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != truth)
+        .map(|(_, e)| *e)
+        .collect()
+}
+
 /// The evidence cases of `held_out` (labelled by category, cleaned) under
 /// a recogniser over `grammars` and `background`: at every fraction of
-/// [`FRACTIONS`] of each recording, its options' evidence and the index of
-/// its true interaction (recordings of other interactions are left out).
+/// [`FRACTIONS`] of each recording, its options' evidence ("none" last)
+/// and the index of its true interaction, and, with two grammars or more,
+/// the same evidence with the true interaction's grammar left out and
+/// "none" the truth ([`without`]; one option fewer). Recordings of other
+/// interactions are left out.
 pub fn cases_on(
     grammars: &[Grammar],
     background: &Grammar,
@@ -193,6 +219,7 @@ pub fn cases_on(
     let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
         .map_err(|e| input("recogniser", e))?;
     let names = rec.names().to_vec();
+    let open_set = grammars.len() >= 2;
     let cases: Vec<Vec<(Vec<f64>, usize)>> = held_out
         .par_iter()
         .map(|seq| -> Result<Vec<(Vec<f64>, usize)>, EvalError> {
@@ -201,32 +228,71 @@ pub fn cases_on(
             };
             let mut rec = rec.clone();
             let beliefs = timeline(&mut rec, seq)?;
-            Ok(FRACTIONS
-                .iter()
-                .filter_map(|&f| at_fraction(&beliefs, f))
-                .map(|b| (b.ln_evidence.clone(), truth))
-                .collect())
+            let mut out = Vec::new();
+            for b in FRACTIONS.iter().filter_map(|&f| at_fraction(&beliefs, f)) {
+                if open_set {
+                    let e = without(&b.ln_evidence, truth);
+                    let none = e.len() - 1;
+                    out.push((e, none));
+                }
+                out.push((b.ln_evidence.clone(), truth));
+            }
+            Ok(out)
         })
         .collect::<Result<_, _>>()?;
     Ok(cases.into_iter().flatten().collect())
 }
 
-/// The temperature by two-fold cross-validation on the training
+/// What [`fit_cross_validated`] fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Calibrate {
+    /// The temperature, on the recordings of the grammars' interactions
+    /// (the background's bias stays 0: "none" has its prior and the
+    /// background's own evidence).
+    Temperature,
+    /// The temperature and the background's bias, on those recordings and
+    /// on the same with their own grammar left out ("none" right), weighed
+    /// by how often the prior says people do none of the interactions
+    /// ([`sag_infer::fit_calibration`]).
+    TemperatureAndBackground,
+}
+
+/// The held-out evidence of two-fold cross-validation on the training
 /// recordings: each interaction's recordings split in two by their order,
-/// grammars (and a background) learned on one half score the other, and
-/// the temperature minimises the log loss of the true interaction over
-/// both ([`sag_infer::fit_temperature`]), so that it is chosen on
-/// recordings the grammars did not see. Every interaction needs at least
-/// two recordings.
-pub fn fit_cross_validated(
+/// grammars (and a background) learned on one half score the other
+/// ([`cases_on`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeldOut {
+    /// Each recording under every grammar, its interaction the truth.
+    pub known: Vec<(Vec<f64>, usize)>,
+    /// Each recording with its own grammar left out, "none" the truth.
+    pub unknown: Vec<(Vec<f64>, usize)>,
+    /// The prior weight of "none" the cases were scored for.
+    pub none_weight: f64,
+}
+
+impl HeldOut {
+    /// The calibration `what` asks for.
+    pub fn fit(&self, what: Calibrate) -> Calibration {
+        let unknown: &[(Vec<f64>, usize)] = match what {
+            Calibrate::Temperature => &[],
+            Calibrate::TemperatureAndBackground => &self.unknown,
+        };
+        fit_calibration(&self.known, unknown, self.none_weight)
+    }
+}
+
+/// [`HeldOut`] of `train`. Every interaction needs at least two
+/// recordings.
+pub fn held_out(
     train: &BTreeMap<String, Vec<Sequence>>,
     learn_cfg: &LearnConfig,
     cfg: &InteractionConfig,
-) -> Result<f64, EvalError> {
+) -> Result<HeldOut, EvalError> {
     if let Some((c, _)) = train.iter().find(|(_, v)| v.len() < 2) {
         return Err(input(
             c,
-            "fitting the temperature needs at least two training recordings of each interaction",
+            "fitting the calibration needs at least two training recordings of each interaction",
         ));
     }
     let mut cases = Vec::new();
@@ -254,10 +320,26 @@ pub fn fit_cross_validated(
             .collect::<Result<_, _>>()?;
         cases.extend(cases_on(&grammars, &background, &scored, cfg)?);
     }
-    Ok(fit_temperature(
-        &cases,
-        &sag_infer::prior(train.len(), Some(cfg.none_weight)),
-    ))
+    // A known case weighs every interaction and "none"; an unknown one
+    // has one interaction fewer.
+    let (unknown, known) = cases.into_iter().partition(|(e, _)| e.len() == train.len());
+    Ok(HeldOut {
+        known,
+        unknown,
+        none_weight: cfg.none_weight,
+    })
+}
+
+/// The calibration `what` asks for, by two-fold cross-validation on the
+/// training recordings ([`held_out`], [`HeldOut::fit`]), so that it is
+/// chosen on recordings the grammars did not see.
+pub fn fit_cross_validated(
+    train: &BTreeMap<String, Vec<Sequence>>,
+    learn_cfg: &LearnConfig,
+    cfg: &InteractionConfig,
+    what: Calibrate,
+) -> Result<Calibration, EvalError> {
+    Ok(held_out(train, learn_cfg, cfg)?.fit(what))
 }
 
 /// Recognition of every recording of `test` (labelled by category; cleaned
@@ -304,6 +386,34 @@ pub fn evaluate_recognition(
         })
         .collect::<Result<_, _>>()?;
     let m = FRACTIONS.len();
+    // Each belief again without the truth's grammar: the others' evidence
+    // is their own, so this is what a recogniser without it would say.
+    let open_set = grammars.len() >= 2;
+    let mut ln_prior_without = prior(grammars.len().saturating_sub(1), Some(cfg.none_weight));
+    if let Some(last) = ln_prior_without.last_mut() {
+        *last += cfg.none_bias;
+    }
+    let (mut none_when_unknown, mut none_log_loss) = (vec![0.0; m], vec![0.0; m]);
+    if open_set {
+        for (_, at, truth) in &per_file {
+            for (i, b) in at.iter().enumerate() {
+                let p = posterior(
+                    &without(&b.ln_evidence, *truth),
+                    &ln_prior_without,
+                    cfg.temperature,
+                );
+                let none = p.len() - 1;
+                // The first option of highest probability wins, as in a
+                // belief: "none", the last, only when above every other.
+                let wins = p[..none].iter().all(|&q| q < p[none]);
+                none_when_unknown[i] += f64::from(u8::from(wins));
+                none_log_loss[i] -= p[none].max(1e-300).ln();
+            }
+        }
+    } else {
+        none_when_unknown.clear();
+        none_log_loss.clear();
+    }
     let mut confusion = vec![vec![vec![0usize; k]; k]; m];
     let mut log_loss = vec![0.0; m];
     let mut tops: Vec<(f64, bool)> = Vec::new();
@@ -315,7 +425,11 @@ pub fn evaluate_recognition(
         }
     }
     let n = per_file.len().max(1) as f64;
-    for l in &mut log_loss {
+    for l in log_loss
+        .iter_mut()
+        .chain(&mut none_when_unknown)
+        .chain(&mut none_log_loss)
+    {
         *l /= n;
     }
     let accuracy = confusion
@@ -348,12 +462,15 @@ pub fn evaluate_recognition(
         chance: 1.0 / grammars.len().max(1) as f64,
         options,
         temperature: cfg.temperature,
+        none_bias: cfg.none_bias,
         fractions: FRACTIONS.to_vec(),
         accuracy,
         confusion,
         reliability,
         expected_calibration_error: ece,
         log_loss,
+        none_when_unknown,
+        none_log_loss,
         files: per_file.into_iter().map(|(f, _, _)| f).collect(),
     })
 }
@@ -379,11 +496,22 @@ pub fn markdown(r: &RecognitionResults) -> String {
     s.push_str(&row("accuracy", &r.accuracy, 3));
     s.push_str(" |");
     s.push_str(&row("log loss (nats)", &r.log_loss, 2));
+    if !r.none_when_unknown.is_empty() {
+        s.push_str(" |");
+        s.push_str(&row(
+            "\"none\" with its own grammar left out",
+            &r.none_when_unknown,
+            3,
+        ));
+        s.push_str(" |");
+        s.push_str(&row("its log loss (nats)", &r.none_log_loss, 2));
+    }
     s.push_str(&format!(
-        " |\n\n{} test recordings; chance {:.3}; temperature {:.1}; expected calibration error {:.3}.\n",
+        " |\n\n{} test recordings; chance {:.3}; temperature {:.1}; background bias {:.1} nats; expected calibration error {:.3}.\n",
         r.files.len(),
         r.chance,
         r.temperature,
+        r.none_bias,
         r.expected_calibration_error
     ));
     for (i, f) in r.fractions.iter().enumerate() {

@@ -12,7 +12,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use sag_eval::recognition::{
-    RecognitionResults, evaluate_recognition, fit_cross_validated, learn_grammars, prepared,
+    Calibrate, HeldOut, RecognitionResults, evaluate_recognition, fit_cross_validated, held_out,
+    learn_grammars, prepared, timeline,
 };
 use sag_infer::InteractionConfig;
 use sag_learn::LearnConfig;
@@ -46,8 +47,9 @@ fn sbu_split() -> (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) {
 
 fn show(what: &str, r: &RecognitionResults) {
     eprintln!(
-        "{what}: T = {:.3}, accuracy at {:?} = {:?} (chance {:.3}), log loss {:?}, ECE {:.3}",
+        "{what}: T = {:.3}, bias {:.2}, accuracy at {:?} = {:?} (chance {:.3}), log loss {:?}, ECE {:.3}, none when unknown {:?}, its log loss {:?}",
         r.temperature,
+        r.none_bias,
         r.fractions,
         r.accuracy
             .iter()
@@ -58,7 +60,15 @@ fn show(what: &str, r: &RecognitionResults) {
             .iter()
             .map(|a| (a * 100.0).round() / 100.0)
             .collect::<Vec<_>>(),
-        r.expected_calibration_error
+        r.expected_calibration_error,
+        r.none_when_unknown
+            .iter()
+            .map(|a| (a * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>(),
+        r.none_log_loss
+            .iter()
+            .map(|a| (a * 100.0).round() / 100.0)
+            .collect::<Vec<_>>(),
     );
     eprintln!("options {:?}", r.options);
     for row in r.confusion.last().unwrap() {
@@ -96,18 +106,24 @@ struct Learned {
     background: sag_aog::Grammar,
     cfg: InteractionConfig,
     learn: LearnConfig,
+    /// The cross-validation's held-out evidence.
+    held: HeldOut,
 }
 
 fn learned(train: &BTreeMap<String, Vec<Sequence>>) -> Learned {
     let learn = LearnConfig::default();
     let (grammars, background) = learn_grammars(train, &learn).unwrap();
     let mut cfg = InteractionConfig::default();
-    cfg.temperature = fit_cross_validated(train, &learn, &cfg).unwrap();
+    let held = held_out(train, &learn, &cfg).unwrap();
+    let fitted = held.fit(Calibrate::Temperature);
+    assert_eq!(fitted.none_bias, 0.0);
+    cfg.temperature = fitted.temperature;
     Learned {
         grammars,
         background,
         cfg,
         learn,
+        held,
     }
 }
 
@@ -138,6 +154,7 @@ fn measure(what: &str, l: &Learned, test: &[Sequence]) -> (RecognitionResults, R
         .collect();
     let mut raw_cfg = l.cfg.clone();
     raw_cfg.temperature = 1.0;
+    raw_cfg.none_bias = 0.0;
     let raw = evaluate_recognition(&l.grammars, &l.background, &test, &raw_cfg).unwrap();
     show(&format!("{what}, T = 1"), &raw);
     let fitted = evaluate_recognition(&l.grammars, &l.background, &test, &l.cfg).unwrap();
@@ -148,8 +165,9 @@ fn measure(what: &str, l: &Learned, test: &[Sequence]) -> (RecognitionResults, R
 /// What every evaluation must show: from half of each recording on, at
 /// least `right_from_half` recognised right; the probabilities are distributions,
 /// the tempered ones are on average over the fractions better than knowing
-/// nothing and at least twice as well calibrated as the raw ones, and the
-/// temperature changes no answer (every option has the same prior).
+/// nothing and at least twice as well calibrated as the raw ones, the
+/// temperature changes no answer (every option has the same prior), and
+/// "none of these" means something.
 fn common_checks(raw: &RecognitionResults, fitted: &RecognitionResults, right_from_half: f64) {
     for (i, (f, a)) in fitted.fractions.iter().zip(&fitted.accuracy).enumerate() {
         // The accuracy is the share of files whose answer is their label.
@@ -183,10 +201,83 @@ fn common_checks(raw: &RecognitionResults, fitted: &RecognitionResults, right_fr
         raw.expected_calibration_error
     );
     assert_eq!(raw.accuracy, fitted.accuracy);
+    // "None of these": with each recording's own grammar left out (the
+    // person does none of the interactions), it is the answer more often
+    // than when the grammar is there, from half of the recording on.
+    let none = fitted.options.len() - 1;
+    for (i, f) in fitted.fractions.iter().enumerate() {
+        let said_none = fitted.confusion[i]
+            .iter()
+            .map(|row| row[none])
+            .sum::<usize>() as f64
+            / fitted.files.len() as f64;
+        eprintln!(
+            "at {f}: none for unknown {:.3}, for known {said_none:.3}",
+            fitted.none_when_unknown[i]
+        );
+        if *f >= 0.5 {
+            assert!(
+                fitted.none_when_unknown[i] > said_none,
+                "at {f}: none for {} of the unknown, {said_none} of the known",
+                fitted.none_when_unknown[i]
+            );
+        }
+    }
     assert!(
         fitted.temperature > 1.0,
         "the raw evidence is overconfident"
     );
+}
+
+/// With the background's bias fitted too (`--calibrate-none`), "none of
+/// these" is better calibrated for people doing none of the interactions:
+/// its log loss on the test recordings with their own grammar left out is
+/// below the temperature-only fit's and below knowing nothing over the
+/// options left; the bias is the recogniser's (its beliefs' odds of "none"
+/// move by exactly the bias). Returns the calibrated results.
+fn none_calibrated(
+    what: &str,
+    l: &Learned,
+    test: &[Sequence],
+    default: &RecognitionResults,
+) -> RecognitionResults {
+    let fitted = l.held.fit(Calibrate::TemperatureAndBackground);
+    let mut cfg = l.cfg.clone();
+    cfg.temperature = fitted.temperature;
+    cfg.none_bias = fitted.none_bias;
+    let test: Vec<Sequence> = test
+        .iter()
+        .map(|s| prepared(s, &l.learn).unwrap())
+        .collect();
+    let r = evaluate_recognition(&l.grammars, &l.background, &test, &cfg).unwrap();
+    show(&format!("{what}, none calibrated"), &r);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (calibrated, plain) = (mean(&r.none_log_loss), mean(&default.none_log_loss));
+    let left = ((r.options.len() - 1) as f64).ln();
+    assert!(
+        calibrated < plain && calibrated < left,
+        "none's log loss: {calibrated} calibrated, {plain} not, {left} for knowing nothing"
+    );
+    let odds = |c: &InteractionConfig| {
+        let mut rec = sag_infer::InteractionRecognizer::new(
+            l.grammars.clone(),
+            Some(l.background.clone()),
+            c,
+        )
+        .unwrap();
+        let b = timeline(&mut rec, &test[0]).unwrap();
+        let p = &b.last().unwrap().probabilities;
+        (p[p.len() - 1] / p[0]).ln()
+    };
+    let mut unbiased = cfg.clone();
+    unbiased.none_bias = 0.0;
+    let moved = odds(&cfg) - odds(&unbiased);
+    assert!(
+        (moved - fitted.none_bias).abs() < 1e-6,
+        "the odds of none moved by {moved}, the bias is {}",
+        fitted.none_bias
+    );
+    r
 }
 
 #[test]
@@ -201,8 +292,10 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     assert_eq!(train.values().map(Vec::len).sum::<usize>(), 69);
     assert_eq!(test.len(), 78);
     assert_eq!(train.len(), 8);
-    let (raw, fitted) = measure("SBU", &learned(&train), &test);
+    let l = learned(&train);
+    let (raw, fitted) = measure("SBU", &l, &test);
     common_checks(&raw, &fitted, 18.0 / 78.0);
+    none_calibrated("SBU", &l, &test, &fitted);
     assert!(fitted.expected_calibration_error < 0.1);
     let uniform = (fitted.options.len() as f64).ln();
     for l in &fitted.log_loss {
@@ -225,6 +318,7 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     assert_eq!(test.len(), 30);
     let (raw, fitted) = measure("synthetic", learned, test);
     common_checks(&raw, &fitted, 12.0 / 30.0);
+    none_calibrated("synthetic", learned, test, &fitted);
     assert!(fitted.expected_calibration_error < 0.2);
 }
 
@@ -242,7 +336,14 @@ fn sbu_over_seeds() {
         let prepared_test: Vec<Sequence> =
             test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
         let mut cfg = InteractionConfig::default();
-        cfg.temperature = fit_cross_validated(&train, &learn, &cfg).unwrap();
+        let calibrate = if std::env::var("SAG_CALIBRATE_NONE").is_ok() {
+            Calibrate::TemperatureAndBackground
+        } else {
+            Calibrate::Temperature
+        };
+        let fitted = fit_cross_validated(&train, &learn, &cfg, calibrate).unwrap();
+        cfg.temperature = fitted.temperature;
+        cfg.none_bias = fitted.none_bias;
         let r = evaluate_recognition(&grammars, &background, &prepared_test, &cfg).unwrap();
         show(&format!("SBU, seed {seed}"), &r);
     }
@@ -286,6 +387,7 @@ fn without_a_given_interaction_the_robot_waits_chooses_and_never_jumps() {
                 background,
                 cfg,
                 learn,
+                ..
             },
     } = synthetic();
     let b = Baxter::load().unwrap();
@@ -383,6 +485,7 @@ fn the_robot_changes_its_mind_when_the_person_does_something_else() {
                 background,
                 cfg,
                 learn,
+                ..
             },
     } = synthetic();
     let pick = |c: &str| test.iter().find(|s| s.meta.category == c).unwrap();
