@@ -99,12 +99,18 @@ pub fn prepared(seq: &Sequence, cfg: &LearnConfig) -> Result<Sequence, EvalError
 
 /// The recogniser's belief after each frame of `seq` (agent 1's, with
 /// agent 2's as the recogniser's settings say; frames the grounding cannot
-/// use are skipped; `seq` cleaned already). The recogniser is reset first.
+/// use are skipped; `seq` cleaned already), each at its own timestamp, as
+/// `sag run --grammars` replays it, in seconds from the first frame (frame
+/// `i` at `i / fps` where a recording has fewer timestamps than frames).
+/// The recogniser is reset first.
 pub fn timeline(rec: &mut InteractionRecognizer, seq: &Sequence) -> Result<Vec<Belief>, EvalError> {
     rec.reset();
     let mut out = Vec::with_capacity(seq.len());
     for (i, sk) in seq.agent1.iter().enumerate() {
-        let t = i as f64 / seq.fps;
+        let t = match (seq.timestamps.get(i), seq.timestamps.first()) {
+            (Some(t), Some(t0)) => t - t0,
+            _ => i as f64 / seq.fps,
+        };
         if let Ok(b) = rec.push(t, sk, seq.agent2.get(i)) {
             out.push(b.clone());
         }

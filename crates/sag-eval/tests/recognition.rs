@@ -251,6 +251,13 @@ fn none_calibrated(
         .collect();
     let r = evaluate_recognition(&l.grammars, &l.background, &test, &cfg).unwrap();
     show(&format!("{what}, none calibrated"), &r);
+    let none = r.options.len() - 1;
+    let said_none: Vec<usize> = r
+        .confusion
+        .iter()
+        .map(|c| c.iter().map(|row| row[none]).sum())
+        .collect();
+    eprintln!("known recordings answered none, per fraction: {said_none:?}");
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (calibrated, plain) = (mean(&r.none_log_loss), mean(&default.none_log_loss));
     let left = ((r.options.len() - 1) as f64).ln();
@@ -307,9 +314,9 @@ fn sbu_eight_classes_are_recognised_above_chance() {
 fn the_five_synthetic_interactions_are_recognised_above_chance() {
     // 8 training recordings per interaction (Sec. VIII's training split:
     // scenario 1, or 2 for Wave Hands), 6 held out (mostly the other
-    // scenarios). Chance is 1/5. Measured: 0.33 at a tenth, 0.50 at a
-    // quarter, 0.57 at half, 0.63 at three quarters, 0.60 at the end; ECE
-    // 0.11 fitted, 0.46 raw; the log loss 0.99-2.19 nats (1.79 for knowing
+    // scenarios). Chance is 1/5. Measured: 0.37 at a tenth, 0.50 at a
+    // quarter, 0.57 at half, 0.63 at three quarters and at the end; ECE
+    // 0.12 fitted, 0.45 raw; the log loss 0.99-2.19 nats (1.79 for knowing
     // nothing: above it at half, where the test scenarios differ from the
     // training one more than the cross-validation, within the training
     // scenario, can know). The threshold: 12 of 30 right has probability
@@ -318,6 +325,28 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     assert_eq!(test.len(), 30);
     let (raw, fitted) = measure("synthetic", learned, test);
     common_checks(&raw, &fitted, 12.0 / 30.0);
+    // Frames are timed by the recording's own timestamps, from its first
+    // frame, as `sag run --grammars` replays them, not by their index: a
+    // recording with frames missing (cleaning drops some) keeps its time.
+    let mut seq = prepared(&test[0], &learned.learn).unwrap();
+    for v in [&mut seq.agent1, &mut seq.agent2] {
+        v.drain(10..20);
+    }
+    seq.timestamps.drain(10..20);
+    if let Some(o) = &mut seq.object {
+        o.drain(10..20);
+    }
+    let mut rec = sag_infer::InteractionRecognizer::new(
+        learned.grammars.clone(),
+        Some(learned.background.clone()),
+        &learned.cfg,
+    )
+    .unwrap();
+    let beliefs = timeline(&mut rec, &seq).unwrap();
+    assert_eq!(beliefs.len(), seq.len());
+    for (b, t) in beliefs.iter().zip(&seq.timestamps) {
+        assert_eq!(b.t, t - seq.timestamps[0]);
+    }
     none_calibrated("synthetic", learned, test, &fitted);
     assert!(fitted.expected_calibration_error < 0.2);
 }
