@@ -155,7 +155,7 @@ impl<S: ArmSolver> Chooser<S> {
         }
         for (i, r) in self.runners.iter_mut().enumerate() {
             if Some(i) != self.acting {
-                r.observe(t, &mut Frames(frames.clone()))?;
+                r.observe(t, &mut Frames(frames.clone()), robot)?;
             }
         }
         let tick = match self.acting {

@@ -130,10 +130,55 @@ impl<S: ArmSolver> Runner<S> {
     }
 
     /// Reads every frame `source` has due at `t` into the loop (the human,
-    /// agent 1's parse) without deciding or commanding anything: what a
-    /// loop that is not acting does to keep up.
-    pub fn observe(&mut self, t: f64, source: &mut dyn SkeletonSource) -> Result<(), InferError> {
-        Ok(self.read(t, source)?)
+    /// agent 1's parse; `PG(T0)` as soon as two frames are in, from
+    /// `robot`'s state when agent 2's frames were not given) without
+    /// deciding or commanding anything: what a loop that is not acting does
+    /// to keep up. What it keeps does not grow with the wait.
+    pub fn observe(
+        &mut self,
+        t: f64,
+        source: &mut dyn SkeletonSource,
+        robot: &mut dyn RobotDriver,
+    ) -> Result<(), InferError> {
+        self.read(t, source)?;
+        if !self.inference.is_initialised() && self.first.len() >= 2 {
+            let state = robot.state()?;
+            let measured = [
+                self.geometry.arm_q(&state, ArmSide::Left)?,
+                self.geometry.arm_q(&state, ArmSide::Right)?,
+            ];
+            self.initialise(&state, &measured)?;
+        }
+        Ok(())
+    }
+
+    /// `PG(T0)` from the first two frames of agent 1 and agent 2's (given,
+    /// or the robot's own state for both), then the frames read since.
+    fn initialise(
+        &mut self,
+        state: &sag_hal::RobotState,
+        measured: &[Vec<f64>; 2],
+    ) -> Result<(), InferError> {
+        let (f0, f1) = (self.first[0], self.first[1]);
+        let agent2 = match self.agent2 {
+            Some(a) => a,
+            None => {
+                let own = robot_frame(
+                    &self.geometry,
+                    [&measured[0], &measured[1]],
+                    &state.base,
+                    &state.base,
+                )?;
+                [own, own]
+            }
+        };
+        self.inference
+            .initialise([f0.0, f1.0], [f0.1, f1.1], agent2, [f0.2, f1.2]);
+        for &(ft, a1, _) in &self.first[2..] {
+            self.inference.observe(ft, a1);
+        }
+        self.first.clear();
+        Ok(())
     }
 
     /// Forgets what the loop last commanded and planned, so that its next
@@ -187,38 +232,20 @@ impl<S: ArmSolver> Runner<S> {
     ) -> Result<Tick, InferError> {
         self.read(t, source)?;
         let state = robot.state()?;
-        let geometry = &self.geometry;
         let measured = [
-            geometry.arm_q(&state, ArmSide::Left)?,
-            geometry.arm_q(&state, ArmSide::Right)?,
+            self.geometry.arm_q(&state, ArmSide::Left)?,
+            self.geometry.arm_q(&state, ArmSide::Right)?,
         ];
+        if !self.inference.is_initialised() && self.first.len() >= 2 {
+            self.initialise(&state, &measured)?;
+        }
+        let geometry = &self.geometry;
         let commanded = self.commanded.clone().unwrap_or_else(|| measured.clone());
         let now = RobotNow {
             base: state.base,
             measured: measured.clone(),
             commanded,
         };
-        if !self.inference.is_initialised() && self.first.len() >= 2 {
-            let (f0, f1) = (self.first[0], self.first[1]);
-            let agent2 = match self.agent2 {
-                Some(a) => a,
-                None => {
-                    let own = robot_frame(
-                        geometry,
-                        [&measured[0], &measured[1]],
-                        &state.base,
-                        &state.base,
-                    )?;
-                    [own, own]
-                }
-            };
-            self.inference
-                .initialise([f0.0, f1.0], [f0.1, f1.1], agent2, [f0.2, f1.2]);
-            for &(ft, a1, _) in &self.first[2..] {
-                self.inference.observe(ft, a1);
-            }
-            self.first.clear();
-        }
         let mut out = Tick {
             t,
             choice: None,

@@ -186,3 +186,64 @@ fn a_user_source_and_driver_give_the_same_seeded_run() {
     assert!(ours.iter().any(|l| l.contains("Some(Choice")));
     assert_ne!(ours.first(), ours.last());
 }
+
+/// A loop that only observes (as the chooser's loops do until one acts)
+/// infers `PG(T0)` as soon as two frames are in and takes every later
+/// frame into its recogniser at once, so that what it keeps does not grow
+/// with the wait and taking over costs one step.
+#[test]
+fn an_observing_loop_initialises_at_once_and_keeps_up() {
+    let c = Category::ShakeHands;
+    let seqs: Vec<_> = (0..6)
+        .map(|i| generate(c, 1, i, 2017, &SynthConfig::default()).unwrap())
+        .collect();
+    let mut lc = LearnConfig::default();
+    lc.restarts = 1;
+    let grammar = learn(c.name(), &seqs, &lc, &Silent).unwrap().grammar;
+    let human = generate(c, 1, 15, 2017, &SynthConfig::default()).unwrap();
+    let b = Baxter::load().unwrap();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let clock = Arc::new(SimClock::starting_at(0.0));
+    let start = BasePose {
+        x: 2.4,
+        y: 0.0,
+        yaw: std::f64::consts::PI,
+    };
+    let mut sim = SimBaxter::new(&b, start, clock.clone(), SimConfig::default());
+    let inference = Inference::new(
+        grammar,
+        geometry,
+        ClarabelSqp::default(),
+        InferenceConfig::default(),
+    )
+    .unwrap();
+    let mut runner = Runner::new(inference, RunnerConfig::default()).unwrap();
+    let mut source = SequenceSource::new(human.clone(), Pace::RealTime, 0.0);
+    let period = runner.period();
+    let mut initialised_at = None;
+    for k in 0..100 {
+        let t = k as f64 * period;
+        runner.observe(t, &mut source, &mut sim).unwrap();
+        if initialised_at.is_none() && runner.inference().is_initialised() {
+            initialised_at = Some(t);
+        }
+    }
+    let t = initialised_at.expect("PG(T0) was never inferred while observing");
+    assert!(t <= 2.0 / human.fps + period, "initialised only at {t} s");
+    // The frames taken (at most at the grammar's rate; the synthetic
+    // sensor loses some joints, and such frames do not enter the parse)
+    // are in the recogniser already.
+    let fps = runner
+        .inference()
+        .grammar()
+        .provenance
+        .frame_rate_or_default()
+        .min(human.fps);
+    let frames = runner.inference().recognizer().frames();
+    let expected = (99.0 * period * fps).floor() as usize;
+    assert!(
+        2 * frames >= expected && frames <= expected + 2,
+        "{frames} frames in the recogniser after {} s at {fps} fps",
+        99.0 * period
+    );
+}
