@@ -58,6 +58,13 @@ pub struct InteractionConfig {
     pub outliers: f64,
     /// How the skeletons are grounded.
     pub grounding: GroundingConfig,
+    /// The weights of the three tracks' evidence (agent 1's actions, agent
+    /// 2's actions, the pair's joint sub-tasks) before the temperature:
+    /// each track's terms are overconfident in their own measure (they
+    /// count different numbers of correlated features), so that the
+    /// effective temperature of track `k` is `T / w_k`. Default `[1, 1,
+    /// 1]`; fit them with [`fit_track_weights`].
+    pub track_weights: [f64; 3],
 }
 
 impl Default for InteractionConfig {
@@ -71,6 +78,7 @@ impl Default for InteractionConfig {
             use_relations: true,
             outliers: 0.01,
             grounding: GroundingConfig::default(),
+            track_weights: [1.0; 3],
         }
     }
 }
@@ -83,8 +91,14 @@ pub struct Belief {
     /// Per option (the grammars in order, then "none" if there is a
     /// background grammar), the posterior probability; they sum to 1.
     pub probabilities: Vec<f64>,
-    /// Per option, `ln p(frames so far | grammar)` (untempered).
+    /// Per option, the tracks' evidence weighted by
+    /// [`InteractionConfig::track_weights`] and summed (untempered): what
+    /// the posterior tempers.
     pub ln_evidence: Vec<f64>,
+    /// Per option, each track's `ln p(frames so far | grammar)`: agent 1's
+    /// actions, agent 2's, the pair's joint sub-tasks (0 for a track that
+    /// saw no frame).
+    pub tracks: Vec<[f64; 3]>,
     /// The most probable option.
     pub best: usize,
 }
@@ -114,13 +128,14 @@ impl Option_ {
         }
     }
 
-    /// The evidence of the frames so far: agent 1's, plus agent 2's and
-    /// the pair's when agent 2 was seen (each track's own forward
-    /// evidence; the grammar's coupling of the tracks is left out).
-    fn ln_evidence(&self) -> f64 {
+    /// The evidence of the frames so far, per track: agent 1's, and agent
+    /// 2's and the pair's when agent 2 was seen (0 otherwise; each track's
+    /// own forward evidence; the grammar's coupling of the tracks is left
+    /// out).
+    fn tracks(&self) -> [f64; 3] {
         let [a, b, pair] = &self.recognizers;
         let more = |r: &ActionRecognizer| if r.frames() > 0 { r.ln_evidence() } else { 0.0 };
-        a.ln_evidence() + more(b) + more(pair)
+        [a.ln_evidence(), more(b), more(pair)]
     }
 }
 
@@ -160,6 +175,16 @@ impl InteractionRecognizer {
             return Err(InferError::Interaction(format!(
                 "none_weight must be positive, got {}",
                 cfg.none_weight
+            )));
+        }
+        if cfg
+            .track_weights
+            .iter()
+            .any(|w| !(w.is_finite() && *w >= 0.0))
+        {
+            return Err(InferError::Interaction(format!(
+                "track weights must be finite and non-negative, got {:?}",
+                cfg.track_weights
             )));
         }
         if !cfg.none_bias.is_finite() {
@@ -285,13 +310,15 @@ impl InteractionRecognizer {
                 o.recognizers[2].push_pair(&o.grammar, t, p);
             }
         }
-        let ln_evidence: Vec<f64> = self.options.iter().map(Option_::ln_evidence).collect();
+        let tracks: Vec<[f64; 3]> = self.options.iter().map(Option_::tracks).collect();
+        let ln_evidence = combine(&tracks, &self.cfg.track_weights);
         let probabilities = posterior(&ln_evidence, &self.ln_prior, self.temperature);
         let best = crate::recognize::argmax(&probabilities);
         self.latest.insert(Belief {
             t,
             probabilities,
             ln_evidence,
+            tracks,
             best,
         })
     }
@@ -308,6 +335,61 @@ pub fn prior(interactions: usize, none_weight: Option<f64>) -> Vec<f64> {
         p.push((w / z).ln());
     }
     p
+}
+
+/// Per option, the tracks' evidence weighted and summed (a weight of 0
+/// leaves its track out, whatever its evidence).
+pub fn combine(tracks: &[[f64; 3]], weights: &[f64; 3]) -> Vec<f64> {
+    tracks
+        .iter()
+        .map(|e| {
+            e.iter()
+                .zip(weights)
+                .filter(|(_, w)| **w != 0.0)
+                .map(|(e, w)| e * w)
+                .sum()
+        })
+        .collect()
+}
+
+/// The tracks' weights (agent 1's fixed at 1) that, with the best
+/// temperature for them, minimise the mean log loss of the
+/// true option over `cases` (per option each track's evidence, and the
+/// index of the true option; "none" last), under the prior of a recogniser
+/// with "none" weighing `none_weight`. Coordinate descent over `ln w` in
+/// `[ln 1e-2, ln 1e2]`, three rounds of golden-section searches (the
+/// temperature searched as [`fit_temperature`] does, in fewer steps); a track
+/// with no evidence in any case keeps weight 1. `[1, 1, 1]` without cases.
+pub fn fit_track_weights(cases: &[(Vec<[f64; 3]>, usize)], none_weight: f64) -> [f64; 3] {
+    let mut w = [1.0; 3];
+    if cases.is_empty() {
+        return w;
+    }
+    // The loss at the best temperature for these weights (the search of
+    // `fit_temperature`, shorter).
+    let loss = |w: &[f64; 3]| -> f64 {
+        let combined: Vec<(Vec<f64>, usize)> = cases
+            .iter()
+            .map(|(e, truth)| (combine(e, w), *truth))
+            .collect();
+        let at = |ln_t: f64| calibration_loss(&combined, none_weight, ln_t, 0.0);
+        at(golden(1e-2f64.ln(), 1e4f64.ln(), 40, at))
+    };
+    let seen = |k: usize| cases.iter().any(|(e, _)| e.iter().any(|o| o[k] != 0.0));
+    for _ in 0..3 {
+        for k in 1..3 {
+            if !seen(k) {
+                continue;
+            }
+            let ln_w = golden(1e-2f64.ln(), 1e2f64.ln(), 25, |x| {
+                let mut v = w;
+                v[k] = x.exp();
+                loss(&v)
+            });
+            w[k] = ln_w.exp();
+        }
+    }
+    w
 }
 
 /// `p_g ∝ exp(ln_prior_g + ln_evidence_g / T)`, normalised; options with no
@@ -355,6 +437,9 @@ pub fn fit_temperature(cases: &[(Vec<f64>, usize)], ln_prior: &[f64]) -> f64 {
 /// ([`InteractionConfig::temperature`], [`InteractionConfig::none_bias`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Calibration {
+    /// The tracks' weights ([`fit_track_weights`]; [`fit_calibration`]
+    /// leaves them at 1).
+    pub track_weights: [f64; 3],
     /// The temperature.
     pub temperature: f64,
     /// The background's bias, nats.
@@ -455,6 +540,7 @@ pub fn fit_calibration(
         let cases = if known.is_empty() { unknown } else { known };
         let k = cases.first().map_or(0, |(e, _)| e.len().saturating_sub(1));
         return Calibration {
+            track_weights: [1.0; 3],
             temperature: fit_temperature(cases, &prior(k, Some(none_weight))),
             none_bias: 0.0,
         };
@@ -469,6 +555,7 @@ pub fn fit_calibration(
         loss(ln_t, bias_at(ln_t))
     });
     Calibration {
+        track_weights: [1.0; 3],
         temperature: ln_t.exp(),
         none_bias: bias_at(ln_t),
     }

@@ -417,7 +417,23 @@ mod interaction {
     use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
-    use sag_infer::{fit_calibration, fit_temperature, posterior, prior};
+    use sag_infer::{
+        combine, fit_calibration, fit_temperature, fit_track_weights, posterior, prior,
+    };
+
+    /// An option drawn with the probabilities `p` (the last when rounding
+    /// leaves the draw past their sum).
+    fn draw(p: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
+        let u: f64 = rng.random();
+        let mut acc = 0.0;
+        for (i, q) in p.iter().enumerate() {
+            acc += q;
+            if u < acc {
+                return i;
+            }
+        }
+        p.len() - 1
+    }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
@@ -475,13 +491,7 @@ mod interaction {
                     // labels are neither certain nor random.
                     let e: Vec<f64> = (0..k).map(|_| t * 2.0 * (rng.random::<f64>() - 0.5) * 3.0).collect();
                     let p = posterior(&e, &prior, t);
-                    let u: f64 = rng.random();
-                    let mut acc = 0.0;
-                    let mut label = k - 1;
-                    for (i, q) in p.iter().enumerate() {
-                        acc += q;
-                        if u < acc { label = i; break; }
-                    }
+                    let label = draw(&p, &mut rng);
                     (e, label)
                 })
                 .collect();
@@ -518,13 +528,7 @@ mod interaction {
             for _ in 0..3000 {
                 let e: Vec<f64> = (0..=n).map(|_| t * 2.0 * (rng.random::<f64>() - 0.5) * 2.0).collect();
                 let p = posterior(&e, &ln_prior, t);
-                let u: f64 = rng.random();
-                let mut acc = 0.0;
-                let mut label = n;
-                for (i, q) in p.iter().enumerate() {
-                    acc += q;
-                    if u < acc { label = i; break; }
-                }
+                let label = draw(&p, &mut rng);
                 if label == n { unknown.push((e, label)); } else { known.push((e, label)); }
             }
             let f = unknown.len() as f64 / 3000.0;
@@ -553,5 +557,45 @@ mod interaction {
         );
         let none = fit_calibration(&[], &[], 1.0);
         assert_eq!((none.temperature, none.none_bias), (1.0, 0.0));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4))]
+        /// Labels drawn from `softmax(prior + (e_1 + w_2 e_2 + w_3 e_3) /
+        /// T)`: the fitted weights are within 25 % of `w_2` and `w_3`
+        /// (1500 cases; a track that never has evidence keeps weight 1).
+        #[test]
+        fn the_fitted_track_weights_are_the_ones_that_made_the_labels(
+            ln_t in (1.0f64).ln()..(50.0f64).ln(),
+            ln_w2 in (0.3f64).ln()..(3.0f64).ln(),
+            ln_w3 in (0.3f64).ln()..(3.0f64).ln(),
+            seed in 0u64..1_000_000,
+        ) {
+            let (t, w) = (ln_t.exp(), [1.0, ln_w2.exp(), ln_w3.exp()]);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let n = 4;
+            let ln_prior = prior(n, Some(1.0));
+            let cases: Vec<(Vec<[f64; 3]>, usize)> = (0..1500)
+                .map(|_| {
+                    let e: Vec<[f64; 3]> = (0..=n)
+                        .map(|_| [0, 1, 2].map(|_| t * 2.0 * (rng.random::<f64>() - 0.5) * 2.0))
+                        .collect();
+                    let p = posterior(&combine(&e, &w), &ln_prior, t);
+                    let label = draw(&p, &mut rng);
+                    (e, label)
+                })
+                .collect();
+            let fit = fit_track_weights(&cases, 1.0);
+            prop_assert_eq!(fit[0], 1.0);
+            for k in 1..3 {
+                prop_assert!((fit[k] / w[k] - 1.0).abs() < 0.25, "track {}: true {:?}, fitted {:?}", k, w, fit);
+            }
+            // Without the third track's evidence its weight stays 1.
+            let blind: Vec<(Vec<[f64; 3]>, usize)> = cases
+                .iter()
+                .map(|(e, l)| (e.iter().map(|o| [o[0], o[1], 0.0]).collect(), *l))
+                .collect();
+            prop_assert_eq!(fit_track_weights(&blind, 1.0)[2], 1.0);
+        }
     }
 }
