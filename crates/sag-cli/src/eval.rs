@@ -145,6 +145,7 @@ pub(crate) fn recognize(
         .map_err(|e| e.to_string())?;
     cfg.temperature = fitted.temperature;
     cfg.none_bias = fitted.none_bias;
+    cfg.track_weights = fitted.track_weights;
     let test: Vec<Sequence> = test
         .iter()
         .map(|s| recognition::prepared(s, &learn))

@@ -176,6 +176,12 @@ enum Command {
         /// (one in as many options as there are). More "none" answers, fewer right ones.
         #[arg(long, requires = "recognizer")]
         calibrate_none: bool,
+        /// With --recognizer: fit a weight of each track of evidence too (agent 1's
+        /// actions, agent 2's, the pair's joint sub-tasks; agent 1's fixed at 1), so that
+        /// each has its own temperature. Better on SBU from half of a recording on, worse
+        /// on the synthetic corpus's other scenarios (docs/evaluation.md).
+        #[arg(long, requires = "recognizer")]
+        weigh_tracks: bool,
     },
     /// Recognise which interaction each recording's first person is starting.
     #[command(
@@ -339,6 +345,10 @@ enum Command {
         /// --calibrate-none`).
         #[arg(long, requires = "recognize")]
         calibrate_none: bool,
+        /// With --recognize: fit the tracks' weights too (as `sag learn --recognizer
+        /// --weigh-tracks`).
+        #[arg(long, requires = "recognize")]
+        weigh_tracks: bool,
     },
 }
 
@@ -460,13 +470,10 @@ fn synth(
     Ok(())
 }
 
-/// What `--calibrate-none` asks the recogniser's cross-validation to fit.
-fn calibration(calibrate_none: bool) -> sag_eval::recognition::Calibrate {
-    if calibrate_none {
-        sag_eval::recognition::Calibrate::TemperatureAndBackground
-    } else {
-        sag_eval::recognition::Calibrate::Temperature
-    }
+/// What `--weigh-tracks` and `--calibrate-none` ask the recogniser's
+/// cross-validation to fit besides the temperature.
+fn calibration(weigh_tracks: bool, calibrate_none: bool) -> sag_eval::recognition::Calibrate {
+    sag_eval::recognition::Calibrate::new(weigh_tracks, calibrate_none)
 }
 
 fn convert(from: Source, input: &Path, out: &Path) -> Result<()> {
@@ -536,6 +543,7 @@ fn main() -> ExitCode {
             subtask_seconds,
             recognizer,
             calibrate_none,
+            weigh_tracks,
         } => {
             let cfg = {
                 let mut value = sag_learn::LearnConfig::default();
@@ -547,7 +555,7 @@ fn main() -> ExitCode {
                 value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
                 value
             };
-            let recognizer = recognizer.then_some(calibration(calibrate_none));
+            let recognizer = recognizer.then_some(calibration(weigh_tracks, calibrate_none));
             grammar::learn(&category, &data, &out, &cfg, report, recognizer)
         }
         Command::Recognize {
@@ -607,6 +615,7 @@ fn main() -> ExitCode {
             keep_runs,
             recognize,
             calibrate_none,
+            weigh_tracks,
         } => (|| {
             let data = match (train.is_empty(), test.is_empty()) {
                 (false, false) => eval::Data::Folders {
@@ -626,7 +635,13 @@ fn main() -> ExitCode {
                 ),
             };
             if recognize {
-                eval::recognize(data, limit, seed, calibration(calibrate_none), &out)
+                eval::recognize(
+                    data,
+                    limit,
+                    seed,
+                    calibration(weigh_tracks, calibrate_none),
+                    &out,
+                )
             } else {
                 eval::eval(data, limit, seed, &out, keep_runs)
             }

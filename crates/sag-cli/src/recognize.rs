@@ -26,6 +26,11 @@ pub(crate) struct RecognizerFile {
     /// written before it was fitted).
     #[serde(default)]
     pub none_bias: f64,
+    /// The weights of agent 1's actions', agent 2's actions' and the
+    /// pair's sub-tasks' evidence (`[1, 1, 1]` in files written before
+    /// they were fitted).
+    #[serde(default = "unit_weights")]
+    pub track_weights: [f64; 3],
     /// The interactions it was fitted for.
     pub interactions: Vec<String>,
     /// Training recordings the temperature and the bias were fitted on
@@ -34,6 +39,10 @@ pub(crate) struct RecognizerFile {
 }
 
 const RECOGNIZER_FILE: &str = "recognizer.json";
+
+fn unit_weights() -> [f64; 3] {
+    [1.0; 3]
+}
 
 /// `sag learn --recognizer`: the background grammar (`none.json`) and the
 /// temperature and background bias (`recognizer.json`) beside the interactions' grammars in
@@ -62,13 +71,17 @@ pub(crate) fn learn_recognizer(
         temperature: fitted.temperature,
         none_weight: icfg.none_weight,
         none_bias: fitted.none_bias,
+        track_weights: fitted.track_weights,
         interactions: train.keys().cloned().collect(),
         fitted_on: train.values().map(Vec::len).sum(),
     };
     let path = out.join(RECOGNIZER_FILE);
     sag_run::write_json(&path, &file).map_err(|e| e.to_string())?;
     say!(
-        "fitted the recogniser's temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
+        "fitted the recogniser's track weights ({:.2} / {:.2} / {:.2}), temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
+        fitted.track_weights[0],
+        fitted.track_weights[1],
+        fitted.track_weights[2],
         fitted.temperature,
         fitted.none_bias,
         path.display()
@@ -115,6 +128,7 @@ pub(crate) fn load(dir: &Path) -> Result<(InteractionRecognizer, Option<Recogniz
         cfg.temperature = f.temperature;
         cfg.none_weight = f.none_weight;
         cfg.none_bias = f.none_bias;
+        cfg.track_weights = f.track_weights;
     }
     let rec = InteractionRecognizer::new(grammars, background, &cfg).map_err(|e| e.to_string())?;
     Ok((rec, file))

@@ -655,6 +655,7 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
         "all",
         "--recognizer",
         "--calibrate-none",
+        "--weigh-tracks",
         "--out",
     ];
     let o = out.display().to_string();
@@ -686,6 +687,19 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
     // --calibrate-none fits the background's bias (0 without it).
     let bias = r["none_bias"].as_f64().unwrap();
     assert!(bias.is_finite() && bias != 0.0, "{r}");
+    // --weigh-tracks fits the tracks' weights (agent 1's fixed at 1).
+    let w: Vec<f64> = r["track_weights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(w.len(), 3);
+    assert_eq!(w[0], 1.0);
+    assert!(
+        w[1..].iter().all(|x| *x > 0.0) && w[1..] != [1.0, 1.0],
+        "{r}"
+    );
     assert_eq!(r["fitted_on"], 69);
     assert_eq!(r["interactions"].as_array().unwrap().len(), 8);
 
@@ -868,6 +882,7 @@ fn eval_recognize_on_sbus_eight_classes_writes_the_documented_files() {
     // Without --calibrate-none the background has no bias; "none" with each
     // recording's own grammar left out is measured all the same.
     assert_eq!(r["none_bias"].as_f64(), Some(0.0));
+    assert_eq!(r["track_weights"], serde_json::json!([1.0, 1.0, 1.0]));
     for key in ["none_when_unknown", "none_log_loss"] {
         assert_eq!(r[key].as_array().unwrap().len(), 5, "{key}");
     }

@@ -10,8 +10,8 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use sag_aog::Grammar;
 use sag_infer::{
-    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, fit_calibration,
-    posterior, prior,
+    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, combine, fit_calibration,
+    fit_track_weights, posterior, prior,
 };
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
@@ -171,6 +171,9 @@ pub struct RecognitionResults {
     pub temperature: f64,
     /// The background's bias used, nats.
     pub none_bias: f64,
+    /// The tracks' weights used (agent 1's actions, agent 2's, the pair's
+    /// joint sub-tasks).
+    pub track_weights: [f64; 3],
     /// [`FRACTIONS`].
     pub fractions: Vec<f64>,
     /// Per fraction, the share of test recordings recognised right.
@@ -200,7 +203,7 @@ pub struct RecognitionResults {
 /// `ln_evidence` (the interactions, then "none") with interaction `truth`
 /// left out: what a recogniser without that interaction's grammar would
 /// have weighed. The person then does none of its interactions.
-pub fn without(ln_evidence: &[f64], truth: usize) -> Vec<f64> {
+pub fn without<T: Copy>(ln_evidence: &[T], truth: usize) -> Vec<T> {
     ln_evidence
         .iter()
         .enumerate()
@@ -209,10 +212,14 @@ pub fn without(ln_evidence: &[f64], truth: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Evidence cases: per option each track's evidence ([`Belief::tracks`];
+/// "none" last), and the index of the true option.
+pub type TrackCases = Vec<(Vec<[f64; 3]>, usize)>;
+
 /// The evidence cases of `held_out` (labelled by category, cleaned) under
 /// a recogniser over `grammars` and `background`: at every fraction of
-/// [`FRACTIONS`] of each recording, its options' evidence ("none" last)
-/// and the index of its true interaction, and, with two grammars or more,
+/// [`FRACTIONS`] of each recording, its options' evidence per track
+/// ("none" last) and the index of its true interaction, and, with two grammars or more,
 /// the same evidence with the true interaction's grammar left out and
 /// "none" the truth ([`without`]; one option fewer). Recordings of other
 /// interactions are left out.
@@ -221,14 +228,14 @@ pub fn cases_on(
     background: &Grammar,
     held_out: &[Sequence],
     cfg: &InteractionConfig,
-) -> Result<Vec<(Vec<f64>, usize)>, EvalError> {
+) -> Result<TrackCases, EvalError> {
     let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
         .map_err(|e| input("recogniser", e))?;
     let names = rec.names().to_vec();
     let open_set = grammars.len() >= 2;
-    let cases: Vec<Vec<(Vec<f64>, usize)>> = held_out
+    let cases: Vec<TrackCases> = held_out
         .par_iter()
-        .map(|seq| -> Result<Vec<(Vec<f64>, usize)>, EvalError> {
+        .map(|seq| -> Result<TrackCases, EvalError> {
             let Some(truth) = names.iter().position(|n| *n == seq.meta.category) else {
                 return Ok(Vec::new());
             };
@@ -237,11 +244,11 @@ pub fn cases_on(
             let mut out = Vec::new();
             for b in FRACTIONS.iter().filter_map(|&f| at_fraction(&beliefs, f)) {
                 if open_set {
-                    let e = without(&b.ln_evidence, truth);
+                    let e = without(&b.tracks, truth);
                     let none = e.len() - 1;
                     out.push((e, none));
                 }
-                out.push((b.ln_evidence.clone(), truth));
+                out.push((b.tracks.clone(), truth));
             }
             Ok(out)
         })
@@ -249,18 +256,36 @@ pub fn cases_on(
     Ok(cases.into_iter().flatten().collect())
 }
 
-/// What [`fit_cross_validated`] fits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Calibrate {
-    /// The temperature, on the recordings of the grammars' interactions
-    /// (the background's bias stays 0: "none" has its prior and the
-    /// background's own evidence).
-    Temperature,
-    /// The temperature and the background's bias, on those recordings and
-    /// on the same with their own grammar left out ("none" right), weighed
-    /// by how often the prior says people do none of the interactions
+/// What [`fit_cross_validated`] fits besides the temperature (by default
+/// nothing: the tracks weigh 1 each and the background has no bias).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub struct Calibrate {
+    /// The weights of the three tracks' evidence
+    /// ([`sag_infer::fit_track_weights`], on the recordings of the
+    /// grammars' interactions).
+    pub track_weights: bool,
+    /// The background's bias, on those recordings and on the same with
+    /// their own grammar left out ("none" right), weighed by how often the
+    /// prior says people do none of the interactions
     /// ([`sag_infer::fit_calibration`]).
-    TemperatureAndBackground,
+    pub none_bias: bool,
+}
+
+impl Calibrate {
+    /// The temperature alone.
+    pub const TEMPERATURE: Calibrate = Calibrate {
+        track_weights: false,
+        none_bias: false,
+    };
+
+    /// The temperature and what is asked for.
+    pub fn new(track_weights: bool, none_bias: bool) -> Self {
+        Calibrate {
+            track_weights,
+            none_bias,
+        }
+    }
 }
 
 /// The held-out evidence of two-fold cross-validation on the training
@@ -270,21 +295,36 @@ pub enum Calibrate {
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeldOut {
     /// Each recording under every grammar, its interaction the truth.
-    pub known: Vec<(Vec<f64>, usize)>,
+    pub known: TrackCases,
     /// Each recording with its own grammar left out, "none" the truth.
-    pub unknown: Vec<(Vec<f64>, usize)>,
+    pub unknown: TrackCases,
     /// The prior weight of "none" the cases were scored for.
     pub none_weight: f64,
 }
 
 impl HeldOut {
     /// The calibration `what` asks for.
+    /// The calibration `what` asks for: the tracks' weights if asked
+    /// ([`sag_infer::fit_track_weights`], on the known cases; else 1 each),
+    /// then with the tracks so weighted the temperature, and the
+    /// background's bias if asked ([`sag_infer::fit_calibration`]).
     pub fn fit(&self, what: Calibrate) -> Calibration {
-        let unknown: &[(Vec<f64>, usize)] = match what {
-            Calibrate::Temperature => &[],
-            Calibrate::TemperatureAndBackground => &self.unknown,
+        let w = if what.track_weights {
+            fit_track_weights(&self.known, self.none_weight)
+        } else {
+            [1.0; 3]
         };
-        fit_calibration(&self.known, unknown, self.none_weight)
+        let weighed = |cases: &TrackCases| -> Vec<(Vec<f64>, usize)> {
+            cases.iter().map(|(e, t)| (combine(e, &w), *t)).collect()
+        };
+        let unknown = if what.none_bias {
+            weighed(&self.unknown)
+        } else {
+            Vec::new()
+        };
+        let mut c = fit_calibration(&weighed(&self.known), &unknown, self.none_weight);
+        c.track_weights = w;
+        c
     }
 }
 
@@ -469,6 +509,7 @@ pub fn evaluate_recognition(
         options,
         temperature: cfg.temperature,
         none_bias: cfg.none_bias,
+        track_weights: cfg.track_weights,
         fractions: FRACTIONS.to_vec(),
         accuracy,
         confusion,
@@ -513,9 +554,12 @@ pub fn markdown(r: &RecognitionResults) -> String {
         s.push_str(&row("its log loss (nats)", &r.none_log_loss, 2));
     }
     s.push_str(&format!(
-        " |\n\n{} test recordings; chance {:.3}; temperature {:.1}; background bias {:.1} nats; expected calibration error {:.3}.\n",
+        " |\n\n{} test recordings; chance {:.3}; track weights {:.2} / {:.2} / {:.2}; temperature {:.1}; background bias {:.1} nats; expected calibration error {:.3}.\n",
         r.files.len(),
         r.chance,
+        r.track_weights[0],
+        r.track_weights[1],
+        r.track_weights[2],
         r.temperature,
         r.none_bias,
         r.expected_calibration_error

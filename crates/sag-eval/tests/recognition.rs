@@ -47,7 +47,8 @@ fn sbu_split() -> (BTreeMap<String, Vec<Sequence>>, Vec<Sequence>) {
 
 fn show(what: &str, r: &RecognitionResults) {
     eprintln!(
-        "{what}: T = {:.3}, bias {:.2}, accuracy at {:?} = {:?} (chance {:.3}), log loss {:?}, ECE {:.3}, none when unknown {:?}, its log loss {:?}",
+        "{what}: w {:.2?}, T = {:.3}, bias {:.2}, accuracy at {:?} = {:?} (chance {:.3}), log loss {:?}, ECE {:.3}, none when unknown {:?}, its log loss {:?}",
+        r.track_weights,
         r.temperature,
         r.none_bias,
         r.fractions,
@@ -115,9 +116,10 @@ fn learned(train: &BTreeMap<String, Vec<Sequence>>) -> Learned {
     let (grammars, background) = learn_grammars(train, &learn).unwrap();
     let mut cfg = InteractionConfig::default();
     let held = held_out(train, &learn, &cfg).unwrap();
-    let fitted = held.fit(Calibrate::Temperature);
+    let fitted = held.fit(Calibrate::TEMPERATURE);
     assert_eq!(fitted.none_bias, 0.0);
     cfg.temperature = fitted.temperature;
+    cfg.track_weights = fitted.track_weights;
     Learned {
         grammars,
         background,
@@ -241,10 +243,11 @@ fn none_calibrated(
     test: &[Sequence],
     default: &RecognitionResults,
 ) -> RecognitionResults {
-    let fitted = l.held.fit(Calibrate::TemperatureAndBackground);
+    let fitted = l.held.fit(Calibrate::new(false, true));
     let mut cfg = l.cfg.clone();
     cfg.temperature = fitted.temperature;
     cfg.none_bias = fitted.none_bias;
+    assert_eq!(cfg.track_weights, fitted.track_weights);
     let test: Vec<Sequence> = test
         .iter()
         .map(|s| prepared(s, &l.learn).unwrap())
@@ -287,6 +290,37 @@ fn none_calibrated(
     r
 }
 
+/// With each track's weight fitted too (`--weigh-tracks`), on SBU: the
+/// pair's relations weigh more than agent 1's actions (they tell its
+/// classes apart best), and from half of each recording on at least as
+/// many are recognised right as with equal weights. Measured: weights 1 /
+/// 0.57 / 2.60, right 0.40 / 0.42 / 0.46 at 50 / 75 / 100 % (0.31 / 0.38 /
+/// 0.36 with equal weights); over seeds 1-4, 0.36-0.45 from half on.
+fn weighed_tracks(l: &Learned, test: &[Sequence], default: &RecognitionResults) {
+    let fitted = l.held.fit(Calibrate::new(true, false));
+    let mut cfg = l.cfg.clone();
+    cfg.temperature = fitted.temperature;
+    cfg.track_weights = fitted.track_weights;
+    let test: Vec<Sequence> = test
+        .iter()
+        .map(|s| prepared(s, &l.learn).unwrap())
+        .collect();
+    let r = evaluate_recognition(&l.grammars, &l.background, &test, &cfg).unwrap();
+    show("SBU, tracks weighed", &r);
+    assert_eq!(r.track_weights[0], 1.0);
+    assert!(r.track_weights[2] > 1.0, "{:?}", r.track_weights);
+    for (i, f) in r.fractions.iter().enumerate() {
+        if *f >= 0.5 {
+            assert!(
+                r.accuracy[i] >= default.accuracy[i],
+                "at {f}: {} weighed, {} not",
+                r.accuracy[i],
+                default.accuracy[i]
+            );
+        }
+    }
+}
+
 #[test]
 fn sbu_eight_classes_are_recognised_above_chance() {
     // Actors s01-s03 train (69 recordings), the sets with s04 or s05 test
@@ -303,6 +337,7 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     let (raw, fitted) = measure("SBU", &l, &test);
     common_checks(&raw, &fitted, 18.0 / 78.0);
     none_calibrated("SBU", &l, &test, &fitted);
+    weighed_tracks(&l, &test, &fitted);
     assert!(fitted.expected_calibration_error < 0.1);
     let uniform = (fitted.options.len() as f64).ln();
     for l in &fitted.log_loss {
@@ -366,13 +401,18 @@ fn sbu_over_seeds() {
             test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
         let mut cfg = InteractionConfig::default();
         let calibrate = if std::env::var("SAG_CALIBRATE_NONE").is_ok() {
-            Calibrate::TemperatureAndBackground
+            Calibrate::new(false, true)
         } else {
-            Calibrate::Temperature
+            Calibrate::TEMPERATURE
         };
+        let calibrate = Calibrate::new(
+            std::env::var("SAG_WEIGH_TRACKS").is_ok(),
+            calibrate.none_bias,
+        );
         let fitted = fit_cross_validated(&train, &learn, &cfg, calibrate).unwrap();
         cfg.temperature = fitted.temperature;
         cfg.none_bias = fitted.none_bias;
+        cfg.track_weights = fitted.track_weights;
         let r = evaluate_recognition(&grammars, &background, &prepared_test, &cfg).unwrap();
         show(&format!("SBU, seed {seed}"), &r);
     }
