@@ -207,13 +207,11 @@ impl InteractionRecognizer {
             }
         }
         let n = grammars.len();
-        let mut ln_prior = prior(n, has_none.then_some(cfg.none_weight));
-        let none_ln_prior = if has_none { ln_prior.pop() } else { None };
+        let ln_prior = biased_prior(n, has_none.then_some(cfg.none_weight), cfg.none_bias);
         let mut all = grammars;
-        if let (Some(b), Some(p)) = (background, none_ln_prior) {
+        if let Some(b) = background {
             all.push(b);
             names.push(NONE.to_owned());
-            ln_prior.push(p + cfg.none_bias);
         }
         let options = all
             .into_iter()
@@ -337,6 +335,19 @@ pub fn prior(interactions: usize, none_weight: Option<f64>) -> Vec<f64> {
     p
 }
 
+/// [`prior`] with "none" (when weighed) moved by `none_bias` nats: the log
+/// prior the posterior of a recogniser with that bias adds the tempered
+/// evidence to (not normalised once biased).
+pub fn biased_prior(interactions: usize, none_weight: Option<f64>, none_bias: f64) -> Vec<f64> {
+    let mut p = prior(interactions, none_weight);
+    if none_weight.is_some()
+        && let Some(last) = p.last_mut()
+    {
+        *last += none_bias;
+    }
+    p
+}
+
 /// Per option, the tracks' evidence weighted and summed (a weight of 0
 /// leaves its track out, whatever its evidence).
 pub fn combine(tracks: &[[f64; 3]], weights: &[f64; 3]) -> Vec<f64> {
@@ -400,11 +411,9 @@ pub fn posterior(ln_evidence: &[f64], ln_prior: &[f64], temperature: f64) -> Vec
         .zip(ln_prior)
         .map(|(&e, &p)| p + e / temperature)
         .collect();
-    let z = logits.iter().fold(f64::NEG_INFINITY, |a, &b| log_add(a, b));
+    let z = log_sum(&logits);
     if !z.is_finite() {
-        let z = ln_prior
-            .iter()
-            .fold(f64::NEG_INFINITY, |a, &b| log_add(a, b));
+        let z = log_sum(ln_prior);
         return ln_prior.iter().map(|&p| (p - z).exp()).collect();
     }
     logits.iter().map(|&l| (l - z).exp()).collect()
@@ -446,6 +455,16 @@ pub struct Calibration {
     pub none_bias: f64,
 }
 
+impl Calibration {
+    /// Sets `cfg`'s track weights, temperature and background bias to
+    /// these.
+    pub fn apply(&self, cfg: &mut InteractionConfig) {
+        cfg.track_weights = self.track_weights;
+        cfg.temperature = self.temperature;
+        cfg.none_bias = self.none_bias;
+    }
+}
+
 /// The mean log loss of `cases` (per option evidence, "none" last, and the
 /// index of the true option) at temperature `exp(ln_t)` and background bias
 /// `b`, under the prior of a recogniser over the case's interactions with
@@ -458,10 +477,7 @@ fn calibration_loss(cases: &[(Vec<f64>, usize)], none_weight: f64, ln_t: f64, b:
     let mut ln_prior: Vec<f64> = Vec::new();
     for (e, truth) in cases {
         if ln_prior.len() != e.len() {
-            ln_prior = prior(e.len().saturating_sub(1), Some(none_weight));
-            if let Some(last) = ln_prior.last_mut() {
-                *last += b;
-            }
+            ln_prior = biased_prior(e.len().saturating_sub(1), Some(none_weight), b);
         }
         // -ln p(truth) = ln sum exp(logits) - logit(truth), without
         // allocating: the logits are prior + evidence / T.
@@ -488,6 +504,7 @@ fn calibration_loss(cases: &[(Vec<f64>, usize)], none_weight: f64, ln_t: f64, b:
     total / cases.len().max(1) as f64
 }
 
+/// `ln sum exp(v)`.
 fn log_sum(v: &[f64]) -> f64 {
     v.iter().fold(f64::NEG_INFINITY, |a, &b| log_add(a, b))
 }

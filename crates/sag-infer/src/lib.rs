@@ -53,8 +53,8 @@ pub mod step;
 pub use candidates::{Previous, compatible};
 pub use chooser::{Chooser, ChooserConfig, ChooserTick};
 pub use interaction::{
-    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, combine, fit_calibration,
-    fit_temperature, fit_track_weights, posterior, prior,
+    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
+    fit_calibration, fit_temperature, fit_track_weights, posterior, prior,
 };
 pub use parse::{RobotParse, Terms, robot_frame};
 pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};

@@ -143,13 +143,18 @@ impl<S: ArmSolver> Runner<S> {
         self.read(t, source)?;
         if !self.inference.is_initialised() && self.first.len() >= 2 {
             let state = robot.state()?;
-            let measured = [
-                self.geometry.arm_q(&state, ArmSide::Left)?,
-                self.geometry.arm_q(&state, ArmSide::Right)?,
-            ];
+            let measured = self.measured(&state)?;
             self.initialise(&state, &measured)?;
         }
         Ok(())
+    }
+
+    /// `[left, right]` joint positions of `state`, chain order.
+    fn measured(&self, state: &sag_hal::RobotState) -> Result<[Vec<f64>; 2], InferError> {
+        Ok([
+            self.geometry.arm_q(state, ArmSide::Left)?,
+            self.geometry.arm_q(state, ArmSide::Right)?,
+        ])
     }
 
     /// `PG(T0)` from the first two frames of agent 1 and agent 2's (given,
@@ -232,10 +237,7 @@ impl<S: ArmSolver> Runner<S> {
     ) -> Result<Tick, InferError> {
         self.read(t, source)?;
         let state = robot.state()?;
-        let measured = [
-            self.geometry.arm_q(&state, ArmSide::Left)?,
-            self.geometry.arm_q(&state, ArmSide::Right)?,
-        ];
+        let measured = self.measured(&state)?;
         if !self.inference.is_initialised() && self.first.len() >= 2 {
             self.initialise(&state, &measured)?;
         }
