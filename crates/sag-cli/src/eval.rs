@@ -143,9 +143,7 @@ pub(crate) fn recognize(
     let mut cfg = sag_infer::InteractionConfig::default();
     let fitted = recognition::fit_cross_validated(&train, &learn, &cfg, calibrate)
         .map_err(|e| e.to_string())?;
-    cfg.temperature = fitted.temperature;
-    cfg.none_bias = fitted.none_bias;
-    cfg.track_weights = fitted.track_weights;
+    fitted.apply(&mut cfg);
     let test: Vec<Sequence> = test
         .iter()
         .map(|s| recognition::prepared(s, &learn))

@@ -470,12 +470,6 @@ fn synth(
     Ok(())
 }
 
-/// What `--weigh-tracks` and `--calibrate-none` ask the recogniser's
-/// cross-validation to fit besides the temperature.
-fn calibration(weigh_tracks: bool, calibrate_none: bool) -> sag_eval::recognition::Calibrate {
-    sag_eval::recognition::Calibrate::new(weigh_tracks, calibrate_none)
-}
-
 fn convert(from: Source, input: &Path, out: &Path) -> Result<()> {
     let seqs = match from {
         Source::Sbu => datasets::sbu::read(input).map_err(|e| e.to_string())?,
@@ -555,7 +549,10 @@ fn main() -> ExitCode {
                 value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
                 value
             };
-            let recognizer = recognizer.then_some(calibration(weigh_tracks, calibrate_none));
+            let recognizer = recognizer.then_some(sag_eval::recognition::Calibrate::new(
+                weigh_tracks,
+                calibrate_none,
+            ));
             grammar::learn(&category, &data, &out, &cfg, report, recognizer)
         }
         Command::Recognize {
@@ -639,7 +636,7 @@ fn main() -> ExitCode {
                     data,
                     limit,
                     seed,
-                    calibration(weigh_tracks, calibrate_none),
+                    sag_eval::recognition::Calibrate::new(weigh_tracks, calibrate_none),
                     &out,
                 )
             } else {

@@ -10,8 +10,8 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use sag_aog::Grammar;
 use sag_infer::{
-    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, combine, fit_calibration,
-    fit_track_weights, posterior, prior,
+    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
+    fit_calibration, fit_track_weights, posterior,
 };
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
@@ -273,13 +273,8 @@ pub struct Calibrate {
 }
 
 impl Calibrate {
-    /// The temperature alone.
-    pub const TEMPERATURE: Calibrate = Calibrate {
-        track_weights: false,
-        none_bias: false,
-    };
-
-    /// The temperature and what is asked for.
+    /// The temperature and what is asked for (`Calibrate::default()`: the
+    /// temperature alone).
     pub fn new(track_weights: bool, none_bias: bool) -> Self {
         Calibrate {
             track_weights,
@@ -303,7 +298,6 @@ pub struct HeldOut {
 }
 
 impl HeldOut {
-    /// The calibration `what` asks for.
     /// The calibration `what` asks for: the tracks' weights if asked
     /// ([`sag_infer::fit_track_weights`], on the known cases; else 1 each),
     /// then with the tracks so weighted the temperature, and the
@@ -435,10 +429,11 @@ pub fn evaluate_recognition(
     // Each belief again without the truth's grammar: the others' evidence
     // is their own, so this is what a recogniser without it would say.
     let open_set = grammars.len() >= 2;
-    let mut ln_prior_without = prior(grammars.len().saturating_sub(1), Some(cfg.none_weight));
-    if let Some(last) = ln_prior_without.last_mut() {
-        *last += cfg.none_bias;
-    }
+    let ln_prior_without = biased_prior(
+        grammars.len().saturating_sub(1),
+        Some(cfg.none_weight),
+        cfg.none_bias,
+    );
     let (mut none_when_unknown, mut none_log_loss) = (vec![0.0; m], vec![0.0; m]);
     if open_set {
         for (_, at, truth) in &per_file {

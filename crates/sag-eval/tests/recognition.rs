@@ -116,10 +116,9 @@ fn learned(train: &BTreeMap<String, Vec<Sequence>>) -> Learned {
     let (grammars, background) = learn_grammars(train, &learn).unwrap();
     let mut cfg = InteractionConfig::default();
     let held = held_out(train, &learn, &cfg).unwrap();
-    let fitted = held.fit(Calibrate::TEMPERATURE);
+    let fitted = held.fit(Calibrate::default());
     assert_eq!(fitted.none_bias, 0.0);
-    cfg.temperature = fitted.temperature;
-    cfg.track_weights = fitted.track_weights;
+    fitted.apply(&mut cfg);
     Learned {
         grammars,
         background,
@@ -245,9 +244,8 @@ fn none_calibrated(
 ) -> RecognitionResults {
     let fitted = l.held.fit(Calibrate::new(false, true));
     let mut cfg = l.cfg.clone();
-    cfg.temperature = fitted.temperature;
-    cfg.none_bias = fitted.none_bias;
     assert_eq!(cfg.track_weights, fitted.track_weights);
+    fitted.apply(&mut cfg);
     let test: Vec<Sequence> = test
         .iter()
         .map(|s| prepared(s, &l.learn).unwrap())
@@ -299,8 +297,7 @@ fn none_calibrated(
 fn weighed_tracks(l: &Learned, test: &[Sequence], default: &RecognitionResults) {
     let fitted = l.held.fit(Calibrate::new(true, false));
     let mut cfg = l.cfg.clone();
-    cfg.temperature = fitted.temperature;
-    cfg.track_weights = fitted.track_weights;
+    fitted.apply(&mut cfg);
     let test: Vec<Sequence> = test
         .iter()
         .map(|s| prepared(s, &l.learn).unwrap())
@@ -403,16 +400,14 @@ fn sbu_over_seeds() {
         let calibrate = if std::env::var("SAG_CALIBRATE_NONE").is_ok() {
             Calibrate::new(false, true)
         } else {
-            Calibrate::TEMPERATURE
+            Calibrate::default()
         };
         let calibrate = Calibrate::new(
             std::env::var("SAG_WEIGH_TRACKS").is_ok(),
             calibrate.none_bias,
         );
         let fitted = fit_cross_validated(&train, &learn, &cfg, calibrate).unwrap();
-        cfg.temperature = fitted.temperature;
-        cfg.none_bias = fitted.none_bias;
-        cfg.track_weights = fitted.track_weights;
+        fitted.apply(&mut cfg);
         let r = evaluate_recognition(&grammars, &background, &prepared_test, &cfg).unwrap();
         show(&format!("SBU, seed {seed}"), &r);
     }
