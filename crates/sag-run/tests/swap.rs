@@ -74,7 +74,19 @@ impl RobotDriver for VendorRobot {
 
 /// Runs the loop for 3 s; returns every tick's choice and the robot's
 /// joints and base after it.
-fn run(user_types: bool) -> Vec<String> {
+/// A Shake Hands loop as every test here has it: the grammar learned from
+/// six synthetic recordings (one restart), a held-out human, the simulated
+/// Baxter facing them on its own clock, and Alg. 1's loop.
+struct Setup {
+    runner: Runner<ClarabelSqp>,
+    human: sag_skeleton::Sequence,
+    b: Baxter,
+    geometry: RobotGeometry,
+    clock: Arc<SimClock>,
+    sim: SimBaxter,
+}
+
+fn setup() -> Setup {
     let c = Category::ShakeHands;
     let seqs: Vec<_> = (0..6)
         .map(|i| generate(c, 1, i, 2017, &SynthConfig::default()).unwrap())
@@ -99,7 +111,26 @@ fn run(user_types: bool) -> Vec<String> {
         InferenceConfig::default(),
     )
     .unwrap();
-    let mut runner = Runner::new(inference, RunnerConfig::default()).unwrap();
+    let runner = Runner::new(inference, RunnerConfig::default()).unwrap();
+    Setup {
+        runner,
+        human,
+        b,
+        geometry,
+        clock,
+        sim,
+    }
+}
+
+fn run(user_types: bool) -> Vec<String> {
+    let Setup {
+        mut runner,
+        human,
+        b,
+        geometry,
+        clock,
+        sim,
+    } = setup();
     let limits = LimitTable::from_chains(&[&b.left, &b.right]);
     let safety = SafetySettings::new(0.05, 0.05);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
@@ -193,31 +224,12 @@ fn a_user_source_and_driver_give_the_same_seeded_run() {
 /// with the wait and taking over costs one step.
 #[test]
 fn an_observing_loop_initialises_at_once_and_keeps_up() {
-    let c = Category::ShakeHands;
-    let seqs: Vec<_> = (0..6)
-        .map(|i| generate(c, 1, i, 2017, &SynthConfig::default()).unwrap())
-        .collect();
-    let mut lc = LearnConfig::default();
-    lc.restarts = 1;
-    let grammar = learn(c.name(), &seqs, &lc, &Silent).unwrap().grammar;
-    let human = generate(c, 1, 15, 2017, &SynthConfig::default()).unwrap();
-    let b = Baxter::load().unwrap();
-    let geometry = RobotGeometry::baxter(&b).unwrap();
-    let clock = Arc::new(SimClock::starting_at(0.0));
-    let start = BasePose {
-        x: 2.4,
-        y: 0.0,
-        yaw: std::f64::consts::PI,
-    };
-    let mut sim = SimBaxter::new(&b, start, clock.clone(), SimConfig::default());
-    let inference = Inference::new(
-        grammar,
-        geometry,
-        ClarabelSqp::default(),
-        InferenceConfig::default(),
-    )
-    .unwrap();
-    let mut runner = Runner::new(inference, RunnerConfig::default()).unwrap();
+    let Setup {
+        mut runner,
+        human,
+        mut sim,
+        ..
+    } = setup();
     let mut source = SequenceSource::new(human.clone(), Pace::RealTime, 0.0);
     let period = runner.period();
     let mut initialised_at = None;
