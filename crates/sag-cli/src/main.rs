@@ -165,6 +165,13 @@ enum Command {
         /// Shortest joint sub-task interval proposed from turning points, seconds.
         #[arg(long, default_value_t = sag_learn::LearnConfig::default().subtask_seconds.0)]
         subtask_seconds: f64,
+        /// Agents (1, 2, or 1,2) whose still stretches are one interval proposal: where
+        /// neither hand leaves 0.2 m of where it was, the turning points' cuts are joined, so
+        /// that a wait is one atomic action rather than two alternating labels. With agent 2,
+        /// the robot waves back in Wave Hands far more often, and does a little worse in High
+        /// Five and Hand Over (docs/evaluation.md).
+        #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u8).range(1..=2))]
+        merge_still: Vec<u8>,
         /// With several categories: also learn the background grammar ("none of these",
         /// none.json) and fit the interaction recogniser's temperature by two-fold
         /// cross-validation (recognizer.json), so that `sag recognize --grammars OUT` works.
@@ -535,6 +542,7 @@ fn main() -> ExitCode {
             seed,
             report,
             subtask_seconds,
+            merge_still,
             recognizer,
             calibrate_none,
             weigh_tracks,
@@ -547,6 +555,7 @@ fn main() -> ExitCode {
                 value.restarts = restarts;
                 value.seed = seed;
                 value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
+                value.merge_still = [merge_still.contains(&1), merge_still.contains(&2)];
                 value
             };
             let recognizer = recognizer.then_some(sag_eval::recognition::Calibrate::new(

@@ -208,6 +208,51 @@ fn bad_input_exits_non_zero_with_the_error() {
 }
 
 #[test]
+fn learn_joins_the_still_stretches_of_the_agents_named() {
+    // `--merge-still 2` sets LearnConfig::merge_still for agent 2 only,
+    // which the grammar's provenance records; an agent other than 1 or 2
+    // is refused.
+    let d = tmp("still");
+    std::fs::create_dir_all(&d).unwrap();
+    let sbu = fixtures().join("sbu");
+    let learn = |extra: &[&str], out: &str| {
+        let mut args = vec![
+            "learn",
+            "--category",
+            "shake-hands",
+            "--data",
+            sbu.to_str().unwrap(),
+            "--restarts",
+            "1",
+            "--out",
+        ];
+        let path = d.join(out);
+        let path = path.to_str().unwrap().to_owned();
+        args.push(&path);
+        args.extend_from_slice(extra);
+        (sag(&args), path)
+    };
+    let notes = |path: &str| -> String {
+        let g: sag_aog::Grammar =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        g.provenance.notes
+    };
+    let (out, path) = learn(&["--merge-still", "2"], "joined.json");
+    ok(&out);
+    assert!(
+        notes(&path).contains("still stretches joined [false, true]"),
+        "{}",
+        notes(&path)
+    );
+    let (out, path) = learn(&[], "plain.json");
+    ok(&out);
+    assert!(notes(&path).contains("still stretches joined [false, false]"));
+    let (out, _) = learn(&["--merge-still", "3"], "bad.json");
+    assert!(!out.status.success());
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
 fn learn_then_show_a_grammar_from_real_recordings() {
     // The README's main job, as written there.
     let d = tmp("learn");

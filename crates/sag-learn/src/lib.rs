@@ -203,6 +203,20 @@ pub struct LearnConfig {
     pub near_distance: f64,
     /// Mean change below this makes it holding, metres (paper: 0.1).
     pub holding_change: f64,
+    /// Per agent, whether consecutive atomic-action proposals over which
+    /// the agent keeps still (neither hand leaves a ball of
+    /// `static_hand_movement`, the paper's 0.2 m, around where it was at the
+    /// first frame; [`merge_still`]) are one proposal (default: neither,
+    /// the paper's proposals as they are). The turning points cut a long
+    /// still stretch wherever the fidgeting changes pace, and since
+    /// adjacent intervals take different labels, a wait then alternates
+    /// between two labels with the same terms: a label of the dictionary
+    /// spent on standing still, and a duration of one piece instead of the
+    /// whole wait. For agent 2 this is what keeps the robot's arm down in
+    /// Wave Hands; joined, it waves in 91 of 150 synthetic test runs over six
+    /// seeds instead of 36, at a cost to High Five and Hand Over
+    /// (docs/evaluation.md), so it is not the default.
+    pub merge_still: [bool; 2],
     /// Cleaning before grounding.
     pub clean: CleanConfig,
     /// Grounding.
@@ -243,6 +257,7 @@ impl Default for LearnConfig {
             static_hand_movement: 0.2,
             near_distance: 0.15,
             holding_change: 0.1,
+            merge_still: [false, false],
             // Kinect jitter of 1-3 cm is correlated over a few frames: smooth
             // a little more than the cleaning default before grounding.
             clean: {
@@ -359,14 +374,70 @@ pub fn interval_proposals(
     cfg: &LearnConfig,
 ) -> Result<Vec<std::ops::Range<usize>>, LearnError> {
     match agent {
-        Some(a) => proposals(
-            seq,
-            &action_channels(g, a),
-            &cfg.action_segments,
-            cfg.action_seconds,
-        ),
+        Some(a) => action_proposals(seq, g, a, cfg),
         None => subtask_proposals(seq, g, cfg),
     }
+}
+
+/// Atomic-action proposals of agent `a`: turning points of its eight arm
+/// angles, with consecutive proposals over which the agent keeps still
+/// joined into one when [`LearnConfig::merge_still`] says so.
+fn action_proposals(
+    seq: &Sequence,
+    g: &Grounding,
+    a: Agent,
+    cfg: &LearnConfig,
+) -> Result<Vec<std::ops::Range<usize>>, LearnError> {
+    let ivs = proposals(
+        seq,
+        &action_channels(g, a),
+        &cfg.action_segments,
+        cfg.action_seconds,
+    )?;
+    let (frames, merge) = match a {
+        Agent::One => (&g.agent1, cfg.merge_still[0]),
+        Agent::Two => (&g.agent2, cfg.merge_still[1]),
+    };
+    if !merge {
+        return Ok(ivs);
+    }
+    Ok(merge_still(ivs, frames, cfg.static_hand_movement))
+}
+
+/// Joins consecutive intervals while neither hand of the joined interval
+/// leaves the ball of radius `radius` around where it was at the joined
+/// interval's first frame (positions in the agent's own base frame, so
+/// walking with the arms still is keeping still). Greedy from the first
+/// interval on; intervals that do not touch (`end != start`), or that reach
+/// past `frames`, are never joined. Linear in the frames.
+pub fn merge_still(
+    ivs: Vec<std::ops::Range<usize>>,
+    frames: &[sag_skeleton::grounding::AgentFrame],
+    radius: f64,
+) -> Vec<std::ops::Range<usize>> {
+    // Whether every frame of `range` is within `radius` of frame `from`.
+    let within = |from: usize, range: std::ops::Range<usize>| {
+        let (Some(first), Some(fs)) = (frames.get(from), frames.get(range)) else {
+            return false;
+        };
+        fs.iter()
+            .all(|f| (0..2).all(|l| (f.hands[l] - first.hands[l]).length() <= radius))
+    };
+    // The intervals so far, and whether the last one is still.
+    let mut out: Vec<std::ops::Range<usize>> = Vec::with_capacity(ivs.len());
+    let mut still = false;
+    for iv in ivs {
+        match out.last_mut() {
+            Some(cur) if still && cur.end == iv.start && within(cur.start, iv.clone()) => {
+                cur.end = iv.end;
+            }
+            _ => {
+                still = within(iv.start, iv.clone());
+                out.push(iv);
+            }
+        }
+    }
+    out
 }
 
 /// Joint sub-task proposals: turning points of the relation channels, and,
@@ -721,12 +792,7 @@ pub fn learn(
     for (i, agent) in [Agent::One, Agent::Two].into_iter().enumerate() {
         let mut feats = Vec::with_capacity(seqs.len());
         for (s, g) in seqs.iter().zip(&groundings) {
-            let ivs = proposals(
-                s,
-                &action_channels(g, agent),
-                &cfg.action_segments,
-                cfg.action_seconds,
-            )?;
+            let ivs = action_proposals(s, g, agent, cfg)?;
             feats.push(
                 ivs.iter()
                     .map(|r| action_features(g, agent, r.clone()).prepare())
@@ -834,11 +900,12 @@ pub fn learn(
         log_posterior: total,
         frame_rate: seqs.iter().map(|s| s.fps).sum::<f64>() / seqs.len().max(1) as f64,
         notes: format!(
-            "sag-learn {}: {} sequences skipped, |J| {}, |S| {:?}, {} restarts, sweeps run {:?}, anneal t0 {} decay {} t_min {}",
+            "sag-learn {}: {} sequences skipped, |J| {}, |S| {:?}, still stretches joined {:?}, {} restarts, sweeps run {:?}, anneal t0 {} decay {} t_min {}",
             env!("CARGO_PKG_VERSION"),
             skipped.len(),
             cfg.joint_subtasks,
             cfg.actions,
+            cfg.merge_still,
             cfg.restarts,
             sweeps,
             cfg.anneal.t0,
