@@ -3,6 +3,8 @@
 //! limits and its distance.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+
 use sag_aog::Grammar;
 use sag_kinematics::{BasePose, Baxter};
 use sag_learn::{LearnConfig, Silent, learn};
@@ -17,14 +19,7 @@ fn grammar(c: Category) -> Grammar {
 
 /// [`grammar`] with the corpus and the learner at `seed`.
 fn grammar_at(c: Category, seed: u64) -> Grammar {
-    let (train, _) = protocol_split(c);
-    let seqs: Vec<_> = train
-        .iter()
-        .map(|&(c, s, i)| generate(c, s, i, seed, &SynthConfig::default()).unwrap())
-        .collect();
-    let mut cfg = LearnConfig::default();
-    cfg.seed = seed;
-    learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar
+    common::trained(c, seed, LearnConfig::default())
 }
 
 /// Runs five held-out test recordings spread over the test list (every
@@ -174,8 +169,8 @@ fn wave_hands_keeps_its_hands_away_from_the_person() {
     // from the person's at every step. (That the right arm waves is true
     // in only some runs: the right hand ranges more than 0.6 m relative to
     // the base, `hand_extent`, in 3 of the 25 test recordings at seed 2017,
-    // 15 and 9 at seeds 1 and 2; the posterior prefers the grammar's
-    // static robot actions; see issue 12.)
+    // 36 of 150 over six seeds, 91 with agent 2's still stretches joined,
+    // `LearnConfig::merge_still`; see docs/evaluation.md and issue 12.)
     let r = runs(Category::WaveHands);
     safe(Category::WaveHands, &r);
     let b = Baxter::load().unwrap();
