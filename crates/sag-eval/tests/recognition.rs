@@ -385,7 +385,9 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
 
 /// Over learner seeds (`cargo test --release -p sag-eval --test
 /// recognition -- --ignored --nocapture`): SBU's accuracy, temperature and
-/// calibration per seed, for docs/evaluation.md.
+/// calibration per seed, for docs/evaluation.md. `SAG_CALIBRATE_NONE`,
+/// `SAG_WEIGH_TRACKS` and `SAG_MERGE_STILL` (the agents, `1`, `2` or `1,2`,
+/// of `LearnConfig::merge_still`) change the fit and the learner.
 #[test]
 #[ignore = "a measurement over seeds, minutes"]
 fn sbu_over_seeds() {
@@ -393,6 +395,8 @@ fn sbu_over_seeds() {
     for seed in [2017u64, 1, 2, 3, 4] {
         let mut learn = LearnConfig::default();
         learn.seed = seed;
+        let merge = std::env::var("SAG_MERGE_STILL").unwrap_or_default();
+        learn.merge_still = [merge.contains('1'), merge.contains('2')];
         let (grammars, background) = learn_grammars(&train, &learn).unwrap();
         let prepared_test: Vec<Sequence> =
             test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
