@@ -168,8 +168,8 @@ enum Command {
         /// Agents (1, 2, or 1,2) whose still stretches are one interval proposal: where
         /// neither hand leaves 0.2 m of where it was, the turning points' cuts are joined, so
         /// that a wait is one atomic action rather than two alternating labels. With agent 2,
-        /// the robot waves back in Wave Hands far more often, and does a little worse in High
-        /// Five and Hand Over (docs/evaluation.md).
+        /// the robot waved back in Wave Hands more often over twelve seeds, but within the
+        /// seed-to-seed variation, as were its changes elsewhere (docs/evaluation.md).
         #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u8).range(1..=2))]
         merge_still: Vec<u8>,
         /// With several categories: also learn the background grammar ("none of these",

@@ -212,9 +212,10 @@ pub struct LearnConfig {
     /// adjacent intervals take different labels, a wait then alternates
     /// between two labels with the same terms: a label of the dictionary
     /// spent on standing still, and a duration of one piece instead of the
-    /// whole wait. For agent 2 this is what keeps the robot's arm down in
-    /// Wave Hands; joined, it waves in 91 of 150 synthetic test runs over six
-    /// seeds instead of 36, at a cost to High Five and Hand Over
+    /// whole wait. For agent 2 in Wave Hands this is one of the things that
+    /// keep the robot's arm down; joined, it waved in 142 of 300 synthetic
+    /// test runs over twelve seeds instead of 87, but no change in any
+    /// interaction was significant against the seed-to-seed variation
     /// (docs/evaluation.md), so it is not the default.
     pub merge_still: [bool; 2],
     /// Cleaning before grounding.

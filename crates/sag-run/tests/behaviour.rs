@@ -169,8 +169,8 @@ fn wave_hands_keeps_its_hands_away_from_the_person() {
     // from the person's at every step. (That the right arm waves is true
     // in only some runs: the right hand ranges more than 0.6 m relative to
     // the base, `hand_extent`, in 3 of the 25 test recordings at seed 2017,
-    // 36 of 150 over six seeds, 91 with agent 2's still stretches joined,
-    // `LearnConfig::merge_still`; see docs/evaluation.md and issue 12.)
+    // 2-17 of 25 at the other seeds, 87 of 300 over twelve; see
+    // docs/evaluation.md and issue 12.)
     let r = runs(Category::WaveHands);
     safe(Category::WaveHands, &r);
     let b = Baxter::load().unwrap();
