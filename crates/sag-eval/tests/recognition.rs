@@ -111,6 +111,36 @@ struct Learned {
     held: HeldOut,
 }
 
+impl Learned {
+    /// The test recordings prepared as the learner prepares its own.
+    fn prepare(&self, test: &[Sequence]) -> Vec<Sequence> {
+        test.iter()
+            .map(|s| prepared(s, &self.learn).unwrap())
+            .collect()
+    }
+
+    /// Scores the prepared test recordings with `calibrate` fitted on the
+    /// held-out evidence instead of the temperature alone: the fit, the
+    /// settings it gives, and the results, shown under `what`.
+    fn evaluate_fitted(
+        &self,
+        what: &str,
+        test: &[Sequence],
+        calibrate: Calibrate,
+    ) -> (
+        sag_infer::Calibration,
+        InteractionConfig,
+        RecognitionResults,
+    ) {
+        let fitted = self.held.fit(calibrate);
+        let mut cfg = self.cfg.clone();
+        fitted.apply(&mut cfg);
+        let r = evaluate_recognition(&self.grammars, &self.background, test, &cfg).unwrap();
+        show(what, &r);
+        (fitted, cfg, r)
+    }
+}
+
 fn learned(train: &BTreeMap<String, Vec<Sequence>>) -> Learned {
     let learn = LearnConfig::default();
     let (grammars, background) = learn_grammars(train, &learn).unwrap();
@@ -146,19 +176,15 @@ fn synthetic() -> &'static Synthetic {
     })
 }
 
-/// Scores the test set under what was learned, at T = 1 and at the fitted
-/// T.
+/// Scores the prepared test set under what was learned, at T = 1 and at
+/// the fitted T.
 fn measure(what: &str, l: &Learned, test: &[Sequence]) -> (RecognitionResults, RecognitionResults) {
-    let test: Vec<Sequence> = test
-        .iter()
-        .map(|s| prepared(s, &l.learn).unwrap())
-        .collect();
     let mut raw_cfg = l.cfg.clone();
     raw_cfg.temperature = 1.0;
     raw_cfg.none_bias = 0.0;
-    let raw = evaluate_recognition(&l.grammars, &l.background, &test, &raw_cfg).unwrap();
+    let raw = evaluate_recognition(&l.grammars, &l.background, test, &raw_cfg).unwrap();
     show(&format!("{what}, T = 1"), &raw);
-    let fitted = evaluate_recognition(&l.grammars, &l.background, &test, &l.cfg).unwrap();
+    let fitted = evaluate_recognition(&l.grammars, &l.background, test, &l.cfg).unwrap();
     show(&format!("{what}, fitted"), &fitted);
     (raw, fitted)
 }
@@ -242,16 +268,12 @@ fn none_calibrated(
     test: &[Sequence],
     default: &RecognitionResults,
 ) -> RecognitionResults {
-    let fitted = l.held.fit(Calibrate::new(false, true));
-    let mut cfg = l.cfg.clone();
-    assert_eq!(cfg.track_weights, fitted.track_weights);
-    fitted.apply(&mut cfg);
-    let test: Vec<Sequence> = test
-        .iter()
-        .map(|s| prepared(s, &l.learn).unwrap())
-        .collect();
-    let r = evaluate_recognition(&l.grammars, &l.background, &test, &cfg).unwrap();
-    show(&format!("{what}, none calibrated"), &r);
+    let (fitted, cfg, r) = l.evaluate_fitted(
+        &format!("{what}, none calibrated"),
+        test,
+        Calibrate::new(false, true),
+    );
+    assert_eq!(l.cfg.track_weights, fitted.track_weights);
     let none = r.options.len() - 1;
     let said_none: Vec<usize> = r
         .confusion
@@ -295,15 +317,7 @@ fn none_calibrated(
 /// 0.57 / 2.60, right 0.40 / 0.42 / 0.46 at 50 / 75 / 100 % (0.31 / 0.38 /
 /// 0.36 with equal weights); over seeds 1-4, 0.36-0.45 from half on.
 fn weighed_tracks(l: &Learned, test: &[Sequence], default: &RecognitionResults) {
-    let fitted = l.held.fit(Calibrate::new(true, false));
-    let mut cfg = l.cfg.clone();
-    fitted.apply(&mut cfg);
-    let test: Vec<Sequence> = test
-        .iter()
-        .map(|s| prepared(s, &l.learn).unwrap())
-        .collect();
-    let r = evaluate_recognition(&l.grammars, &l.background, &test, &cfg).unwrap();
-    show("SBU, tracks weighed", &r);
+    let (_, _, r) = l.evaluate_fitted("SBU, tracks weighed", test, Calibrate::new(true, false));
     assert_eq!(r.track_weights[0], 1.0);
     assert!(r.track_weights[2] > 1.0, "{:?}", r.track_weights);
     for (i, f) in r.fractions.iter().enumerate() {
@@ -331,6 +345,7 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     assert_eq!(test.len(), 78);
     assert_eq!(train.len(), 8);
     let l = learned(&train);
+    let test = l.prepare(&test);
     let (raw, fitted) = measure("SBU", &l, &test);
     common_checks(&raw, &fitted, 18.0 / 78.0);
     none_calibrated("SBU", &l, &test, &fitted);
@@ -355,12 +370,13 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     // 0.01 under chance.
     let Synthetic { test, learned } = synthetic();
     assert_eq!(test.len(), 30);
-    let (raw, fitted) = measure("synthetic", learned, test);
+    let test = learned.prepare(test);
+    let (raw, fitted) = measure("synthetic", learned, &test);
     common_checks(&raw, &fitted, 12.0 / 30.0);
     // Frames are timed by the recording's own timestamps, from its first
     // frame, as `sag run --grammars` replays them, not by their index: a
     // recording with frames missing (cleaning drops some) keeps its time.
-    let mut seq = prepared(&test[0], &learned.learn).unwrap();
+    let mut seq = test[0].clone();
     for v in [&mut seq.agent1, &mut seq.agent2] {
         v.drain(10..20);
     }
@@ -379,7 +395,7 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     for (b, t) in beliefs.iter().zip(&seq.timestamps) {
         assert_eq!(b.t, t - seq.timestamps[0]);
     }
-    none_calibrated("synthetic", learned, test, &fitted);
+    none_calibrated("synthetic", learned, &test, &fitted);
     assert!(fitted.expected_calibration_error < 0.2);
 }
 
