@@ -129,12 +129,13 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
         );
     }
     times.sort_by(f64::total_cmp);
+    let mjad = mjad / compared.max(1) as f64;
     eprintln!(
         "== {} (seed {seed}): {n} runs; contact {contact}, within 0.15 m {near}, cup {cup}; hands ranging over 0.6 m {} {}; mean joint-angle difference {:.3}; limit interventions {lim}; robot clearance violations {viol}; median decision {:.2} ms",
         c.name(),
         raised[0],
         raised[1],
-        mjad / compared.max(1) as f64,
+        mjad,
         times.get(times.len() / 2).copied().unwrap_or(0.0) * 1e3
     );
     Tally {
@@ -147,6 +148,6 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
         },
         left_raised: raised[0],
         violations: viol,
-        mjad: mjad / compared.max(1) as f64,
+        mjad,
     }
 }
