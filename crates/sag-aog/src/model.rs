@@ -113,6 +113,15 @@ impl LimbModel {
         self.ln_likelihood_prepared(&f.prepare())
     }
 
+    /// Entropy of eq. 2's terms, nats: `-E[ln_likelihood]` for features
+    /// drawn from the terms themselves.
+    pub fn entropy(&self) -> f64 {
+        self.angle_change.entropy()
+            + self.final_angles.entropy()
+            + self.hand_move.entropy()
+            + self.final_hand.entropy()
+    }
+
     /// ln of eq. 2 for prepared features.
     pub fn ln_likelihood_prepared(&self, f: &PreparedLimb) -> f64 {
         self.angle_change.ln_pdf_units(&f.angle_change)
@@ -139,6 +148,11 @@ impl ActionModel {
     /// ln of eq. 3 (both limbs), without the duration.
     pub fn ln_likelihood(&self, f: &ActionFeatures) -> f64 {
         self.ln_likelihood_prepared(&f.prepare())
+    }
+
+    /// Entropy of eq. 3's terms (both limbs), nats.
+    pub fn entropy(&self) -> f64 {
+        self.limbs[0].entropy() + self.limbs[1].entropy()
     }
 
     /// ln of eq. 3 for prepared features.

@@ -293,3 +293,24 @@ fn features_of_an_empty_grounding_do_not_panic() {
         2
     );
 }
+
+#[test]
+fn an_action_s_entropy_is_its_factors_summed() {
+    // Eq. 2's four terms per limb are independent factors, so the entropy
+    // of eq. 3 is the sum of theirs over both limbs, finite for every
+    // action of both agents.
+    let g = learned().grammar;
+    for actions in &g.actions {
+        for a in actions {
+            let limb = |l: &sag_aog::LimbModel| {
+                l.angle_change.entropy()
+                    + l.final_angles.entropy()
+                    + l.hand_move.entropy()
+                    + l.final_hand.entropy()
+            };
+            let want = limb(&a.limbs[0]) + limb(&a.limbs[1]);
+            assert!(want.is_finite());
+            assert!((a.entropy() - want).abs() <= 1e-12 * want.abs().max(1.0));
+        }
+    }
+}

@@ -62,6 +62,12 @@ impl Spherical3 {
         self.radial.ln_pdf(r) + self.polar.ln_pdf(t) + self.azimuth.ln_pdf(p)
     }
 
+    /// Entropy of the potential, nats: `-E[ln_pdf]` under
+    /// [`Spherical3::sample_coords`], the three factors' summed.
+    pub fn entropy(&self) -> f64 {
+        self.radial.entropy() + self.polar.entropy() + self.azimuth.entropy()
+    }
+
     /// [`Spherical3::ln_pdf`] of a prepared point: one exponential.
     pub fn ln_pdf_point(&self, p: &SphericalPoint) -> f64 {
         if !p.is_finite() {

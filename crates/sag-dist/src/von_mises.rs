@@ -137,6 +137,12 @@ impl VonMises {
         bessel_ratio(self.kappa)
     }
 
+    /// Differential entropy, nats: `ln(2 pi I0(kappa)) - kappa A(kappa)`
+    /// (`ln 2 pi` for the uniform).
+    pub fn entropy(&self) -> f64 {
+        self.ln_norm - self.kappa * bessel_ratio(self.kappa)
+    }
+
     /// Log density at angle `x` (any finite angle; the density is periodic).
     /// Non-finite `x` has density zero: `-inf`.
     pub fn ln_pdf(&self, x: f64) -> f64 {
@@ -818,6 +824,11 @@ impl<const N: usize> VonMisesProduct<N> {
             stats.add(x)?;
         }
         stats.fit()
+    }
+
+    /// Differential entropy, nats: the factors' summed.
+    pub fn entropy(&self) -> f64 {
+        self.factors.iter().map(VonMises::entropy).sum()
     }
 
     /// One draw of every factor.

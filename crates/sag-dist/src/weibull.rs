@@ -112,6 +112,13 @@ impl Weibull {
         self.ln_shape_over_scale + (self.shape - 1.0) * lx - t
     }
 
+    /// Differential entropy, nats: `gamma_E (1 - 1/k) + ln(lambda / k) + 1`
+    /// (`gamma_E` the Euler-Mascheroni constant).
+    pub fn entropy(&self) -> f64 {
+        const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
+        EULER_GAMMA * (1.0 - 1.0 / self.shape) + (self.scale / self.shape).ln() + 1.0
+    }
+
     /// The cumulative distribution function.
     pub fn cdf(&self, x: f64) -> f64 {
         if !(x > 0.0) {

@@ -6,7 +6,7 @@ mod common;
 
 use std::f64::consts::PI;
 
-use common::{integrate, rel, rng, runner};
+use common::{integrate, mu_and_kappa, rel, rng, runner};
 use proptest::prelude::*;
 use sag_dist::bessel::{bessel_ratio, bessel_ratio_derivative};
 use sag_dist::{
@@ -299,22 +299,12 @@ fn gaussian2_fit_is_translation_equivariant() {
 #[test]
 fn von_mises_integrates_to_one() {
     runner(64)
-        .run(
-            &(
-                -PI..PI,
-                prop_oneof![
-                    Just(0.0),
-                    Just(1e4),
-                    (-3.0f64..4.0).prop_map(|e| 10f64.powf(e))
-                ],
-            ),
-            |(mu, kappa)| {
-                let d = VonMises::new(mu, kappa).unwrap();
-                let total = integrate(|x| d.ln_pdf(x).exp(), mu - PI, mu + PI, 20_000);
-                prop_assert!((total - 1.0).abs() < 1e-9, "kappa {kappa}: {total}");
-                Ok(())
-            },
-        )
+        .run(&mu_and_kappa(), |(mu, kappa)| {
+            let d = VonMises::new(mu, kappa).unwrap();
+            let total = integrate(|x| d.ln_pdf(x).exp(), mu - PI, mu + PI, 20_000);
+            prop_assert!((total - 1.0).abs() < 1e-9, "kappa {kappa}: {total}");
+            Ok(())
+        })
         .unwrap();
 }
 

@@ -19,6 +19,20 @@ pub fn runner(cases: u32) -> TestRunner {
     TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
 }
 
+/// A von Mises mean anywhere and a concentration from the uniform (0) to
+/// the very concentrated (1e4), log-uniform between 1e-3 and 1e4.
+pub fn mu_and_kappa() -> impl proptest::strategy::Strategy<Value = (f64, f64)> {
+    use proptest::prelude::*;
+    (
+        -std::f64::consts::PI..std::f64::consts::PI,
+        prop_oneof![
+            Just(0.0),
+            Just(1e4),
+            (-3.0f64..4.0).prop_map(|e| 10f64.powf(e))
+        ],
+    )
+}
+
 /// The portable generator every fixture and test uses.
 pub fn rng(seed: u64) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(seed)
