@@ -104,15 +104,27 @@ impl BaseVelocity {
         }
     }
 
-    /// Scaled down to at most `speed` m/s in the plane (direction kept)
-    /// and clamped to `turn` rad/s.
+    /// Scaled down, all three components by one factor, until it moves at
+    /// most `speed` m/s in the plane and turns at most `turn` rad/s (the
+    /// twist's direction kept). A capped [`BaseVelocity::towards`] thus
+    /// still drives straight to the goal with the yaw turning in
+    /// proportion, the path [`BaseCommand::Goal`] promises and the
+    /// collision guard checks; capping the turn on its own would turn the
+    /// base ahead of (or behind) its way and sweep the arms through poses
+    /// nobody checked.
     pub fn capped(self, speed: f64, turn: f64) -> BaseVelocity {
         let planar = self.vx.hypot(self.vy);
-        let k = if planar > speed { speed / planar } else { 1.0 };
+        let mut k: f64 = 1.0;
+        if planar > speed {
+            k = k.min(speed / planar);
+        }
+        if self.wz.abs() > turn {
+            k = k.min(turn / self.wz.abs());
+        }
         BaseVelocity {
             vx: self.vx * k,
             vy: self.vy * k,
-            wz: self.wz.clamp(-turn, turn),
+            wz: self.wz * k,
         }
     }
 }
@@ -217,7 +229,11 @@ pub enum BaseCommand {
     /// Move at this velocity until told otherwise (or the driver's command
     /// timeout passes).
     Velocity(BaseVelocity),
-    /// Go to this pose in the world and stop there.
+    /// Go to this pose in the world and stop there, straight: the position
+    /// on the segment to the goal and the yaw turning in proportion (by
+    /// the shorter way), so that every pose on the way is `(1 - a) start +
+    /// a goal` for one `a`. The collision guard checks that path; a driver
+    /// whose base takes another must not accept goals.
     Goal(BasePose),
 }
 

@@ -157,6 +157,49 @@ fn without_commands_the_simulator_holds_after_its_timeout() {
     assert_eq!(s.state().unwrap().base.x, x);
 }
 
+proptest! {
+    #![proptest_config(sag_testkit::config(64, 0x5349_4d02))]
+
+    /// `BaseCommand::Goal`'s promise, which the collision guard checks: the
+    /// base goes straight, every pose on the way `(1 - a) start + a goal`
+    /// for one `a` (the yaw by the shorter way), whichever of the speed and
+    /// the turn limits binds. (With the turn capped on its own, a goal
+    /// that turns far and drives little turned first and swept the arms
+    /// through poses the guard never checked.)
+    #[test]
+    fn a_base_goal_is_followed_along_the_straight_path(
+        goal in (-3.0f64..3.0, -3.0f64..3.0, -3.1f64..3.1),
+        start_yaw in -3.1f64..3.1,
+    ) {
+        let b = Baxter::load().unwrap();
+        let clock = Arc::new(SimClock::starting_at(0.0));
+        let start = BasePose { x: 0.0, y: 0.0, yaw: start_yaw };
+        let mut s = SimBaxter::new(&b, start, clock, SimConfig::default());
+        let goal = BasePose { x: goal.0, y: goal.1, yaw: goal.2 };
+        let turn = sag_dist::wrap_angle(goal.yaw - start.yaw);
+        let way = goal.x.hypot(goal.y);
+        for _ in 0..400 {
+            s.command_base(&BaseCommand::Goal(goal)).unwrap();
+            s.advance(0.05);
+            let p = s.state().unwrap().base;
+            // How far along the way, by the position and by the yaw.
+            let by_way = if way > 1e-9 { p.x.hypot(p.y) / way } else { f64::NAN };
+            let by_yaw = if turn.abs() > 1e-9 {
+                sag_dist::wrap_angle(p.yaw - start.yaw) / turn
+            } else {
+                f64::NAN
+            };
+            // On the segment: no sideways step.
+            prop_assert!((p.x * goal.y - p.y * goal.x).abs() <= 1e-9 * way.max(1.0), "{p:?} off the segment to {goal:?}");
+            if by_way.is_finite() && by_yaw.is_finite() {
+                prop_assert!((by_way - by_yaw).abs() < 1e-6, "{p:?}: {by_way} of the way, {by_yaw} of the turn");
+            }
+        }
+        let p = s.state().unwrap().base;
+        prop_assert!((p.x - goal.x).abs() < 1e-3 && (p.y - goal.y).abs() < 1e-3);
+    }
+}
+
 #[test]
 fn a_base_goal_is_reached_within_the_speed_limits() {
     let (_, mut s) = sim();
