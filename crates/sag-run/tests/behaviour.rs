@@ -246,13 +246,19 @@ fn a_recording_that_cannot_be_grounded_whole_still_runs_and_says_so() {
 
 #[test]
 fn the_purposes_are_reached_for_other_seeds_too() {
-    // Corpus, learner and sampler at seeds 1 and 2, three held-out test
-    // recordings each. Measured over every test recording (the scan):
-    // Shake Hands held 15 and 13 of 15, High Five came within 0.15 m in 31
-    // and 26 of 34, Pull Up held in 22 and 24 of 30, Hand Over took the cup
-    // in 28 and 25 of 29. (Before the learner cut the edges of joint
-    // sub-tasks and actions that no interval carries, Shake Hands at seed 1
-    // held in 1 of 15: the robot stayed in an empty sub-task.)
+    // Corpus, learner and sampler at seeds 1 and 2, six held-out test
+    // recordings each, spread over the test list; each purpose reached in
+    // at least 7 of the 12. Measured over every test recording at these
+    // seeds (the scan): Shake Hands held in 25 of 30, High Five came
+    // within 0.15 m in 57 of 68, Pull Up held in 45 of 60, Hand Over took
+    // the cup in 53 of 58 (by likelihood, 28, 57, 46 and 53). At those
+    // rates 12 runs reach 7 with probability 0.94 or more; a grammar that
+    // fails at these seeds (a rate of 0.3) passes with probability 0.04.
+    // (Three recordings a seed and 5 of 6 failed a quarter of the time at
+    // High Five's rate: its picks went from 5 to 4 of 6 with the same 57
+    // of 68 over all. Before the learner cut the edges of joint sub-tasks
+    // and actions that no interval carries, Shake Hands at seed 1 held in
+    // 1 of 15: the robot stayed in an empty sub-task.)
     let dir = std::env::temp_dir().join(format!("sag-seeds-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     type Reached = fn(&sag_run::RunSummary) -> bool;
@@ -272,15 +278,20 @@ fn the_purposes_are_reached_for_other_seeds_too() {
             let (_, test) = protocol_split(c);
             let mut opts = RunOptions::default();
             opts.seed = seed;
-            for k in 0..3 {
-                let (c2, s, i) = test[k * test.len() / 3];
+            for k in 0..6 {
+                let (c2, s, i) = test[k * test.len() / 6];
                 let seq = generate(c2, s, i, seed, &SynthConfig::default()).unwrap();
                 let r = run_in_sim(&g, &seq, &opts, &dir).unwrap();
                 hits += usize::from(reached(&r.summary));
                 lines.push(format!("seed {seed}: {}", report(&[r])));
             }
         }
-        assert!(hits >= 5, "{}: {hits} of 6\n{}", c.name(), lines.join("\n"));
+        assert!(
+            hits >= 7,
+            "{}: {hits} of 12\n{}",
+            c.name(),
+            lines.join("\n")
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
