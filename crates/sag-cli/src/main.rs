@@ -308,6 +308,12 @@ enum Command {
         /// Robot statuses sampled per compatible pair.
         #[arg(long, default_value_t = sag_infer::InferenceConfig::default().samples)]
         samples: usize,
+        /// How the robot's candidate actions are scored on the statuses drawn for them:
+        /// `typicality` (their log-likelihood plus the action's entropy, so that an action
+        /// fitted on many still intervals does not outbid a wave whatever the person does) or
+        /// `likelihood` (the paper's posterior as written).
+        #[arg(long, value_enum, default_value_t = run::RobotMotion::Typicality)]
+        robot_motion: run::RobotMotion,
     },
     /// The paper's Experiment 1: every method trained and run in the simulator, scored like Table II.
     #[command(
@@ -594,6 +600,7 @@ fn main() -> ExitCode {
             control_rate,
             seed,
             samples,
+            robot_motion,
         } => run::run(
             match (&grammar, &grammars) {
                 (_, Some(dir)) => run::Which::Choose(dir, threshold),
@@ -610,6 +617,7 @@ fn main() -> ExitCode {
             [rate, control_rate],
             seed,
             samples,
+            robot_motion,
         ),
         Command::Eval {
             out,

@@ -16,6 +16,27 @@ pub(crate) enum Backend {
     Ros,
 }
 
+/// How the robot's candidate actions are scored on the statuses drawn for
+/// them (`sag_infer::RobotMotionScore`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum RobotMotion {
+    /// The log-likelihood plus the action's entropy, so that concentrated
+    /// actions (standing still) do not outbid broad ones (waving) whatever
+    /// the person does.
+    Typicality,
+    /// The log-likelihood as it is: the paper's posterior.
+    Likelihood,
+}
+
+impl From<RobotMotion> for sag_infer::RobotMotionScore {
+    fn from(m: RobotMotion) -> Self {
+        match m {
+            RobotMotion::Typicality => sag_infer::RobotMotionScore::Typicality,
+            RobotMotion::Likelihood => sag_infer::RobotMotionScore::Likelihood,
+        }
+    }
+}
+
 /// The backend and what it needs.
 pub(crate) struct Where {
     pub(crate) backend: Backend,
@@ -42,6 +63,7 @@ pub(crate) fn run(
     [rate, control_rate]: [f64; 2],
     seed: u64,
     samples: usize,
+    robot_motion: RobotMotion,
 ) -> Result<(), String> {
     if !(control_rate > 0.0) || !control_rate.is_finite() || control_rate > 1000.0 {
         return Err("--control-rate must be a number of ticks per second in (0, 1000]".into());
@@ -59,6 +81,7 @@ pub(crate) fn run(
     opts.runner.rate = rate;
     opts.runner.inference.period = 1.0 / control_rate;
     opts.runner.inference.samples = samples;
+    opts.runner.inference.robot_motion = robot_motion.into();
     let grammar = match which {
         Which::One(g) => g,
         Which::Choose(dir, threshold) => return choose(dir, threshold, place, &opts, out),

@@ -530,15 +530,20 @@ fn run_writes_the_documented_files_keys_and_choices() {
     ]));
     let out_dir = dir.join("run");
     let human = fixtures().join("sbu/s04s03/05/001/skeleton_pos.txt");
-    let text = ok(&sag(&[
-        "run",
-        "--grammar",
-        grammar.to_str().unwrap(),
-        "--human",
-        human.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]));
+    let run = |out: &Path, more: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--grammar",
+            grammar.to_str().unwrap(),
+            "--human",
+            human.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(more);
+        sag(&args)
+    };
+    let text = ok(&run(&out_dir, &[]));
     assert!(text.contains("decisions at 5 per second"), "{text}");
     let names: Vec<String> = files(&out_dir)
         .iter()
@@ -579,19 +584,28 @@ fn run_writes_the_documented_files_keys_and_choices() {
         }
         assert_eq!(c["mode"].as_array().unwrap().len(), 2);
     }
+    // The robot's motion scored by likelihood, as the paper writes the
+    // posterior: the summary says so, and the flag reaches the step (the
+    // first decision's motion term is the typicality one less the
+    // executed actions' entropies, so it differs).
+    assert_eq!(summary["robot_motion"], "typicality");
+    let paper_dir = dir.join("paper");
+    ok(&run(&paper_dir, &["--robot-motion", "likelihood"]));
+    let paper: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(paper_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(paper["robot_motion"], "likelihood");
+    let first_motion = |dir: &Path| {
+        let rec = std::fs::read_to_string(dir.join("recording.jsonl")).unwrap();
+        rec.lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .find_map(|v| v.get("choice").and_then(|c| c["terms"]["motion"].as_f64()))
+            .unwrap()
+    };
+    assert_ne!(first_motion(&out_dir), first_motion(&paper_dir));
     // A decision rate above the control rate is refused, and nothing written.
     let bad = dir.join("bad");
-    let out = sag(&[
-        "run",
-        "--grammar",
-        grammar.to_str().unwrap(),
-        "--human",
-        human.to_str().unwrap(),
-        "--out",
-        bad.to_str().unwrap(),
-        "--rate",
-        "50",
-    ]);
+    let out = run(&bad, &["--rate", "50"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--rate"));
     assert!(!bad.exists());

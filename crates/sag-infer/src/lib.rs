@@ -56,7 +56,7 @@ pub use interaction::{
     Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
     fit_calibration, fit_temperature, fit_track_weights, posterior, prior,
 };
-pub use parse::{RobotParse, Terms, robot_frame};
+pub use parse::{RobotMotionScore, RobotParse, Terms, motion_offsets, robot_frame};
 pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};
 pub use runner::{Runner, RunnerConfig, Tick, run};
 pub use status::{Agent1, ArmTarget, RobotStatus, StatusConfig, sample_status};

@@ -51,6 +51,47 @@ pub fn robot_frame(
     })
 }
 
+/// How the robot's atomic actions are scored on the statuses drawn for
+/// them ([`crate::InferenceConfig::robot_motion`]).
+///
+/// The robot's final state under a candidate action is drawn from that
+/// action's own motion terms, so its log-likelihood under them is, on
+/// average, minus the action's entropy: it measures how concentrated the
+/// action is, not how well it fits what the person is doing. Scored as it
+/// is, an action fitted on many near-identical intervals (standing still)
+/// outbids a broad one (raising an arm to wave) by tens of nats whatever
+/// the person does, more than the transition and concurrency terms can
+/// ever give back (docs/evaluation.md, "the robot's motion scored by
+/// typicality").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum RobotMotionScore {
+    /// The log-likelihood plus the action's entropy, `ln p(x | s2) +
+    /// H(s2)`: zero on average for a status typical of the action, so that
+    /// actions compete on how well the status fits them relative to their
+    /// own draws, and on the grammar's other terms (default).
+    #[default]
+    Typicality,
+    /// The log-likelihood as it is: the posterior of eq. 1 as the paper
+    /// writes it.
+    Likelihood,
+}
+
+/// The offsets [`RobotParse::terms`] adds to each robot action's motion
+/// term under `score`: the actions' entropies for
+/// [`RobotMotionScore::Typicality`], nothing for
+/// [`RobotMotionScore::Likelihood`].
+pub fn motion_offsets(grammar: &Grammar, score: RobotMotionScore) -> Vec<f64> {
+    match score {
+        RobotMotionScore::Typicality => grammar.actions[1]
+            .iter()
+            .map(sag_aog::ActionModel::entropy)
+            .collect(),
+        RobotMotionScore::Likelihood => Vec::new(),
+    }
+}
+
 /// The terms of eq. 1 that a step changes, natural logs: the parse graph
 /// up to the previous step is shared by every candidate and left out.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -164,10 +205,14 @@ impl RobotParse {
     /// continues the open one extends its interval; another closes it at
     /// the last step and opens a new one there (the new interval's first
     /// frame is the last step's, so that its change terms see the motion).
+    /// `motion_offsets[k]` is added to robot action `k`'s motion term
+    /// wherever it is scored ([`motion_offsets`]; an empty slice adds
+    /// nothing).
     #[allow(clippy::too_many_arguments)]
     pub fn terms(
         &self,
         grammar: &Grammar,
+        motion_offsets: &[f64],
         j: usize,
         s1: usize,
         s2: usize,
@@ -238,18 +283,19 @@ impl RobotParse {
             out.durations += next.duration.ln_survival(d_new);
         }
         // The robot's atomic action.
+        let offset = |k: usize| motion_offsets.get(k).copied().unwrap_or(0.0);
         let cur = act(self.s2.label)?;
         let d_now = self.frames(self.s2.t0, t);
         if s2 == self.s2.label {
             let f = ActionFeatures::between(&self.s2.first, robot, d_now.round() as usize);
-            out.motion += cur.ln_likelihood(&f);
+            out.motion += cur.ln_likelihood(&f) + offset(s2);
             out.durations += cur.duration.ln_survival(d_now);
         } else {
             let next = act(s2)?;
             let d_prev = self.frames(self.s2.t0, self.last_t);
             let f =
                 ActionFeatures::between(&self.s2.first, &self.last_robot, d_prev.round() as usize);
-            out.motion += cur.ln_likelihood(&f);
+            out.motion += cur.ln_likelihood(&f) + offset(self.s2.label);
             out.durations += ln_ended_between(
                 cur.duration.ln_survival(d_prev),
                 cur.duration.ln_survival(d_now),
@@ -257,7 +303,7 @@ impl RobotParse {
             out.transitions += ln(grammar.action_transitions[1][self.s2.label][s2]);
             let d_new = self.frames(self.last_t, t);
             let f = ActionFeatures::between(&self.last_robot, robot, d_new.round() as usize);
-            out.motion += next.ln_likelihood(&f);
+            out.motion += next.ln_likelihood(&f) + offset(s2);
             out.durations += next.duration.ln_survival(d_new);
         }
         let c = &grammar.concurrency[j];

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::InferError;
 use crate::candidates::{Previous, compatible};
-use crate::parse::{RobotParse, Terms};
+use crate::parse::{RobotMotionScore, RobotParse, Terms, motion_offsets};
 use crate::recognize::{ActionRecognizer, RecognizerConfig};
 use crate::status::{Agent1, RobotStatus, StatusConfig, sample_status};
 
@@ -33,6 +33,9 @@ pub struct InferenceConfig {
     pub period: f64,
     /// Agent 1's action recogniser.
     pub recognizer: RecognizerConfig,
+    /// How the robot's candidate actions are scored on the statuses drawn
+    /// for them (default: [`RobotMotionScore::Typicality`]).
+    pub robot_motion: RobotMotionScore,
 }
 
 impl Default for InferenceConfig {
@@ -43,6 +46,7 @@ impl Default for InferenceConfig {
             settings: Settings::default(),
             period: 0.05,
             recognizer: RecognizerConfig::default(),
+            robot_motion: RobotMotionScore::default(),
         }
     }
 }
@@ -208,6 +212,8 @@ pub struct Inference<S> {
     solver: S,
     cfg: InferenceConfig,
     recognizer: ActionRecognizer,
+    /// Added to each robot action's motion term ([`motion_offsets`]).
+    motion_offsets: Vec<f64>,
     parse: Option<RobotParse>,
     status: Option<RobotStatus>,
     /// Solves of this step, by request: candidates that ask an arm for the
@@ -270,12 +276,19 @@ impl<S: ArmSolver> Inference<S> {
             return Err(InferError::Setting("at least one sample per pair"));
         }
         let recognizer = ActionRecognizer::new(&grammar, sag_skeleton::Agent::One, &cfg.recognizer);
+        let motion_offsets = motion_offsets(&grammar, cfg.robot_motion);
+        if motion_offsets.iter().any(|h| !h.is_finite()) {
+            return Err(InferError::Grammar(
+                "a robot action's motion terms have no finite entropy".into(),
+            ));
+        }
         Ok(Inference {
             grammar,
             geometry,
             solver,
             cfg,
             recognizer,
+            motion_offsets,
             parse: None,
             status: None,
             memo: Vec::new(),
@@ -728,7 +741,16 @@ impl<S: ArmSolver> Inference<S> {
             .parse
             .as_ref()
             .ok_or(InferError::Setting("PG(T0) is not inferred yet"))?;
-        let terms = parse.terms(&self.grammar, j, s1, s2, obs.t, &relation, &predicted)?;
+        let terms = parse.terms(
+            &self.grammar,
+            &self.motion_offsets,
+            j,
+            s1,
+            s2,
+            obs.t,
+            &relation,
+            &predicted,
+        )?;
         Ok(Evaluated {
             j,
             s2,

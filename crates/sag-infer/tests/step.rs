@@ -10,7 +10,9 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use sag_aog::{ActionFeatures, Grammar, SubtaskFeatures};
 use sag_control::{ClarabelSqp, Mode, desired_from_arm_angles};
 use sag_hal::{RobotGeometry, human_points};
-use sag_infer::{Inference, InferenceConfig, Observation, Outcome, RobotNow, RobotStatus};
+use sag_infer::{
+    Inference, InferenceConfig, Observation, Outcome, RobotMotionScore, RobotNow, RobotStatus,
+};
 use sag_kinematics::{BasePose, Baxter};
 use sag_skeleton::clean::{CleanConfig, clean};
 use sag_skeleton::grounding::{
@@ -61,11 +63,13 @@ struct Case {
     first: (sag_skeleton::grounding::RelationFrame, AgentFrame),
     j0: usize,
     s2_0: usize,
+    score: RobotMotionScore,
 }
 
 /// A step `k` frames into a Shake Hands recording, after the Sec. VIII
-/// initialisation on its first two frames.
-fn case(index: usize, k: usize, samples: usize) -> Case {
+/// initialisation on its first two frames, the robot's motion scored by
+/// `score`.
+fn case(index: usize, k: usize, samples: usize, score: RobotMotionScore) -> Case {
     let g = common::shake().clone();
     let mut seq = generate(
         Category::ShakeHands,
@@ -84,6 +88,7 @@ fn case(index: usize, k: usize, samples: usize) -> Case {
     let b = Baxter::load().unwrap();
     let mut cfg = InferenceConfig::default();
     cfg.samples = samples;
+    cfg.robot_motion = score;
     let mut inference = Inference::new(
         g,
         RobotGeometry::baxter(&b).unwrap(),
@@ -120,6 +125,7 @@ fn case(index: usize, k: usize, samples: usize) -> Case {
         first: (relation_frame(&a1[1], &a2[1], None), a2[1]),
         j0,
         s2_0,
+        score,
     }
 }
 
@@ -174,14 +180,32 @@ fn brute_total(c: &Case, g: &Grammar, j: usize, s1: usize, s2: usize, status: &R
             + sub(j).duration.ln_survival(d);
     }
     let act = |k: usize| &g.actions[1][k];
+    // Typicality: each robot action's motion term plus its entropy, the
+    // four factors of each limb summed.
+    let h = |k: usize| match c.score {
+        RobotMotionScore::Likelihood => 0.0,
+        _ => act(k)
+            .limbs
+            .iter()
+            .map(|l| {
+                l.angle_change.entropy()
+                    + l.final_angles.entropy()
+                    + l.hand_move.entropy()
+                    + l.final_hand.entropy()
+            })
+            .sum(),
+    };
     if s2 == c.s2_0 {
         total += act(s2).ln_likelihood(&ActionFeatures::between(&robot0, &robot, n))
+            + h(s2)
             + act(s2).duration.ln_survival(d);
     } else {
         total += act(c.s2_0).ln_likelihood(&ActionFeatures::between(&robot0, &robot0, 1))
+            + h(c.s2_0)
             + ln_ended(&act(c.s2_0).duration, 1.0, d)
             + ln(g.action_transitions[1][c.s2_0][s2])
             + act(s2).ln_likelihood(&ActionFeatures::between(&robot0, &robot, n))
+            + h(s2)
             + act(s2).duration.ln_survival(d);
     }
     total
@@ -189,9 +213,18 @@ fn brute_total(c: &Case, g: &Grammar, j: usize, s1: usize, s2: usize, status: &R
 
 #[test]
 fn the_step_executes_the_best_of_every_compatible_pair_by_brute_force() {
+    brute_force(RobotMotionScore::Typicality);
+}
+
+#[test]
+fn the_paper_s_posterior_too() {
+    brute_force(RobotMotionScore::Likelihood);
+}
+
+fn brute_force(score: RobotMotionScore) {
     let mut checked = 0;
     for (index, k) in [(0, 12), (1, 25), (2, 40), (3, 55), (4, 70)] {
-        let mut c = case(index, k, 2);
+        let mut c = case(index, k, 2, score);
         let g = c.inference.grammar().clone();
         let s1 = c.inference.recognizer().latest().unwrap().action;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
@@ -240,7 +273,7 @@ fn the_step_executes_the_best_of_every_compatible_pair_by_brute_force() {
 #[test]
 fn a_seeded_step_sequence_is_reproducible_bit_for_bit() {
     let run = || {
-        let mut c = case(1, 20, 2);
+        let mut c = case(1, 20, 2, RobotMotionScore::default());
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2017);
         let mut out = Vec::new();
         for step in 0..6 {
@@ -260,7 +293,7 @@ fn a_seeded_step_sequence_is_reproducible_bit_for_bit() {
     assert_eq!(a, b);
     // And another seed samples other statuses.
     let other = {
-        let mut c = case(1, 20, 2);
+        let mut c = case(1, 20, 2, RobotMotionScore::default());
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2018);
         match c.inference.step(&c.obs, &c.robot, &mut rng).unwrap() {
             Outcome::Act(p) => format!("{:?} {:?}", p.choice, p.q),

@@ -106,6 +106,11 @@ impl Default for RunOptions {
     }
 }
 
+/// What a summary without `robot_motion` was scored by.
+fn likelihood() -> sag_infer::RobotMotionScore {
+    sag_infer::RobotMotionScore::Likelihood
+}
+
 /// Distance, metres, within which a robot hand touches its target.
 pub const CONTACT_DISTANCE: f64 = 0.1;
 /// How long, seconds, it must stay there for contact to count.
@@ -179,6 +184,11 @@ pub struct RunSummary {
     pub rate: f64,
     /// The sampler's seed.
     pub seed: u64,
+    /// How the robot's candidate actions were scored on the statuses drawn
+    /// for them (`typicality` or `likelihood`; absent from summaries
+    /// written before the setting existed, which scored by likelihood).
+    #[serde(default = "likelihood")]
+    pub robot_motion: sag_infer::RobotMotionScore,
     /// What the run could not do as usual, in words (empty when nothing).
     pub notes: Vec<String>,
 }
@@ -610,6 +620,7 @@ pub fn run_in_sim(
         duration: clock.now(),
         rate: opts.runner.rate,
         seed: opts.seed,
+        robot_motion: opts.runner.inference.robot_motion,
         notes,
     };
     Ok(SimRun {

@@ -166,13 +166,25 @@ fn pull_up_holds_both_hands_of_the_person() {
 #[test]
 fn wave_hands_keeps_its_hands_away_from_the_person() {
     // No approaching or holding: the robot's hands stay more than 0.5 m
-    // from the person's at every step. (That the right arm waves is true
-    // in only some runs: the right hand ranges more than 0.6 m relative to
-    // the base, `hand_extent`, in 3 of the 25 test recordings at seed 2017,
-    // 2-17 of 25 at the other seeds, 87 of 300 over twelve; see
-    // docs/evaluation.md and issue 12.)
+    // from the person's at every step, and the right arm waves as agent 2
+    // does: the right hand ranges more than 0.6 m relative to the base
+    // (`hand_extent`) in 4 of these 5 runs, the left in none. With the
+    // robot's motion scored by its likelihood (the paper's posterior), 1 of
+    // 5: the idle actions' concentrated terms outbid the wave. Over every
+    // test recording, the right arm waves in 11 of 25 at seed 2017 and in
+    // 133 of 300 over twelve seeds (87 by likelihood); docs/evaluation.md.
     let r = runs(Category::WaveHands);
     safe(Category::WaveHands, &r);
+    let extents: Vec<[f64; 2]> = r.iter().map(|x| x.summary.hand_extent).collect();
+    let waves = extents.iter().filter(|e| e[1] > 0.6).count();
+    assert!(
+        waves >= 3,
+        "the right arm waved in {waves} of 5: {extents:?}"
+    );
+    assert!(
+        extents.iter().all(|e| e[0] < 0.6),
+        "the left arm waved: {extents:?}"
+    );
     let b = Baxter::load().unwrap();
     for run in &r {
         assert_eq!(run.summary.contact, None);

@@ -8,6 +8,9 @@
 //! - `SAG_CATEGORY`: one interaction only.
 //! - `SAG_MERGE_STILL`: the agents (`1`, `2` or `1,2`) whose still
 //!   stretches the learner joins (`LearnConfig::merge_still`).
+//! - `SAG_ROBOT_MOTION=likelihood`: the robot's candidate actions scored
+//!   by their likelihood, the paper's posterior
+//!   (`InferenceConfig::robot_motion`; default typicality).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stderr)]
 
 mod common;
@@ -83,6 +86,9 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let g = common::trained(c, seed, cfg);
     let mut opts = RunOptions::default();
     opts.seed = seed;
+    if std::env::var("SAG_ROBOT_MOTION").is_ok_and(|v| v == "likelihood") {
+        opts.runner.inference.robot_motion = sag_infer::RobotMotionScore::Likelihood;
+    }
     let (mut n, mut contact, mut near, mut cup, mut lim, mut viol) = (0, 0, 0, 0, 0, 0);
     let mut raised = [0usize; 2];
     let (mut mjad, mut compared) = (0.0, 0usize);
