@@ -11,6 +11,9 @@
 //! - `SAG_ROBOT_MOTION=likelihood`: the robot's candidate actions scored
 //!   by their likelihood, the paper's posterior
 //!   (`InferenceConfig::robot_motion`; default typicality).
+//! - `SAG_RECORDING`: only the test recordings whose name contains it.
+//! - `SAG_KEEP=DIR`: each run's files (`sag run`'s: recording.jsonl,
+//!   summary.json, ...) kept in `DIR/SEED/RECORDING/`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stderr)]
 
 mod common;
@@ -93,9 +96,19 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let mut raised = [0usize; 2];
     let (mut mjad, mut compared) = (0.0, 0usize);
     let mut times = Vec::new();
+    let only = std::env::var("SAG_RECORDING").ok();
+    let keep = std::env::var_os("SAG_KEEP").map(std::path::PathBuf::from);
     for &(c2, s, i) in &test {
         let seq = generate(c2, s, i, seed, &SynthConfig::default()).unwrap();
-        let r = match run_in_sim(&g, &seq, &opts, dir) {
+        if only.as_deref().is_some_and(|o| !seq.meta.name.contains(o)) {
+            continue;
+        }
+        let out = match &keep {
+            Some(k) => k.join(seed.to_string()).join(&seq.meta.name),
+            None => dir.to_path_buf(),
+        };
+        std::fs::create_dir_all(&out).unwrap();
+        let r = match run_in_sim(&g, &seq, &opts, &out) {
             Ok(r) => r.summary,
             Err(e) => {
                 eprintln!("{}: error: {e}", seq.meta.name);
