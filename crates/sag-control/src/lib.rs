@@ -17,7 +17,10 @@
 //! d_safe` per monitored pair (`d` and its gradient from the exact f64
 //! closest points of two capsules); a backtracking line search accepts a
 //! step only if the true cost decreases and the exact distances stay at least
-//! `d_safe` (or do not get worse, if the start was already closer). A QP
+//! `d_safe` (or do not get worse, if the start was already closer), at the
+//! new point and along the straight line in joint space from `theta_prev` to
+//! it, the path a servo takes (a safety layer that checks that path, such
+//! as sag-hal's collision guard, then has nothing to cut). A QP
 //! with no clearance row (nothing near) is box-constrained and is solved
 //! exactly by a small active-set method instead, ten times faster. So the
 //! cost never rises above its value at `theta_prev`, and the command never
@@ -324,6 +327,10 @@ struct Clearances {
     rows: Vec<(usize, f64, Vec<f64>)>,
 }
 
+/// Points checked along the straight line in joint space from the start to
+/// a candidate (the candidate itself is the last).
+const PATH_SAMPLES: usize = 8;
+
 fn clearances(
     req: &Request<'_>,
     obstacles: &[&Capsule],
@@ -530,6 +537,10 @@ impl ArmSolver for ClarabelSqp {
             .iter()
             .map(|d| d.min(settings.d_safe))
             .collect();
+        let start = q.clone();
+        let mut path_q = Vec::with_capacity(n);
+        let mut end_d = Vec::with_capacity(floors.len());
+        let reach = sweep_radius(req.chain, &q, &start_caps);
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
@@ -639,11 +650,59 @@ impl ArmSolver for ClarabelSqp {
                     .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
                     .collect();
                 let c = cost(req, &cand);
-                place(&cand, &mut buf);
-                let m = clearances(&cand, &buf, false);
-                let safe = m.pairs.len() == floors.len()
-                    && m.pairs.iter().zip(&floors).all(|(d, f)| d >= f);
-                if c < current && safe {
+                // The exact distances at the candidate, and along the
+                // straight line in joint space from the start, which is the
+                // path a servo takes to it: the SQP's steps add up to a
+                // polyline, and a candidate clear of every obstacle can
+                // still be reached only by passing closer than the floors.
+                let mut keeps = |x: &[f64], buf: &mut Vec<PlacedCapsule>, d: &mut Vec<f64>| {
+                    place(x, buf);
+                    let m = clearances(x, buf, false);
+                    let ok = m.pairs.len() == floors.len()
+                        && m.pairs.iter().zip(&floors).all(|(d, f)| d >= f);
+                    *d = m.pairs;
+                    ok
+                };
+                let mut safe = c < current && keeps(&cand, &mut buf, &mut end_d);
+                if safe {
+                    // No point of the arm moves further than `swept` on the
+                    // way, so a pair clear of its floor by more than that
+                    // at the start or the end (in proportion to the part of
+                    // the way) needs no look.
+                    let swept = reach
+                        * start
+                            .iter()
+                            .zip(&cand)
+                            .map(|(s, e)| (e - s).abs())
+                            .sum::<f64>();
+                    for k in 1..PATH_SAMPLES {
+                        let a = k as f64 / PATH_SAMPLES as f64;
+                        let near: Vec<usize> = (0..floors.len())
+                            .filter(|&i| {
+                                start_cl.pairs[i] - a * swept < floors[i]
+                                    && end_d[i] - (1.0 - a) * swept < floors[i]
+                            })
+                            .collect();
+                        if near.is_empty() {
+                            continue;
+                        }
+                        path_q.clear();
+                        path_q.extend(start.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
+                        place(&path_q, &mut buf);
+                        let clear = near.iter().all(|&i| {
+                            let (ci, oi) = monitored[i];
+                            match (buf.get(ci), obstacles.get(oi)) {
+                                (Some(pc), Some(o)) => pc.capsule.distance(o).0 >= floors[i],
+                                _ => false,
+                            }
+                        });
+                        if !clear {
+                            safe = false;
+                            break;
+                        }
+                    }
+                }
+                if safe {
                     let change = current - c;
                     q = cand;
                     current = c;
@@ -810,6 +869,32 @@ fn cholesky_solve(a: &mut [Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
     Some(x)
 }
 
+/// A bound on how far any point of the arm's capsules is from the axis of
+/// any joint that moves it, at every configuration: the chain's length
+/// from joint to joint plus the furthest capsule end from the last joint
+/// that moves it (both fixed by the links' shapes). A joint motion `dq`
+/// then moves no point further than this times `sum |dq_i|`. Infinite
+/// when the chain cannot be placed (every pair is then checked).
+fn sweep_radius(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> f64 {
+    let mut axes = Vec::new();
+    if chain.axes_into(q, &mut axes).is_err() || axes.is_empty() {
+        return f64::INFINITY;
+    }
+    let length: f64 = axes.windows(2).map(|w| (w[1].1 - w[0].1).length()).sum();
+    let mut offset = 0.0_f64;
+    for pc in caps {
+        for (end, by) in [pc.capsule.a, pc.capsule.b].into_iter().zip(pc.moved_by) {
+            if let Some(k) = by {
+                match axes.get(k) {
+                    Some((_, origin)) => offset = offset.max((end - *origin).length()),
+                    None => return f64::INFINITY,
+                }
+            }
+        }
+    }
+    length + offset
+}
+
 /// The distance from the first joint to the tip with the arm straight: an
 /// upper bound of the reach.
 fn arm_reach(chain: &Chain) -> f64 {
@@ -903,5 +988,50 @@ mod tests {
                 assert!((mine[i] - theirs[i]).abs() < 1e-5, "{mine:?} vs {theirs:?}");
             }
         }
+    }
+
+    #[test]
+    fn no_capsule_end_moves_further_than_the_sweep_radius_allows() {
+        let b = sag_kinematics::Baxter::load().expect("Baxter's model");
+        let (chain, arm) = (&b.right, &b.right_capsules);
+        let mut seed = 0x5a6_u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tightest = 0.0_f64;
+        for _ in 0..500 {
+            let q: Vec<f64> = chain
+                .limits()
+                .iter()
+                .map(|l| l.lower + next() * (l.upper - l.lower))
+                .collect();
+            let mut q1: Vec<f64> = q.iter().map(|x| x + 0.6 * next() - 0.3).collect();
+            chain.clamp(&mut q1);
+            let c0 = arm.place(chain, &q, &mut Vec::new()).expect("placed");
+            let c1 = arm.place(chain, &q1, &mut Vec::new()).expect("placed");
+            let bound = sweep_radius(chain, &q, &c0)
+                * q.iter().zip(&q1).map(|(a, b)| (b - a).abs()).sum::<f64>();
+            for (a, b) in c0.iter().zip(&c1) {
+                for (e0, e1) in [(a.capsule.a, b.capsule.a), (a.capsule.b, b.capsule.b)] {
+                    let moved = (e1 - e0).length();
+                    assert!(
+                        moved <= bound + 1e-12,
+                        "{} moved {moved} > {bound}",
+                        a.capsule.name
+                    );
+                    if bound > 0.0 {
+                        tightest = tightest.max(moved / bound);
+                    }
+                }
+            }
+        }
+        // A bound, not a guess: some end moves a good part of it.
+        assert!(
+            tightest > 0.3,
+            "the bound is loose: at most {tightest} of it used"
+        );
     }
 }

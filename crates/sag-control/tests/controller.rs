@@ -119,6 +119,20 @@ proptest! {
         for (k, (p0, p1)) in before.iter().zip(&after).enumerate() {
             prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-6, "pair {k}: {p0} -> {p1}");
         }
+        // And on the way: the servo moves the arm along the straight line
+        // in joint space, and a guard checking that line (sag-hal's, at
+        // eight points) must find nothing to cut. To 10 um: along a path
+        // parry's iterative distance was seen 3 um from the exact segment
+        // solution the controller uses; the polyline of the SQP's steps
+        // dipped 20-90 um below the floors here before the controller
+        // checked the line.
+        for i in 1..8 {
+            let a = f64::from(i) / 8.0;
+            let on: Vec<f64> = prev.iter().zip(&cmd.q).map(|(p, q)| p + a * (q - p)).collect();
+            for (k, (p0, p1)) in before.iter().zip(&pair_clearances(&b, &s, &on)).enumerate() {
+                prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-5, "pair {k} at {a} of the way: {p0} -> {p1}");
+            }
+        }
         prop_assert!(eq13(&b, &req, &cmd.q) <= eq13(&b, &req, &prev) + 1e-12);
         prop_assert!((cmd.cost - eq13(&b, &req, &cmd.q)).abs() <= 1e-9 * cmd.cost.max(1.0));
         // Same inputs, same output.
