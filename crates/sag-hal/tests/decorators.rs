@@ -118,26 +118,13 @@ proptest! {
             // eighth of the way (the guard's documented path).
             let mut wanted = f64::INFINITY;
             for k in 1..=8 {
-                let mut asked = before.clone();
-                asked.arms[1].position = before.arms[1]
-                    .position
-                    .iter()
-                    .zip(&q)
-                    .map(|(a, b)| a + (b - a) * k as f64 / 8.0)
-                    .collect();
-                wanted = wanted.min(clearance(&asked));
+                wanted = wanted.min(clearance(&right_arm_along(&before, &q, k as f64 / 8.0)));
             }
             // The path to what was sent, at the guard's eight points.
             let mut path = f64::INFINITY;
+            let sent = d.inner.state.arms[1].position.clone();
             for k in 1..=8 {
-                let mut s = before.clone();
-                s.arms[1].position = before.arms[1]
-                    .position
-                    .iter()
-                    .zip(&d.inner.state.arms[1].position)
-                    .map(|(a, b)| a + (b - a) * k as f64 / 8.0)
-                    .collect();
-                path = path.min(clearance(&s));
+                path = path.min(clearance(&right_arm_along(&before, &sent, k as f64 / 8.0)));
             }
             if start >= d_safe {
                 prop_assert!(after >= d_safe, "sent a configuration {after} m from the human or body (start {start})");
@@ -148,8 +135,60 @@ proptest! {
             if wanted >= d_safe {
                 prop_assert_eq!(&d.inner.state.arms[1].position, &q, "a safe target must pass unchanged");
             }
+            // A cut names the pair that made it: one that the way to the
+            // target takes below its floor.
+            let mut log = Vec::new();
+            d.drain_interventions(&mut log);
+            if let Some(cut) = log.iter().find(|i| i.by == "collision_guard") {
+                let named = cut.reason.rsplit_once('(').and_then(|(_, r)| r.split_once(')')).map(|(p, _)| p.to_owned());
+                prop_assert!(named.is_some(), "no pair named: {}", cut.reason);
+                let named = named.unwrap();
+                let (a, o) = named.split_once(" - ").unwrap();
+                let pair_at = |st: &sag_hal::RobotState| independent_pair(&b, st, &caps, a, o);
+                let floor = pair_at(&before).min(d_safe);
+                // Finely along the way to the target (the guard's own
+                // points lie between these), to within what a 256th of it
+                // can move a pair.
+                let mut lowest = f64::INFINITY;
+                for k in 1..=256 {
+                    lowest = lowest.min(pair_at(&right_arm_along(&before, &q, k as f64 / 256.0)));
+                }
+                prop_assert!(lowest < floor + 2e-3, "{named} named, but the way keeps it at {lowest} (floor {floor})");
+            }
         }
     }
+}
+
+/// The distance between the robot capsule `a` and the robot or human
+/// (`human NAME`) capsule `o`, by parry3d.
+fn independent_pair(
+    b: &Baxter,
+    s: &sag_hal::RobotState,
+    human: &[Capsule],
+    a: &str,
+    o: &str,
+) -> f64 {
+    let caps = b
+        .capsules(&s.arms[0].position, &s.arms[1].position)
+        .unwrap();
+    let find = |n: &str| -> Capsule {
+        match n.strip_prefix("human ") {
+            Some(h) => human.iter().find(|c| c.name == h).cloned().unwrap(),
+            None => caps.iter().find(|c| c.name == n).cloned().unwrap(),
+        }
+    };
+    parry_distance(&find(a), &find(o))
+}
+
+/// Two capsules' distance by parry3d's own code.
+fn parry_distance(a: &Capsule, c: &Capsule) -> f64 {
+    let (pa, pc) = (
+        ParryCapsule::new(a.a, a.b, a.radius),
+        ParryCapsule::new(c.a, c.b, c.radius),
+    );
+    parry3d_f64::query::distance(&Pose::IDENTITY, &pa, &Pose::IDENTITY, &pc)
+        .unwrap()
+        .distance
 }
 
 /// The right arm's clearance to the rest of the robot (pairs the SRDF
@@ -160,15 +199,7 @@ fn independent_clearance(b: &Baxter, s: &sag_hal::RobotState, human: &[Capsule])
         .capsules(&s.arms[0].position, &s.arms[1].position)
         .unwrap();
     let disabled = DisabledPairs::baxter().unwrap();
-    let dist = |a: &Capsule, c: &Capsule| {
-        let (pa, pc) = (
-            ParryCapsule::new(a.a, a.b, a.radius),
-            ParryCapsule::new(c.a, c.b, c.radius),
-        );
-        parry3d_f64::query::distance(&Pose::IDENTITY, &pa, &Pose::IDENTITY, &pc)
-            .unwrap()
-            .distance
-    };
+    let dist = parry_distance;
     let mut best = f64::INFINITY;
     for a in caps.iter().filter(|c| b.right_capsules.contains(&c.name)) {
         for o in caps.iter().filter(|c| !b.right_capsules.contains(&c.name)) {
@@ -555,4 +586,17 @@ fn allowed_contacts_are_left_out_of_the_clearance_and_nothing_else() {
         all.len(),
         "exactly the one pair is left out"
     );
+}
+
+/// `state` with the right arm the fraction `a` of the straight way in joint
+/// space from where it is to `to`.
+fn right_arm_along(state: &sag_hal::RobotState, to: &[f64], a: f64) -> sag_hal::RobotState {
+    let mut s = state.clone();
+    s.arms[1].position = state.arms[1]
+        .position
+        .iter()
+        .zip(to)
+        .map(|(x, y)| x + (y - x) * a)
+        .collect();
+    s
 }

@@ -110,15 +110,7 @@ impl RobotGeometry {
     ) -> Result<Option<(f64, String, String)>, HalError> {
         let (caps, pairs) = self.pairs(q, moving, human, allowed)?;
         let best = pairs.into_iter().min_by(|a, b| a.0.total_cmp(&b.0));
-        Ok(best.map(|(d, i, j)| {
-            let other = match caps.get(j) {
-                Some(c) => c.name.clone(),
-                None => human
-                    .get(j - caps.len())
-                    .map_or_else(String::new, |h| format!("human {}", h.name)),
-            };
-            (d, caps[i].name.clone(), other)
-        }))
+        Ok(best.map(|(d, i, j)| (d, caps[i].name.clone(), pair_name(&caps, human, j))))
     }
 
     /// The distance of every pair [`RobotGeometry::closest_allowing`]
@@ -181,6 +173,17 @@ impl RobotGeometry {
             }
         }
         Ok((caps, out))
+    }
+}
+
+/// The name of the second capsule of a pair of [`RobotGeometry::pairs`]:
+/// `j` past the robot's capsules indexes `human`.
+fn pair_name(caps: &[Capsule], human: &[Capsule], j: usize) -> String {
+    match caps.get(j) {
+        Some(c) => c.name.clone(),
+        None => human
+            .get(j - caps.len())
+            .map_or_else(String::new, |h| format!("human {}", h.name)),
     }
 }
 
@@ -360,18 +363,45 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             self.targets[side.index()] = Some(cand);
             return self.inner.command_joints(cmd);
         }
-        // The pair that stopped it, for the log.
-        let full = at(1.0);
-        let both: [&[f64]; 2] = if side == ArmSide::Left {
-            [&full, &other]
-        } else {
-            [&other, &full]
+        // The pair that stopped it, for the log: the one furthest below its
+        // floor just past the part of the way sent.
+        let pair = {
+            let beyond = (alpha + 1.0 / 4096.0).min(1.0);
+            let floors = path(0.0)?;
+            let dists = path(beyond)?;
+            let worst = floors
+                .iter()
+                .zip(&dists)
+                .map(|(f, d)| f.min(self.d_safe) - d)
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(k, _)| k);
+            let others: Vec<&Vec<f64>> = std::iter::once(&other)
+                .chain(other_going.as_ref())
+                .collect();
+            let block = floors.len() / PATH_SAMPLES;
+            let per_other = block / others.len().max(1);
+            match (worst, per_other > 0) {
+                (Some(k), true) => {
+                    let sample = k / block;
+                    let o = others[((k % block) / per_other).min(others.len() - 1)];
+                    let q = at(beyond * (sample + 1) as f64 / PATH_SAMPLES as f64);
+                    let both: [&[f64]; 2] = if side == ArmSide::Left {
+                        [&q, o]
+                    } else {
+                        [o, &q]
+                    };
+                    let (caps, pairs) = self.geometry.pairs(both, &[side], &human, &allowed)?;
+                    pairs
+                        .get(k % per_other)
+                        .map(|&(_, i, j)| {
+                            format!(" ({} - {})", caps[i].name, pair_name(&caps, &human, j))
+                        })
+                        .unwrap_or_default()
+                }
+                _ => String::new(),
+            }
         };
-        let pair = self
-            .geometry
-            .closest_allowing(both, &[side], &human, &allowed)?
-            .map(|(_, a, b)| format!(" ({a} - {b})"))
-            .unwrap_or_default();
         let q = at(alpha);
         self.targets[side.index()] = Some(q.clone());
         let mut out = cmd.clone();
