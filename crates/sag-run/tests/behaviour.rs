@@ -47,14 +47,21 @@ fn runs(c: Category) -> Vec<SimRun> {
 }
 
 /// Every run stays within the joint limits (measured at every step), the
-/// limiters never had to step in, and the robot's own motion never took a
-/// pair of capsules below d_safe.
+/// limiters never had to step in, the robot's own motion never took a
+/// pair of capsules below d_safe, and the collision guard never had to cut
+/// an arm's command for the robot's own body.
 fn safe(c: Category, runs: &[SimRun]) {
     let b = Baxter::load().unwrap();
     for r in runs {
         let s = &r.summary;
         assert_eq!(s.limit_interventions, 0, "{}: {s:?}", s.source);
         assert_eq!(s.robot_clearance_violations, 0, "{}: {s:?}", s.source);
+        let cuts = body_cuts(r);
+        assert_eq!(
+            cuts, 0,
+            "{}: {cuts} arm commands cut for the robot's body",
+            s.source
+        );
         for step in &r.steps {
             for chain in [&b.left, &b.right] {
                 for (name, l) in chain.joint_names().iter().zip(chain.limits()) {
@@ -69,6 +76,23 @@ fn safe(c: Category, runs: &[SimRun]) {
             }
         }
     }
+}
+
+/// Arm commands the collision guard cut because of the robot's torso,
+/// head or pedestal. The body does not move; the controller plans the
+/// servo's straight path with a margin the guard keeps inside, so it
+/// should never need this (the other arm and the person do move).
+fn body_cuts(r: &SimRun) -> usize {
+    r.steps
+        .iter()
+        .flat_map(|s| &s.interventions)
+        .filter(|i| i.by == "collision_guard" && i.what != "base")
+        .filter(|i| {
+            ["- torso)", "- head)", "- pedestal)"]
+                .iter()
+                .any(|b| i.reason.contains(b))
+        })
+        .count()
 }
 
 fn count(runs: &[SimRun], f: impl Fn(&SimRun) -> bool) -> usize {
@@ -149,6 +173,29 @@ fn hand_over_takes_the_cup() {
         "{}",
         report(&r)
     );
+}
+
+#[test]
+fn a_seated_person_s_cup_is_reached_past_the_pedestal() {
+    // At seed 6 the robot reaching down for the cups of these two seated
+    // people (scenario 4) stopped its right hand next to the pedestal, and
+    // the guard cut every later command there (938 and 833 of them), since
+    // the controller's steps added up to a way that first closed in on the
+    // pedestal: the hand stayed 0.22 and 0.42 m from the cup. Planned along
+    // the servo's path, it gets within 0.05 and 0.16 m.
+    let g = grammar_at(Category::HandOver, 6);
+    let dir = std::env::temp_dir().join(format!("sag-pedestal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut opts = RunOptions::default();
+    opts.seed = 6;
+    for i in [0, 1] {
+        let seq = generate(Category::HandOver, 4, i, 6, &SynthConfig::default()).unwrap();
+        let r = run_in_sim(&g, &seq, &opts, &dir).unwrap();
+        assert_eq!(body_cuts(&r), 0, "{}", report(&[r]));
+        let closest = r.summary.min_target_distance.unwrap();
+        assert!(closest < 0.2, "{}", report(&[r]));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
