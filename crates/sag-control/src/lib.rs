@@ -990,10 +990,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn no_capsule_end_moves_further_than_the_sweep_radius_allows() {
-        let b = sag_kinematics::Baxter::load().expect("Baxter's model");
-        let (chain, arm) = (&b.right, &b.right_capsules);
+    /// The largest share of the sweep bound any capsule end used over 500
+    /// random motions of up to 0.3 rad a joint; panics if one exceeds it.
+    fn tightest_sweep(chain: &Chain, arm: &sag_kinematics::ArmCapsules) -> f64 {
         let mut seed = 0x5a6_u64;
         let mut next = || {
             seed = seed
@@ -1028,7 +1027,38 @@ mod tests {
                 }
             }
         }
+        tightest
+    }
+
+    #[test]
+    fn no_capsule_end_of_baxter_moves_further_than_the_sweep_radius_allows() {
+        let b = sag_kinematics::Baxter::load().expect("Baxter's model");
+        let tightest = tightest_sweep(&b.right, &b.right_capsules);
         // A bound, not a guess: some end moves a good part of it.
+        assert!(
+            tightest > 0.3,
+            "the bound is loose: at most {tightest} of it used"
+        );
+    }
+
+    /// Two joints 2 cm apart and a paddle reaching 0.8 m past the last:
+    /// the capsule's end, not the chain, makes the sweep.
+    #[test]
+    fn a_paddle_far_beyond_its_last_joint_is_within_the_sweep_radius() {
+        let urdf = r#"<robot name="paddle">
+          <link name="base"/><link name="l1"/><link name="l2"/><link name="tip"/>
+          <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+          <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.02 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          <joint name="tip_fixed" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.8 0 0" rpy="0 0 0"/></joint>
+        </robot>"#;
+        let robot = sag_kinematics::Robot::from_urdf_str(urdf, "paddle.urdf").expect("URDF");
+        let chain = robot.chain("base", "tip").expect("chain");
+        let json = r#"{ "format": "sag-collision", "version": 1, "capsules": [
+          { "name": "paddle", "radius": 0.02, "a": { "link": "l2" }, "b": { "link": "tip" } } ] }"#;
+        let model = sag_kinematics::CollisionModel::from_json(json, "paddle.collision.json")
+            .expect("model");
+        let arm = model.arm(&chain).expect("arm");
+        let tightest = tightest_sweep(&chain, &arm);
         assert!(
             tightest > 0.3,
             "the bound is loose: at most {tightest} of it used"
