@@ -307,12 +307,15 @@ fn a_recording_that_cannot_be_grounded_whole_still_runs_and_says_so() {
 fn the_purposes_are_reached_for_other_seeds_too() {
     // Corpus, learner and sampler at seeds 1 and 2, six held-out test
     // recordings each, spread over the test list; each purpose reached in
-    // at least 7 of the 12. Measured over every test recording at these
-    // seeds (the scan): Shake Hands held in 25 of 30, High Five came
-    // within 0.15 m in 57 of 68, Pull Up held in 45 of 60, Hand Over took
-    // the cup in 53 of 58 (by likelihood, 28, 57, 46 and 53). At those
-    // rates 12 runs reach 7 with probability 0.94 or more; a grammar that
-    // fails at these seeds (a rate of 0.3) passes with probability 0.04.
+    // at least 9 of the 12. Measured over every test recording at these
+    // seeds (the scan, since eq. 13 keeps the servo's straight path
+    // clear): Shake Hands held in 29 of 30, High Five came within 0.15 m
+    // in 67 of 68, Pull Up held in 52 of 60, Hand Over took the cup in 57
+    // of 58. At those rates 12 runs reach 9 with probability 0.93 or more
+    // (Pull Up's; 0.999 and more for the others); a grammar that reaches
+    // its purpose half the time passes with probability 0.07, one at 0.3
+    // with 0.002. (Before the path check the rates were 25 of 30, 57 of
+    // 68, 45 of 60 and 53 of 58, and the test asked 7 of 12.)
     // (Three recordings a seed and 5 of 6 failed a quarter of the time at
     // High Five's rate: its picks went from 5 to 4 of 6 with the same 57
     // of 68 over all. Before the learner cut the edges of joint sub-tasks
@@ -345,8 +348,9 @@ fn the_purposes_are_reached_for_other_seeds_too() {
                 lines.push(format!("seed {seed}: {}", report(&[r])));
             }
         }
+        eprintln!("{}: {hits} of 12", c.name());
         assert!(
-            hits >= 7,
+            hits >= 9,
             "{}: {hits} of 12\n{}",
             c.name(),
             lines.join("\n")
