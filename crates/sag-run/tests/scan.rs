@@ -11,6 +11,8 @@
 //! - `SAG_ROBOT_MOTION=likelihood`: the robot's candidate actions scored
 //!   by their likelihood, the paper's posterior
 //!   (`InferenceConfig::robot_motion`; default typicality).
+//! - `SAG_SAMPLES=K`: statuses sampled per (joint sub-task, robot action)
+//!   pair (`InferenceConfig::samples`; default 2).
 //! - `SAG_RECORDING`: only the test recordings whose name contains it.
 //! - `SAG_KEEP=DIR`: each run's files (`sag run`'s: recording.jsonl,
 //!   summary.json, ...) kept in `DIR/SEED/RECORDING/`.
@@ -91,6 +93,9 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     opts.seed = seed;
     if std::env::var("SAG_ROBOT_MOTION").is_ok_and(|v| v == "likelihood") {
         opts.runner.inference.robot_motion = sag_infer::RobotMotionScore::Likelihood;
+    }
+    if let Some(k) = std::env::var("SAG_SAMPLES").ok().and_then(|v| v.parse().ok()) {
+        opts.runner.inference.samples = k;
     }
     let (mut n, mut contact, mut near, mut cup, mut lim, mut viol) = (0, 0, 0, 0, 0, 0);
     let mut raised = [0usize; 2];
