@@ -94,7 +94,10 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     if std::env::var("SAG_ROBOT_MOTION").is_ok_and(|v| v == "likelihood") {
         opts.runner.inference.robot_motion = sag_infer::RobotMotionScore::Likelihood;
     }
-    if let Some(k) = std::env::var("SAG_SAMPLES").ok().and_then(|v| v.parse().ok()) {
+    if let Some(k) = std::env::var("SAG_SAMPLES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
         opts.runner.inference.samples = k;
     }
     let (mut n, mut contact, mut near, mut cup, mut lim, mut viol) = (0, 0, 0, 0, 0, 0);
