@@ -2,7 +2,8 @@
 //! `.cargo/config.toml`). Kept free of dependencies so it builds in seconds.
 //!
 //! - `cargo xtask ci`: what CI runs: `cargo fmt --check`, clippy on every
-//!   target with warnings as errors, then the README's test command.
+//!   target with warnings as errors, rustdoc with warnings as errors, then
+//!   the README's test command.
 //! - `cargo xtask bench`: the criterion benches whose figures go into
 //!   `docs/benchmarks.md`.
 //! - `cargo xtask fuzz`: the robustness tests at length, in release:
@@ -53,6 +54,11 @@ fn ci() -> Result<(), String> {
         "-D",
         "warnings",
     ])?;
+    // The API documentation, broken links and all, as users read it.
+    cargo_with(
+        &["doc", "--workspace", "--no-deps", "--all-features"],
+        &[("RUSTDOCFLAGS", "-D warnings")],
+    )?;
     cargo(TEST)
 }
 

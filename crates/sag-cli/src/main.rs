@@ -367,7 +367,7 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Source {
-    /// SBU Kinect Interaction (skeleton_pos.txt in <set>/<class>/<seq>/)
+    /// SBU Kinect Interaction (`skeleton_pos.txt` in `<set>/<class>/<seq>/`)
     Sbu,
     /// NTU RGB+D (.skeleton)
     Ntu,

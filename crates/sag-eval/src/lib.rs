@@ -16,7 +16,7 @@
 //! arms moved by inverse kinematics and RRT-connect, planned offline),
 //! [`ProMp`] (Interaction ProMP: what a practitioner would
 //! pick instead of a grammar), [`Replay`] (agent 2's own angles through the controller: the floor the
-//! controller allows) and the trivial references of [`reference`]
+//! controller allows) and the trivial references of [`reference`](mod@reference)
 //! ([`StaticMean`], [`MeanTrajectory`], [`CopyHuman`]). [`report`] turns the
 //! scores into `results.json`, `results.csv` and a Markdown table in the
 //! layout of Table II; [`plot`] draws them (plotters, SVG). [`recognition`]

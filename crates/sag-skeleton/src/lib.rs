@@ -3,7 +3,7 @@
 //! Skeleton types over the 25-joint Kinect v2 vocabulary ([`Joint`],
 //! [`Skeleton`], [`Sequence`] of two agents with timestamps, an optional
 //! object track and optional ground-truth labels); our canonical text format
-//! ([`format`], specified in `docs/formats.md`); readers for the SBU Kinect
+//! ([`format`](mod@format), specified in `docs/formats.md`); readers for the SBU Kinect
 //! Interaction and NTU RGB+D datasets ([`datasets`]); gap filling and
 //! smoothing ([`clean`]); the one vocabulary of interaction names
 //! ([`vocabulary`]); and the motion grounding of Sec. IV
