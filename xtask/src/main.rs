@@ -56,7 +56,15 @@ fn ci() -> Result<(), String> {
     ])?;
     // The API documentation, broken links and all, as users read it.
     cargo_with(
-        &["doc", "--workspace", "--no-deps", "--all-features"],
+        // The tests' profile, as for clippy: the dependencies it checked.
+        &[
+            "doc",
+            "--workspace",
+            "--no-deps",
+            "--all-features",
+            "--profile",
+            "test",
+        ],
         &[("RUSTDOCFLAGS", "-D warnings")],
     )?;
     cargo(TEST)
