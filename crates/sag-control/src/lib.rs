@@ -677,19 +677,19 @@ impl ArmSolver for ClarabelSqp {
                             .sum::<f64>();
                     for k in 1..PATH_SAMPLES {
                         let a = k as f64 / PATH_SAMPLES as f64;
-                        let near: Vec<usize> = (0..floors.len())
-                            .filter(|&i| {
-                                start_cl.pairs[i] - a * swept < floors[i]
-                                    && end_d[i] - (1.0 - a) * swept < floors[i]
-                            })
-                            .collect();
-                        if near.is_empty() {
+                        // Decided without collecting the pairs: this runs
+                        // in the SQP's inner loop.
+                        let near = |i: usize| {
+                            start_cl.pairs[i] - a * swept < floors[i]
+                                && end_d[i] - (1.0 - a) * swept < floors[i]
+                        };
+                        if !(0..floors.len()).any(near) {
                             continue;
                         }
                         path_q.clear();
                         path_q.extend(start.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
                         place(&path_q, &mut buf);
-                        let clear = near.iter().all(|&i| {
+                        let clear = (0..floors.len()).filter(|&i| near(i)).all(|i| {
                             let (ci, oi) = monitored[i];
                             match (buf.get(ci), obstacles.get(oi)) {
                                 (Some(pc), Some(o)) => pc.capsule.distance(o).0 >= floors[i],
