@@ -187,6 +187,15 @@ fn pair_name(caps: &[Capsule], human: &[Capsule], j: usize) -> String {
     }
 }
 
+/// Both arms' configurations in [`RobotGeometry`]'s order `[left, right]`,
+/// with `side` at `q` and the other arm at `other`.
+fn arms<'a>(side: ArmSide, q: &'a [f64], other: &'a [f64]) -> [&'a [f64]; 2] {
+    match side {
+        ArmSide::Left => [q, other],
+        ArmSide::Right => [other, q],
+    }
+}
+
 /// Points checked along a joint command's path from the measured configuration.
 const PATH_SAMPLES: usize = 8;
 
@@ -337,15 +346,12 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
         let dists_at = |alpha: f64, out: &mut Vec<f64>| -> Result<(), HalError> {
             let q = at(alpha);
             for o in std::iter::once(&other).chain(other_going.as_ref()) {
-                let both: [&[f64]; 2] = if side == ArmSide::Left {
-                    [&q, o]
-                } else {
-                    [o, &q]
-                };
-                out.extend(
-                    self.geometry
-                        .pair_distances(both, &[side], &human, &allowed)?,
-                );
+                out.extend(self.geometry.pair_distances(
+                    arms(side, &q, o),
+                    &[side],
+                    &human,
+                    &allowed,
+                )?);
             }
             Ok(())
         };
@@ -364,43 +370,41 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             return self.inner.command_joints(cmd);
         }
         // The pair that stopped it, for the log: the one furthest below its
-        // floor just past the part of the way sent.
+        // floor (where it was at the start, at most d_safe) at one of the
+        // path's points just past the part of the way sent. Runs only when
+        // a command is cut.
         let pair = {
             let beyond = (alpha + 1.0 / 4096.0).min(1.0);
-            let floors = path(0.0)?;
-            let dists = path(beyond)?;
-            let worst = floors
-                .iter()
-                .zip(&dists)
-                .map(|(f, d)| f.min(self.d_safe) - d)
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(k, _)| k);
-            let others: Vec<&Vec<f64>> = std::iter::once(&other)
-                .chain(other_going.as_ref())
+            let others: Vec<&[f64]> = std::iter::once(other.as_slice())
+                .chain(other_going.as_deref())
                 .collect();
-            let block = floors.len() / PATH_SAMPLES;
-            let per_other = block / others.len().max(1);
-            match (worst, per_other > 0) {
-                (Some(k), true) => {
-                    let sample = k / block;
-                    let o = others[((k % block) / per_other).min(others.len() - 1)];
-                    let q = at(beyond * (sample + 1) as f64 / PATH_SAMPLES as f64);
-                    let both: [&[f64]; 2] = if side == ArmSide::Left {
-                        [&q, o]
-                    } else {
-                        [o, &q]
-                    };
-                    let (caps, pairs) = self.geometry.pairs(both, &[side], &human, &allowed)?;
-                    pairs
-                        .get(k % per_other)
-                        .map(|&(_, i, j)| {
-                            format!(" ({} - {})", caps[i].name, pair_name(&caps, &human, j))
-                        })
-                        .unwrap_or_default()
+            let named = |q: &[f64], o: &[f64]| {
+                self.geometry
+                    .pairs(arms(side, q, o), &[side], &human, &allowed)
+            };
+            let starts = others
+                .iter()
+                .map(|o| named(&cur, o).map(|(_, p)| p))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut worst: Option<(f64, String)> = None;
+            for k in 1..=PATH_SAMPLES {
+                let q = at(beyond * k as f64 / PATH_SAMPLES as f64);
+                for (o, start) in others.iter().zip(&starts) {
+                    let (caps, pairs) = named(&q, o)?;
+                    for (&(d, i, j), &(floor, ..)) in pairs.iter().zip(start) {
+                        let short = floor.min(self.d_safe) - d;
+                        if worst.as_ref().is_none_or(|w| short >= w.0) {
+                            let name = format!(
+                                " ({} - {})",
+                                pair_name(&caps, &human, i),
+                                pair_name(&caps, &human, j)
+                            );
+                            worst = Some((short, name));
+                        }
+                    }
                 }
-                _ => String::new(),
             }
+            worst.map(|w| w.1).unwrap_or_default()
         };
         let q = at(alpha);
         self.targets[side.index()] = Some(q.clone());
