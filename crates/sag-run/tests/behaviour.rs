@@ -79,11 +79,14 @@ fn safe(c: Category, runs: &[SimRun]) {
 }
 
 /// Arm commands the collision guard cut because of the robot's torso,
-/// head or pedestal. The body does not move; the controller plans the
-/// servo's straight path with a margin the guard keeps inside, so it
-/// should never need this (the other arm and the person do move).
+/// head or pedestal (the guard logs one intervention per joint of a cut
+/// command; they are counted once per tick and arm). The body does not
+/// move; the controller plans the servo's straight path with a margin the
+/// guard keeps inside, so it should never need this (the other arm and the
+/// person do move).
 fn body_cuts(r: &SimRun) -> usize {
-    r.steps
+    let mut cut: Vec<(u64, bool)> = r
+        .steps
         .iter()
         .flat_map(|s| &s.interventions)
         .filter(|i| i.by == "collision_guard" && i.what != "base")
@@ -92,7 +95,11 @@ fn body_cuts(r: &SimRun) -> usize {
                 .iter()
                 .any(|b| i.reason.contains(b))
         })
-        .count()
+        .map(|i| (i.t.to_bits(), i.what.starts_with("left_")))
+        .collect();
+    cut.sort_unstable();
+    cut.dedup();
+    cut.len()
 }
 
 fn count(runs: &[SimRun], f: impl Fn(&SimRun) -> bool) -> usize {
@@ -179,7 +186,7 @@ fn hand_over_takes_the_cup() {
 fn a_seated_person_s_cup_is_reached_past_the_pedestal() {
     // At seed 6 the robot reaching down for the cups of these two seated
     // people (scenario 4) stopped its right hand next to the pedestal, and
-    // the guard cut every later command there (938 and 833 of them), since
+    // the guard cut every later command there (134 and 119 of them), since
     // the controller's steps added up to a way that first closed in on the
     // pedestal: the hand stayed 0.22 and 0.42 m from the cup. Planned along
     // the servo's path, it gets within 0.05 and 0.16 m.
