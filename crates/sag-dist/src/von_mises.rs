@@ -122,6 +122,20 @@ impl VonMises {
         }
     }
 
+    /// The normalised product of this density at `x` and `other`'s at
+    /// `x - shift`: a von Mises again, since `k1 cos(x - m1) + k2 cos(x -
+    /// shift - m2) = r cos(x - m)` with `r e^(i m) = k1 e^(i m1) + k2 e^(i
+    /// (shift + m2))`. With `other` the density of a change and `shift` where
+    /// the change starts, it is the density of where the change ends given
+    /// both terms. Errors only for a non-finite `shift`.
+    pub fn times_shifted(&self, other: &VonMises, shift: f64) -> Result<VonMises, DistError> {
+        check_param("shift", shift, false)?;
+        let m2 = other.mu + shift;
+        let x = self.kappa * self.cos_mu + other.kappa * m2.cos();
+        let y = self.kappa * self.sin_mu + other.kappa * m2.sin();
+        VonMises::new(y.atan2(x), x.hypot(y))
+    }
+
     /// Mean direction in `(-pi, pi]`.
     pub fn mu(&self) -> f64 {
         self.mu
