@@ -314,6 +314,13 @@ enum Command {
         /// `likelihood` (the paper's posterior as written).
         #[arg(long, value_enum, default_value_t = run::RobotMotion::Typicality)]
         robot_motion: run::RobotMotion,
+        /// How a new robot action's final state is drawn: `terms` (from its final terms alone,
+        /// as Sec. VII-B reads) or `from-start` (given where the arm is, from the action's final
+        /// and change terms together, so that a static action begun here stays here and a raise
+        /// raises from here: the robot waved back in Wave Hands far more often over twelve
+        /// seeds, docs/evaluation.md).
+        #[arg(long, value_enum, default_value_t = run::FinalState::Terms)]
+        final_state: run::FinalState,
     },
     /// The paper's Experiment 1: every method trained and run in the simulator, scored like Table II.
     #[command(
@@ -601,6 +608,7 @@ fn main() -> ExitCode {
             seed,
             samples,
             robot_motion,
+            final_state,
         } => run::run(
             match (&grammar, &grammars) {
                 (_, Some(dir)) => run::Which::Choose(dir, threshold),
@@ -615,9 +623,12 @@ fn main() -> ExitCode {
             },
             &out,
             [rate, control_rate],
-            seed,
-            samples,
-            robot_motion,
+            run::Sampling {
+                seed,
+                samples,
+                robot_motion,
+                final_state,
+            },
         ),
         Command::Eval {
             out,

@@ -37,6 +37,26 @@ impl From<RobotMotion> for sag_infer::RobotMotionScore {
     }
 }
 
+/// How a new robot action's final state is drawn
+/// (`sag_infer::StatusConfig::from_start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum FinalState {
+    /// Given where the arm is: from the action's final and change terms
+    /// together.
+    FromStart,
+    /// From the action's final terms alone, as Sec. VII-B reads.
+    Terms,
+}
+
+/// How the robot samples and scores its candidates.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sampling {
+    pub(crate) seed: u64,
+    pub(crate) samples: usize,
+    pub(crate) robot_motion: RobotMotion,
+    pub(crate) final_state: FinalState,
+}
+
 /// The backend and what it needs.
 pub(crate) struct Where {
     pub(crate) backend: Backend,
@@ -61,10 +81,14 @@ pub(crate) fn run(
     place: &Where,
     out: &Path,
     [rate, control_rate]: [f64; 2],
-    seed: u64,
-    samples: usize,
-    robot_motion: RobotMotion,
+    sampling: Sampling,
 ) -> Result<(), String> {
+    let Sampling {
+        seed,
+        samples,
+        robot_motion,
+        final_state,
+    } = sampling;
     if !(control_rate > 0.0) || !control_rate.is_finite() || control_rate > 1000.0 {
         return Err("--control-rate must be a number of ticks per second in (0, 1000]".into());
     }
@@ -82,6 +106,7 @@ pub(crate) fn run(
     opts.runner.inference.period = 1.0 / control_rate;
     opts.runner.inference.samples = samples;
     opts.runner.inference.robot_motion = robot_motion.into();
+    opts.runner.inference.status.from_start = final_state == FinalState::FromStart;
     let grammar = match which {
         Which::One(g) => g,
         Which::Choose(dir, threshold) => return choose(dir, threshold, place, &opts, out),

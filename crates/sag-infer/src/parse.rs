@@ -196,6 +196,12 @@ impl RobotParse {
         self.s2.label
     }
 
+    /// The robot's frame at the latest step: where an action begun now
+    /// begins.
+    pub fn last_robot(&self) -> &AgentFrame {
+        &self.last_robot
+    }
+
     fn frames(&self, t0: f64, t1: f64) -> f64 {
         ((t1 - t0) * self.fps).max(0.0) + 1.0
     }

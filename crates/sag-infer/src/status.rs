@@ -1,10 +1,11 @@
 //! The robot status sampler of Sec. VII-B.
 
 use glam::{DQuat, DVec2, DVec3};
-use rand::Rng;
-use sag_aog::{Grammar, Motion, Relation, RelationAttr, SubtaskModel, Target};
+use rand::{Rng, RngExt};
+use sag_aog::{ActionModel, Grammar, Motion, Relation, RelationAttr, SubtaskModel, Target};
 use sag_control::{Mode, desired_from_arm_angles};
 use sag_kinematics::BasePose;
+use sag_skeleton::grounding::AgentFrame;
 use sag_skeleton::grounding::BaseFrame;
 
 use crate::InferError;
@@ -67,6 +68,21 @@ pub struct StatusConfig {
     pub facing_threshold: f64,
     /// Draws tried before falling back on the most likely value.
     pub max_draws: usize,
+    /// Whether a new robot action's final state is drawn given where the
+    /// arm is, from its final and change terms together
+    /// ([`draw_finals_from`]), instead of from its final terms alone, as
+    /// Sec. VII-B reads (default). Drawn from the final terms alone, a
+    /// static action's final state lies a draw's spread away from where
+    /// the arm is, which its concentrated change terms rate tens of nats
+    /// below the action the robot is in, so that it stays in that action:
+    /// over twelve seeds of the synthetic test recordings the robot waved
+    /// back with an arm in 158 of 300 Wave Hands runs that way and in 227
+    /// drawn given the start. It is not the default yet: its runs bring out
+    /// a command the collision guard cuts for the robot's own body and a
+    /// tick below `d_safe` in the behaviour tests (docs/evaluation.md).
+    pub from_start: bool,
+    /// Hand positions proposed per arm for that draw.
+    pub hand_proposals: usize,
 }
 
 impl Default for StatusConfig {
@@ -75,6 +91,8 @@ impl Default for StatusConfig {
             position_threshold: 0.05,
             facing_threshold: 0.3,
             max_draws: 64,
+            from_start: false,
+            hand_proposals: 16,
         }
     }
 }
@@ -93,6 +111,10 @@ impl Default for StatusConfig {
 ///    and a target, the hand is the target (agent 1's hand or the object)
 ///    and the mode is hand moving; else a static limb of `s2` is static and
 ///    a moving one motion mimicking.
+///
+/// The inference step redraws the arms' final state of an action the robot
+/// would begin with [`draw_finals_from`] when [`StatusConfig::from_start`]
+/// is set; this function does not know where the arm is.
 pub fn sample_status<R: Rng + ?Sized>(
     grammar: &Grammar,
     j: usize,
@@ -223,4 +245,71 @@ fn draw<T: Copy>(
         }
     }
     fallback
+}
+
+/// Each arm's final angles (desired, wrists 0) and final hand (robot's
+/// base frame) for `action` begun at `start`, drawn given where the arm is.
+/// Each angle from the product of its final-angle and angle-change von
+/// Mises (one von Mises: [`sag_dist::VonMises::times_shifted`]); the hand by
+/// sampling-importance-resampling: `hand_proposals` draws of the
+/// final-hand term, one kept with probability proportional to the
+/// hand-movement term's density at its change from `start` (as the
+/// proposals grow, a draw of the product of the two). With draws of the
+/// final terms alone, a static action's final state lies a draw's spread
+/// away from where the arm is, a change its concentrated change terms rate
+/// tens of nats below standing still, so that the robot in any action
+/// stays in it. Errors for a non-finite `start`.
+pub fn draw_finals_from<R: Rng + ?Sized>(
+    action: &ActionModel,
+    start: &AgentFrame,
+    hand_proposals: usize,
+    rng: &mut R,
+) -> Result<[([f64; 7], DVec3); 2], InferError> {
+    let finite = start.angles.iter().flatten().all(|a| a.is_finite())
+        && start.hands.iter().all(|h| h.is_finite());
+    if !finite {
+        return Err(InferError::NonFinite("the robot's frame"));
+    }
+    let mut out = [([0.0; 7], DVec3::ZERO); 2];
+    for (l, slot) in out.iter_mut().enumerate() {
+        let limb = &action.limbs[l];
+        let mut angles = [0.0; 4];
+        for (k, a) in angles.iter_mut().enumerate() {
+            let product = limb.final_angles.factors()[k]
+                .times_shifted(&limb.angle_change.factors()[k], start.angles[l][k])
+                .map_err(|_| InferError::NonFinite("the robot's frame"))?;
+            *a = product.sample(rng);
+        }
+        let drawn: Vec<(DVec3, f64)> = (0..hand_proposals.max(1))
+            .map(|_| {
+                let h = limb.final_hand.sample(rng);
+                (h, limb.hand_move.ln_pdf(h - start.hands[l]))
+            })
+            .collect();
+        let hand = if drawn.len() == 1 {
+            drawn[0].0
+        } else {
+            let top = drawn.iter().map(|d| d.1).fold(f64::NEG_INFINITY, f64::max);
+            let weight = |w: f64| {
+                if top.is_finite() && w.is_finite() {
+                    (w - top).exp()
+                } else {
+                    0.0
+                }
+            };
+            let total: f64 = drawn.iter().map(|d| weight(d.1)).sum();
+            let mut u = rng.random::<f64>() * total;
+            let mut pick = drawn[0].0;
+            for d in &drawn {
+                pick = d.0;
+                u -= weight(d.1);
+                if u <= 0.0 {
+                    break;
+                }
+            }
+            pick
+        };
+        *slot = (desired_from_arm_angles(angles), hand);
+    }
+    Ok(out)
 }

@@ -16,7 +16,7 @@ use crate::InferError;
 use crate::candidates::{Previous, compatible};
 use crate::parse::{RobotMotionScore, RobotParse, Terms, motion_offsets};
 use crate::recognize::{ActionRecognizer, RecognizerConfig};
-use crate::status::{Agent1, RobotStatus, StatusConfig, sample_status};
+use crate::status::{Agent1, RobotStatus, StatusConfig, draw_finals_from, sample_status};
 
 /// The settings of [`Inference`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -719,6 +719,21 @@ impl<S: ArmSolver> Inference<S> {
                     }
                 }
                 None => {
+                    if self.cfg.status.from_start
+                        && let (Some(p), Some(action)) =
+                            (self.parse.as_ref(), self.grammar.actions[1].get(s2))
+                    {
+                        let finals = draw_finals_from(
+                            action,
+                            p.last_robot(),
+                            self.cfg.status.hand_proposals,
+                            rng,
+                        )?;
+                        for (a, (desired, local)) in status.arms.iter_mut().zip(finals) {
+                            a.desired = desired;
+                            a.hand_local = local;
+                        }
+                    }
                     self.drawn
                         .push((s2, sample, status.arms.map(|a| (a.desired, a.hand_local))))
                 }

@@ -70,6 +70,18 @@ struct Case {
 /// initialisation on its first two frames, the robot's motion scored by
 /// `score`.
 fn case(index: usize, k: usize, samples: usize, score: RobotMotionScore) -> Case {
+    case_with(index, k, samples, score, false)
+}
+
+/// [`case`], a new robot action's final state drawn given where the arm is
+/// when `from_start`.
+fn case_with(
+    index: usize,
+    k: usize,
+    samples: usize,
+    score: RobotMotionScore,
+    from_start: bool,
+) -> Case {
     let g = common::shake().clone();
     let mut seq = generate(
         Category::ShakeHands,
@@ -89,6 +101,7 @@ fn case(index: usize, k: usize, samples: usize, score: RobotMotionScore) -> Case
     let mut cfg = InferenceConfig::default();
     cfg.samples = samples;
     cfg.robot_motion = score;
+    cfg.status.from_start = from_start;
     let mut inference = Inference::new(
         g,
         RobotGeometry::baxter(&b).unwrap(),
@@ -301,4 +314,39 @@ fn a_seeded_step_sequence_is_reproducible_bit_for_bit() {
         }
     };
     assert_ne!(a[0], other);
+}
+
+/// Drawn given where the arm is, the candidates of actions the robot would
+/// begin put their arms' final angles nearer the robot's latest frame than
+/// draws of the final terms alone (the same seeds): the change terms pull
+/// them there. Skipping the draw, or drawing from the final terms, fails.
+#[test]
+fn new_actions_drawn_from_the_start_begin_where_the_arm_is() {
+    let mean_change = |from_start: bool| {
+        let mut c = case_with(3, 12, 8, RobotMotionScore::Typicality, from_start);
+        let here = c.first.1;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let (cands, _) = c.inference.candidates(&c.obs, &c.robot, &mut rng).unwrap();
+        let fresh: Vec<_> = cands.iter().filter(|x| x.s2 != c.s2_0).collect();
+        assert!(!fresh.is_empty(), "no candidate begins a new action");
+        let sum: f64 = fresh
+            .iter()
+            .map(|x| {
+                (0..2)
+                    .flat_map(|l| {
+                        (0..4).map(move |k| {
+                            sag_dist::angle_diff(x.status.arms[l].desired[k], here.angles[l][k])
+                                .abs()
+                        })
+                    })
+                    .sum::<f64>()
+            })
+            .sum();
+        sum / (8 * fresh.len()) as f64
+    };
+    let (alone, given) = (mean_change(false), mean_change(true));
+    assert!(
+        given < 0.8 * alone,
+        "mean angle change {given:.3} rad given the start, {alone:.3} from the final terms"
+    );
 }

@@ -106,6 +106,22 @@ impl Default for RunOptions {
     }
 }
 
+/// How a new robot action's final state was drawn
+/// (`sag_infer::StatusConfig::from_start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FinalState {
+    /// Given where the arm was, from the action's final and change terms.
+    FromStart,
+    /// From the action's final terms alone.
+    Terms,
+}
+
+/// What a summary without `final_state` did.
+fn terms() -> FinalState {
+    FinalState::Terms
+}
+
 /// What a summary without `robot_motion` was scored by.
 fn likelihood() -> sag_infer::RobotMotionScore {
     sag_infer::RobotMotionScore::Likelihood
@@ -189,6 +205,11 @@ pub struct RunSummary {
     /// written before the setting existed, which scored by likelihood).
     #[serde(default = "likelihood")]
     pub robot_motion: sag_infer::RobotMotionScore,
+    /// How a new robot action's final state was drawn: `from_start` (given
+    /// where the arm was) or `terms` (from the action's final terms alone;
+    /// what summaries written before the setting existed did).
+    #[serde(default = "terms")]
+    pub final_state: FinalState,
     /// What the run could not do as usual, in words (empty when nothing).
     pub notes: Vec<String>,
 }
@@ -621,6 +642,11 @@ pub fn run_in_sim(
         rate: opts.runner.rate,
         seed: opts.seed,
         robot_motion: opts.runner.inference.robot_motion,
+        final_state: if opts.runner.inference.status.from_start {
+            FinalState::FromStart
+        } else {
+            FinalState::Terms
+        },
         notes,
     };
     Ok(SimRun {
