@@ -5,6 +5,12 @@
 //! - `SAG_SEEDS`: the corpus, learner and sampler seeds, comma-separated
 //!   (default 2017; `SAG_SEED` is read too); with several, a table of each
 //!   interaction's outcome over the seeds ends the output.
+//! - `SAG_CORPUS_SEED=N` or `SAG_LEARNER_SEED=N`: that part fixed at `N`
+//!   while `SAG_SEEDS` varies the others (the corpus is the training and
+//!   test recordings; the learner's seed is the Gibbs sampler's, and the
+//!   robot's sampler follows it), to tell which part the outcome's spread
+//!   over seeds comes from. `SAG_TRAIN_SEED=N` and `SAG_TEST_SEED=N` fix
+//!   the training or the test recordings alone.
 //! - `SAG_CATEGORY`: one interaction only.
 //! - `SAG_MERGE_STILL`: the agents (`1`, `2` or `1,2`) whose still
 //!   stretches the learner joins (`LearnConfig::merge_still`).
@@ -13,6 +19,9 @@
 //!   (`InferenceConfig::robot_motion`; default typicality).
 //! - `SAG_SAMPLES=K`: statuses sampled per (joint sub-task, robot action)
 //!   pair (`InferenceConfig::samples`; default 2).
+//! - `SAG_FROM_START=K`: a new robot action's final state drawn given
+//!   where the arm is, with `K` hand proposals (`StatusConfig::from_start`
+//!   and `hand_proposals`; 0 turns it off).
 //! - `SAG_RECORDING`: only the test recordings whose name contains it.
 //! - `SAG_KEEP=DIR`: each run's files (`sag run`'s: recording.jsonl,
 //!   summary.json, ...) kept in `DIR/SEED/RECORDING/`.
@@ -88,9 +97,14 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let (_, test) = protocol_split(c);
     let mut cfg = LearnConfig::default();
     cfg.merge_still = [merge.contains(&1), merge.contains(&2)];
-    let g = common::trained(c, seed, cfg);
+    let fixed = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
+    let corpus = fixed("SAG_CORPUS_SEED").unwrap_or(seed);
+    let learner = fixed("SAG_LEARNER_SEED").unwrap_or(seed);
+    let trained = fixed("SAG_TRAIN_SEED").unwrap_or(corpus);
+    let tested = fixed("SAG_TEST_SEED").unwrap_or(corpus);
+    let g = common::trained_from(c, trained, learner, cfg);
     let mut opts = RunOptions::default();
-    opts.seed = seed;
+    opts.seed = learner;
     if std::env::var("SAG_ROBOT_MOTION").is_ok_and(|v| v == "likelihood") {
         opts.runner.inference.robot_motion = sag_infer::RobotMotionScore::Likelihood;
     }
@@ -100,6 +114,13 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     {
         opts.runner.inference.samples = k;
     }
+    if let Some(k) = std::env::var("SAG_FROM_START")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        opts.runner.inference.status.from_start = k > 0;
+        opts.runner.inference.status.hand_proposals = k;
+    }
     let (mut n, mut contact, mut near, mut cup, mut lim, mut viol) = (0, 0, 0, 0, 0, 0);
     let mut raised = [0usize; 2];
     let (mut mjad, mut compared) = (0.0, 0usize);
@@ -107,7 +128,7 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let only = std::env::var("SAG_RECORDING").ok();
     let keep = std::env::var_os("SAG_KEEP").map(std::path::PathBuf::from);
     for &(c2, s, i) in &test {
-        let seq = generate(c2, s, i, seed, &SynthConfig::default()).unwrap();
+        let seq = generate(c2, s, i, tested, &SynthConfig::default()).unwrap();
         if only.as_deref().is_some_and(|o| !seq.meta.name.contains(o)) {
             continue;
         }

@@ -8,12 +8,23 @@ use sag_synth::{Category, SynthConfig, generate, protocol_split};
 
 /// The grammar of `c` learned from its training split, the corpus at
 /// `seed` and the learner with `cfg` at `seed`.
-pub(crate) fn trained(c: Category, seed: u64, mut cfg: LearnConfig) -> Grammar {
+pub(crate) fn trained(c: Category, seed: u64, cfg: LearnConfig) -> Grammar {
+    trained_from(c, seed, seed, cfg)
+}
+
+/// The grammar of `c` learned from its training split with the corpus at
+/// `corpus` and the learner with `cfg` at `learner`.
+pub(crate) fn trained_from(
+    c: Category,
+    corpus: u64,
+    learner: u64,
+    mut cfg: LearnConfig,
+) -> Grammar {
     let (train, _) = protocol_split(c);
     let seqs: Vec<_> = train
         .iter()
-        .map(|&(c, s, i)| generate(c, s, i, seed, &SynthConfig::default()).unwrap())
+        .map(|&(c, s, i)| generate(c, s, i, corpus, &SynthConfig::default()).unwrap())
         .collect();
-    cfg.seed = seed;
+    cfg.seed = learner;
     learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar
 }
