@@ -1,7 +1,7 @@
 //! The robot status sampler of Sec. VII-B.
 
 use glam::{DQuat, DVec2, DVec3};
-use rand::{Rng, RngExt};
+use rand::Rng;
 use sag_aog::{ActionModel, Grammar, Motion, Relation, RelationAttr, SubtaskModel, Target};
 use sag_control::{Mode, desired_from_arm_angles};
 use sag_kinematics::BasePose;
@@ -290,24 +290,19 @@ pub fn draw_finals_from<R: Rng + ?Sized>(
             drawn[0].0
         } else {
             let top = drawn.iter().map(|d| d.1).fold(f64::NEG_INFINITY, f64::max);
-            let weight = |w: f64| {
-                if top.is_finite() && w.is_finite() {
-                    (w - top).exp()
-                } else {
-                    0.0
-                }
-            };
-            let total: f64 = drawn.iter().map(|d| weight(d.1)).sum();
-            let mut u = rng.random::<f64>() * total;
-            let mut pick = drawn[0].0;
-            for d in &drawn {
-                pick = d.0;
-                u -= weight(d.1);
-                if u <= 0.0 {
-                    break;
-                }
-            }
-            pick
+            let weights: Vec<f64> = drawn
+                .iter()
+                .map(|d| {
+                    if top.is_finite() && d.1.is_finite() {
+                        (d.1 - top).exp()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            // No proposal with a finite density: the first, as drawn.
+            let k = sag_dist::Categorical::new(&weights).map_or(0, |c| c.sample(rng));
+            drawn.get(k).map_or(drawn[0].0, |d| d.0)
         };
         *slot = (desired_from_arm_angles(angles), hand);
     }
