@@ -16,7 +16,11 @@ pub struct SimConfig {
     /// Servo rate, Hz (at least 100).
     pub servo_rate: f64,
     /// Time constant of the joint position servo, seconds: a joint moves
-    /// at `(target - q) / tau`, capped at its velocity limit.
+    /// at `(target - q) / tau`, and when one joint would pass its velocity
+    /// limit the whole arm is slowed by the same factor, so that it keeps
+    /// to the straight line in joint space to its target (a synchronised
+    /// point-to-point servo: the path the controller and the collision
+    /// guard check).
     pub servo_tau: f64,
     /// Most base speed, metres per second.
     pub base_speed: f64,
@@ -161,10 +165,24 @@ impl SimBaxter {
             self.last_joint_command = now;
         }
         for a in &mut self.arms {
+            // Every joint at (target - q) / tau, all slowed by one factor
+            // when one would pass its velocity limit: the arm keeps to the
+            // straight line in joint space to its target, the path the
+            // controller and the collision guard check.
+            let mut scale = 1.0f64;
+            if moving {
+                for i in 0..a.q.len() {
+                    let v = ((a.target[i] - a.q[i]) / self.cfg.servo_tau).abs();
+                    let limit = a.limits[i].velocity;
+                    if v > limit {
+                        scale = scale.min(limit / v);
+                    }
+                }
+            }
             for i in 0..a.q.len() {
                 let l = a.limits[i];
                 let v = if moving {
-                    ((a.target[i] - a.q[i]) / self.cfg.servo_tau).clamp(-l.velocity, l.velocity)
+                    scale * (a.target[i] - a.q[i]) / self.cfg.servo_tau
                 } else {
                     0.0
                 };

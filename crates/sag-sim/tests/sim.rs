@@ -59,6 +59,47 @@ proptest! {
         }
     }
 
+    /// A target within the limits, however far: the arm moves along the
+    /// straight line in joint space to it (the path the controller and the
+    /// collision guard check), slowed as a whole where a joint would pass
+    /// its velocity limit, and gets there. Fails with each joint capped on
+    /// its own.
+    #[test]
+    fn the_arm_keeps_to_the_straight_line_to_its_target(
+        from in prop::array::uniform7(0.0f64..1.0),
+        to in prop::array::uniform7(0.0f64..1.0),
+        right in any::<bool>(),
+    ) {
+        let (b, mut s) = sim();
+        let (side, chain) = if right { (ArmSide::Right, &b.right) } else { (ArmSide::Left, &b.left) };
+        let within = |f: &[f64; 7]| -> Vec<f64> {
+            chain.limits().iter().zip(f).map(|(l, f)| l.lower + f * (l.upper - l.lower)).collect()
+        };
+        let (q0, target) = (within(&from), within(&to));
+        s.set_arm(side, &q0);
+        s.command_joints(&JointCommand::new(side, chain.joint_names(), &target)).unwrap();
+        let h = 1.0 / SimConfig::default().servo_rate;
+        let way: f64 = q0.iter().zip(&target).map(|(a, b)| (b - a).powi(2)).sum::<f64>().sqrt();
+        prop_assume!(way > 1e-3);
+        // Under the command timeout (0.2 s): re-sent every 0.1 s.
+        for k in 0..800 {
+            if k % 20 == 0 {
+                s.command_joints(&JointCommand::new(side, chain.joint_names(), &target)).unwrap();
+            }
+            s.advance(h);
+            let st = s.state().unwrap();
+            let q = &st.arms[side.index()].position;
+            let along: f64 = q.iter().zip(&q0).zip(&target).map(|((q, a), b)| (q - a) * (b - a)).sum::<f64>() / (way * way);
+            let off: f64 = q.iter().zip(&q0).zip(&target).map(|((q, a), b)| (q - (a + along * (b - a))).powi(2)).sum::<f64>().sqrt();
+            prop_assert!(off <= 1e-9, "{off} rad off the line at {} s", k as f64 * h);
+            prop_assert!((-1e-12..=1.0 + 1e-12).contains(&along));
+        }
+        let q = &s.state().unwrap().arms[side.index()].position;
+        for (q, t) in q.iter().zip(&target) {
+            prop_assert!((q - t).abs() < 1e-3, "{q} not at {t} after 4 s");
+        }
+    }
+
     /// A skeleton stall at any moment: within the watchdog's timeout of the
     /// last frame every joint stands still and the base has stopped; when
     /// frames return the robot follows its commands again. In simulated
