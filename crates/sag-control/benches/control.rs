@@ -23,6 +23,7 @@ fn bench(c: &mut Criterion) {
         arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
+        measured: None,
         hand_target: Some(target),
         weights: Mode::HandMoving.weights(),
         dt: 0.05,

@@ -19,8 +19,9 @@
 //! step only if the true cost decreases and the exact distances stay at least
 //! `d_safe` (or do not get worse, if the start was already closer), at the
 //! new point and along the straight line in joint space from `theta_prev` to
-//! it, the path a servo takes (a safety layer that checks that path, such
-//! as sag-hal's collision guard, then has nothing to cut). A QP
+//! it, and, when the request gives the measured joints, from there too (the
+//! path a servo that has not arrived takes; a safety layer that checks that
+//! path, such as sag-hal's collision guard, then has nothing to cut). A QP
 //! with no clearance row (nothing near) is box-constrained and is solved
 //! exactly by a small active-set method instead, ten times faster. So the
 //! cost never rises above its value at `theta_prev`, and the command never
@@ -110,6 +111,13 @@ pub struct Request<'a> {
     /// Desired joint angles `theta_hat`; [`desired_from_arm_angles`] builds
     /// them from grounded arm angles with the wrists at 0.
     pub desired: &'a [f64],
+    /// The measured joint positions, when known. A servo that has not
+    /// arrived at `previous` moves to the new command from here, and a
+    /// collision guard checks that path (sag-hal's `CollisionGuard` does),
+    /// so the controller checks the straight line from here too, each pair
+    /// against its own floor here (`min(d_safe, distance here)`). `None`
+    /// checks the path from `previous` only.
+    pub measured: Option<&'a [f64]>,
     /// Desired hand position `h`, if any.
     pub hand_target: Option<DVec3>,
     /// Weights.
@@ -216,6 +224,14 @@ pub enum ControlError {
         /// Length of `desired`.
         desired: usize,
     },
+    /// The measured joint values do not match the chain.
+    #[error("expected {expected} measured joint values, got {got}")]
+    MeasuredLength {
+        /// Degrees of freedom of the chain.
+        expected: usize,
+        /// Length of `measured`.
+        got: usize,
+    },
     /// A joint value or the hand target is NaN or infinite.
     #[error("non-finite input: {0}")]
     NonFinite(&'static str),
@@ -290,6 +306,7 @@ pub trait ArmSolver {
 ///     arm: &b.right_capsules,
 ///     previous: &q,
 ///     desired: &q,
+///     measured: None,
 ///     hand_target: Some(target),
 ///     weights: Mode::HandMoving.weights(),
 ///     dt: 0.05,
@@ -330,6 +347,14 @@ struct Clearances {
 /// Points checked along the straight line in joint space from the start to
 /// a candidate (the candidate itself is the last).
 const PATH_SAMPLES: usize = 8;
+
+/// Where a servo's straight path to a candidate may begin: the joints, the
+/// monitored pairs' distances there, and each pair's floor.
+struct Origin {
+    q: Vec<f64>,
+    pairs: Vec<f64>,
+    floors: Vec<f64>,
+}
 
 fn clearances(
     req: &Request<'_>,
@@ -465,6 +490,17 @@ impl ArmSolver for ClarabelSqp {
         if req.desired.iter().any(|x| !x.is_finite()) {
             return fallback(ControlError::NonFinite("desired joint values"));
         }
+        if let Some(m) = req.measured {
+            if m.len() != n {
+                return fallback(ControlError::MeasuredLength {
+                    expected: n,
+                    got: m.len(),
+                });
+            }
+            if m.iter().any(|x| !x.is_finite()) {
+                return fallback(ControlError::NonFinite("measured joint values"));
+            }
+        }
         if req.hand_target.is_some_and(|h| !h.is_finite()) {
             return fallback(ControlError::NonFinite("hand target"));
         }
@@ -537,7 +573,41 @@ impl ArmSolver for ClarabelSqp {
             .iter()
             .map(|d| d.min(settings.d_safe))
             .collect();
-        let start = q.clone();
+        // The straight lines a servo may take to the command: from the
+        // start and, if the arm is measured elsewhere, from there, each
+        // with the pair distances and floors at its origin.
+        let mut origins = vec![Origin {
+            q: q.clone(),
+            pairs: start_cl.pairs.clone(),
+            floors: floors.clone(),
+        }];
+        if let Some(m) = req.measured
+            && m != q.as_slice()
+        {
+            place(m, &mut buf);
+            let pairs = clearances(m, &buf, false).pairs;
+            if buf.len() != start_caps.len() || pairs.len() != floors.len() {
+                return fallback(ControlError::NoCapsules(
+                    "the arm's capsules cannot be placed at the measured joints".to_owned(),
+                ));
+            }
+            let floors = pairs.iter().map(|d| d.min(settings.d_safe)).collect();
+            origins.push(Origin {
+                q: m.to_vec(),
+                pairs,
+                floors,
+            });
+        }
+        // The linearised rows aim at the highest floor of a pair over the
+        // origins: the line search holds each origin's.
+        let row_floors: Vec<f64> = (0..floors.len())
+            .map(|i| {
+                origins
+                    .iter()
+                    .filter_map(|o| o.floors.get(i).copied())
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
         let mut path_q = Vec::with_capacity(n);
         let mut end_d = Vec::with_capacity(floors.len());
         let reach = sweep_radius(req.chain, &q, &start_caps);
@@ -585,7 +655,7 @@ impl ArmSolver for ClarabelSqp {
                 b.push(q[i] - lo[i]);
             }
             for (pair, d, grad) in &cl.rows {
-                let target = floors.get(*pair).copied().unwrap_or(settings.d_safe);
+                let target = row_floors.get(*pair).copied().unwrap_or(settings.d_safe);
                 a_rows.push(grad.iter().map(|x| -x).collect());
                 b.push(d - target - settings.buffer.max(0.0));
             }
@@ -658,19 +728,25 @@ impl ArmSolver for ClarabelSqp {
                 let mut keeps = |x: &[f64], buf: &mut Vec<PlacedCapsule>, d: &mut Vec<f64>| {
                     place(x, buf);
                     let m = clearances(x, buf, false);
-                    let ok = m.pairs.len() == floors.len()
-                        && m.pairs.iter().zip(&floors).all(|(d, f)| d >= f);
+                    let ok = origins.iter().all(|o| {
+                        m.pairs.len() == o.floors.len()
+                            && m.pairs.iter().zip(&o.floors).all(|(d, f)| d >= f)
+                    });
                     *d = m.pairs;
                     ok
                 };
                 let mut safe = c < current && keeps(&cand, &mut buf, &mut end_d);
-                if safe {
+                'origins: for origin in &origins {
+                    if !safe {
+                        break;
+                    }
+                    let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
                     // No point of the arm moves further than `swept` on the
                     // way, so a pair clear of its floor by more than that
-                    // at the start or the end (in proportion to the part of
-                    // the way) needs no look.
+                    // at the origin or the end (in proportion to the part
+                    // of the way) needs no look.
                     let swept = reach
-                        * start
+                        * from
                             .iter()
                             .zip(&cand)
                             .map(|(s, e)| (e - s).abs())
@@ -680,14 +756,14 @@ impl ArmSolver for ClarabelSqp {
                         // Decided without collecting the pairs: this runs
                         // in the SQP's inner loop.
                         let near = |i: usize| {
-                            start_cl.pairs[i] - a * swept < floors[i]
+                            from_d[i] - a * swept < floors[i]
                                 && end_d[i] - (1.0 - a) * swept < floors[i]
                         };
                         if !(0..floors.len()).any(near) {
                             continue;
                         }
                         path_q.clear();
-                        path_q.extend(start.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
+                        path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
                         place(&path_q, &mut buf);
                         let clear = (0..floors.len()).filter(|&i| near(i)).all(|i| {
                             let (ci, oi) = monitored[i];
@@ -698,7 +774,7 @@ impl ArmSolver for ClarabelSqp {
                         });
                         if !clear {
                             safe = false;
-                            break;
+                            break 'origins;
                         }
                     }
                 }

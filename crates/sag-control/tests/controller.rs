@@ -99,7 +99,7 @@ proptest! {
         let desired = within(&b, &v);
         let start = clearance(&b, &s, &prev);
         let h = b.right.tip_position(&prev).unwrap() + DVec3::from_array(target);
-        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, hand_target: Some(h), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: None, hand_target: Some(h), weights: m.weights(), dt: DT };
         let settings = Settings::default();
         let cmd = ClarabelSqp::new(settings).solve(&req, &s);
         for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
@@ -140,6 +140,42 @@ proptest! {
         prop_assert_eq!(again.q, cmd.q);
     }
 
+    /// A servo that has not arrived moves to the new command from where the
+    /// arm is measured, and the guard checks that line: given the measured
+    /// joints, the controller's command keeps every pair at its floor there
+    /// (d_safe, or no closer than it is) at the guard's eight points, and
+    /// still keeps the floors of the path from the previous command. A
+    /// solve that takes no step sends the previous command again, whose
+    /// way from the measured joints the controller cannot change; that is
+    /// the guard's to judge. Fails with the measured origin ignored.
+    #[test]
+    fn the_path_from_the_measured_joints_is_clear_too(u in proptest::collection::vec(0.05f64..0.95, 7), lag in proptest::collection::vec(-0.3f64..0.3, 7), v in proptest::collection::vec(0.0f64..1.0, 7), target in proptest::array::uniform3(-0.3f64..0.3), m in mode(), distance in 0.3f64..0.9) {
+        let b = baxter();
+        let s = scene(&b, distance);
+        let prev = within(&b, &u);
+        let measured: Vec<f64> = prev.iter().zip(&lag).zip(b.right.limits()).map(|((p, d), l)| (p + d).clamp(l.lower, l.upper)).collect();
+        let desired = within(&b, &v);
+        let h = b.right.tip_position(&prev).unwrap() + DVec3::from_array(target);
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: Some(&measured), hand_target: Some(h), weights: m.weights(), dt: DT };
+        let settings = Settings::default();
+        let cmd = ClarabelSqp::new(settings).solve(&req, &s);
+        let moved = cmd.q != prev;
+        for (from, which) in [(&prev, "previous"), (&measured, "measured")] {
+            if !moved {
+                break;
+            }
+            let before = pair_clearances(&b, &s, from);
+            for i in 1..=8 {
+                let a = f64::from(i) / 8.0;
+                let on: Vec<f64> = from.iter().zip(&cmd.q).map(|(p, q)| p + a * (q - p)).collect();
+                for (k, (p0, p1)) in before.iter().zip(&pair_clearances(&b, &s, &on)).enumerate() {
+                    prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-5, "pair {k} at {a} of the way from the {which} joints: {p0} -> {p1}");
+                }
+            }
+        }
+        prop_assert!(eq13(&b, &req, &cmd.q) <= eq13(&b, &req, &prev) + 1e-12);
+    }
+
     /// With the hand term alone and no obstacles, a reachable target is
     /// reached to 1 mm within a few control steps (speed limits bind).
     /// Reachable here means reachable by a joint motion of at most 0.4 rad
@@ -158,7 +194,7 @@ proptest! {
         let mut solver = ClarabelSqp::new({ let mut value = Settings::default(); value.max_iterations = 10; value });
         let mut err = f64::INFINITY;
         for _ in 0..60 {
-            let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &q, desired: &desired, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
+            let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &q, desired: &desired, measured: None, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
             q = solver.solve(&req, &empty).q;
             err = (b.right.tip_position(&q).unwrap() - target).length();
             if err < 1e-3 {
@@ -185,7 +221,7 @@ proptest! {
             // Invalid input takes the fallback path, which must not jump either.
             hand = DVec3::NAN;
         }
-        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, hand_target: Some(hand), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: None, hand_target: Some(hand), weights: m.weights(), dt: DT };
         let cmd = ClarabelSqp::default().solve(&req, &s);
         for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
             prop_assert!((q - p).abs() <= l.velocity * DT + 1e-9, "jump {} > {}", (q - p).abs(), l.velocity * DT);
@@ -210,6 +246,7 @@ fn a_start_that_is_already_best_is_not_called_converged() {
         arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
+        measured: None,
         hand_target: None,
         weights: Mode::MotionMimicking.weights(),
         dt: DT,
@@ -253,6 +290,7 @@ fn bad_requests_get_a_status_and_a_safe_command() {
         arm: &b.right_capsules,
         previous: &nan,
         desired: &prev,
+        measured: None,
         hand_target: None,
         weights: Mode::MotionMimicking.weights(),
         dt: DT,
@@ -271,12 +309,35 @@ fn bad_requests_get_a_status_and_a_safe_command() {
         solver.solve(&req, &s).status,
         Status::InvalidInput(_)
     ));
+    // Measured joints of the wrong length, or not finite: refused, and the
+    // command stays at the previous one.
+    for measured in [&short[..], &nan[..]] {
+        let req = Request {
+            previous: &prev,
+            measured: Some(measured),
+            ..req
+        };
+        let cmd = solver.solve(&req, &s);
+        assert!(
+            matches!(
+                cmd.status,
+                Status::InvalidInput(
+                    sag_control::ControlError::MeasuredLength { .. }
+                        | sag_control::ControlError::NonFinite("measured joint values")
+                )
+            ),
+            "{:?}",
+            cmd.status
+        );
+        assert_eq!(cmd.q, prev);
+    }
     // A target far out of reach: a safe command towards it, and the status says so.
     let req = Request {
         chain: &b.right,
         arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
+        measured: None,
         hand_target: Some(DVec3::new(3.0, -2.0, 0.3)),
         weights: Mode::HandMoving.weights(),
         dt: DT,
@@ -326,6 +387,7 @@ fn reach_failure_rate() {
                     arm: &b.right_capsules,
                     previous: &q,
                     desired: &desired,
+                    measured: None,
                     hand_target: Some(target),
                     weights: Weights {
                         hand: 1.0,
@@ -364,6 +426,7 @@ fn iterations_used() {
         arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
+        measured: None,
         hand_target: Some(target),
         weights: Mode::HandMoving.weights(),
         dt: DT,
@@ -399,6 +462,7 @@ fn a_chain_without_baxter_arm_capsules_is_refused() {
         arm: &b.right_capsules,
         previous: &prev,
         desired: &prev,
+        measured: None,
         hand_target: Some(DVec3::new(0.6, -0.4, 0.2)),
         weights: Mode::HandMoving.weights(),
         dt: DT,

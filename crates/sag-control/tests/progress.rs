@@ -104,6 +104,7 @@ fn every_step_closes_a_fifth_of_the_distance_to_a_reachable_target() {
                 arm: &b.right_capsules,
                 previous: &q,
                 desired: &desired,
+                measured: None,
                 hand_target: Some(target),
                 weights: hand_only(),
                 dt: DT,
@@ -175,6 +176,7 @@ fn targets_behind_an_obstacle_are_reached_without_violating_d_safe() {
                 arm: &b.right_capsules,
                 previous: &q,
                 desired: &desired,
+                measured: None,
                 hand_target: Some(target),
                 weights: Weights {
                     smooth: 0.01,

@@ -44,6 +44,7 @@ proptest! {
             arm: &b.right_capsules,
             previous: &prev,
             desired: &desired,
+            measured: None,
             hand_target: target.map(DVec3::from_array),
             weights: Weights { hand: w[0], angles: w[1], smooth: w[2] },
             dt,

@@ -664,6 +664,7 @@ impl<S: ArmSolver> Inference<S> {
                 arm: &g.arms[i],
                 previous: &robot.commanded[i],
                 desired: &arm.desired,
+                measured: Some(q[i]),
                 hand_target: Some(hand),
                 weights: w,
                 dt: self.cfg.period,

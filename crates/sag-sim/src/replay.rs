@@ -385,6 +385,7 @@ pub fn track(
                 arm,
                 previous: &commanded[i],
                 desired: &desired,
+                measured: Some(&q[i]),
                 hand_target,
                 weights: ask.mode.weights(),
                 dt: opts.period,

@@ -74,6 +74,7 @@ fn run(out: &PathBuf) -> Result<(), String> {
                 arm: &b.right_capsules,
                 previous: &q,
                 desired: &REST,
+                measured: None,
                 hand_target: Some(*t),
                 weights: Mode::HandMoving.weights(),
                 dt: DT,

@@ -213,7 +213,11 @@ const PATH_SAMPLES: usize = 8;
 /// configuration that keeps `d_safe` (found by bisection); a pair that is
 /// closer than `d_safe` already may get no closer (each pair its own floor,
 /// so that one pair that starts close does not license another to close
-/// in). A base
+/// in). The check holds for a servo that keeps to that line (sag-sim's
+/// slows the whole arm when one joint would pass its velocity limit); one
+/// that caps each joint on its own leaves it whenever the target leads the
+/// arm by more than a joint's speed limit times the servo's time constant,
+/// and the arm can then pass closer than any point checked. A base
 /// velocity is checked at the pose one `period` ahead and scaled down the
 /// same way; a base goal whose pose would be too close is moved back along
 /// the straight line from the current pose to the furthest safe point (a
