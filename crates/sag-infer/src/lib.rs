@@ -59,7 +59,10 @@ pub use interaction::{
 pub use parse::{RobotMotionScore, RobotParse, Terms, motion_offsets, robot_frame};
 pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};
 pub use runner::{Runner, RunnerConfig, Tick, run};
-pub use status::{Agent1, ArmTarget, RobotStatus, StatusConfig, draw_finals_from, sample_status};
+pub use status::{
+    Agent1, ArmTarget, RobotStatus, StatusConfig, draw_finals_from, sample_status,
+    sample_status_from,
+};
 pub use step::{
     Candidate, Choice, Inference, InferenceConfig, Observation, Outcome, Plan, RobotNow, mode_name,
 };

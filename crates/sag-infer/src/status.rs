@@ -112,15 +112,35 @@ impl Default for StatusConfig {
 ///    and the mode is hand moving; else a static limb of `s2` is static and
 ///    a moving one motion mimicking.
 ///
-/// The inference step redraws the arms' final state of an action the robot
-/// would begin with [`draw_finals_from`] when [`StatusConfig::from_start`]
-/// is set; this function does not know where the arm is.
+/// This function does not know where the arm is; [`sample_status_from`]
+/// does.
 pub fn sample_status<R: Rng + ?Sized>(
     grammar: &Grammar,
     j: usize,
     s2: usize,
     agent1: &Agent1,
     previous: Option<&RobotStatus>,
+    cfg: &StatusConfig,
+    rng: &mut R,
+) -> Result<RobotStatus, InferError> {
+    sample_status_from(grammar, j, s2, agent1, previous, None, cfg, rng)
+}
+
+/// [`sample_status`], with the arms' final state drawn given where the
+/// robot is when `start` (its last grounded frame) is given: each arm's
+/// desired angles and hand from [`draw_finals_from`] instead of from the
+/// final terms alone. The inference step passes it for an action the robot
+/// would begin when [`StatusConfig::from_start`] is set, so that the final
+/// state is drawn once. Without `start` the draws are those of
+/// [`sample_status`], number for number.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_status_from<R: Rng + ?Sized>(
+    grammar: &Grammar,
+    j: usize,
+    s2: usize,
+    agent1: &Agent1,
+    previous: Option<&RobotStatus>,
+    start: Option<&AgentFrame>,
     cfg: &StatusConfig,
     rng: &mut R,
 ) -> Result<RobotStatus, InferError> {
@@ -183,10 +203,19 @@ pub fn sample_status<R: Rng + ?Sized>(
         offset: DVec3::ZERO,
         mode: Mode::Static,
     }; 2];
+    let given = match start {
+        Some(from) => Some(draw_finals_from(action, from, cfg.hand_proposals, rng)?),
+        None => None,
+    };
     for (l, arm) in arms.iter_mut().enumerate() {
         let limb = &action.limbs[l];
-        arm.desired = desired_from_arm_angles(limb.final_angles.sample(rng));
-        arm.hand_local = limb.final_hand.sample(rng);
+        match given {
+            Some(finals) => (arm.desired, arm.hand_local) = finals[l],
+            None => {
+                arm.desired = desired_from_arm_angles(limb.final_angles.sample(rng));
+                arm.hand_local = limb.final_hand.sample(rng);
+            }
+        }
         arm.hand = robot_frame.to_world(arm.hand_local);
         let attr = hand_attribute(subtask, l);
         arm.mode = match attr {

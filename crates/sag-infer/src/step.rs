@@ -16,7 +16,7 @@ use crate::InferError;
 use crate::candidates::{Previous, compatible};
 use crate::parse::{RobotMotionScore, RobotParse, Terms, motion_offsets};
 use crate::recognize::{ActionRecognizer, RecognizerConfig};
-use crate::status::{Agent1, RobotStatus, StatusConfig, draw_finals_from, sample_status};
+use crate::status::{Agent1, RobotStatus, StatusConfig, sample_status_from};
 
 /// The settings of [`Inference`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -691,54 +691,50 @@ impl<S: ArmSolver> Inference<S> {
         rng: &mut R,
     ) -> Result<Evaluated, InferError> {
         let previous = self.status.as_ref();
-        let mut status = sample_status(
+        // The robot's action goes on: its arms keep the final state they
+        // were given when it began (it is not redrawn every step). A new
+        // action draws it once per step and sample, shared by every
+        // sub-task it pairs with; with `from_start`, given where the arm is.
+        let continuing = previous.is_some() && self.parse.as_ref().is_some_and(|p| p.s2() == s2);
+        let cached = if continuing {
+            None
+        } else {
+            self.drawn
+                .iter()
+                .find(|d| d.0 == s2 && d.1 == sample)
+                .map(|d| d.2)
+        };
+        let start = match &self.parse {
+            Some(p) if self.cfg.status.from_start && !continuing && cached.is_none() => {
+                Some(p.last_robot())
+            }
+            _ => None,
+        };
+        let mut status = sample_status_from(
             &self.grammar,
             j,
             s2,
             agent1,
             previous,
+            start,
             &self.cfg.status,
             rng,
         )?;
-        // The robot's action goes on: its arms keep the final state they
-        // were given when it began (it is not redrawn every step). A new
-        // action draws it once per step and sample, shared by every
-        // sub-task it pairs with.
-        let continuing = self.parse.as_ref().is_some_and(|p| p.s2() == s2);
-        match previous {
-            Some(p) if continuing => {
-                for (a, pa) in status.arms.iter_mut().zip(&p.arms) {
-                    a.desired = pa.desired;
-                    a.hand_local = pa.hand_local;
+        let kept = match (previous, cached) {
+            (Some(p), _) if continuing => Some(p.arms.map(|a| (a.desired, a.hand_local))),
+            (_, Some(d)) => Some(d),
+            _ => None,
+        };
+        match kept {
+            Some(finals) => {
+                for (a, (desired, local)) in status.arms.iter_mut().zip(finals) {
+                    a.desired = desired;
+                    a.hand_local = local;
                 }
             }
-            _ => match self.drawn.iter().find(|d| d.0 == s2 && d.1 == sample) {
-                Some(d) => {
-                    for (a, (desired, local)) in status.arms.iter_mut().zip(d.2) {
-                        a.desired = desired;
-                        a.hand_local = local;
-                    }
-                }
-                None => {
-                    if self.cfg.status.from_start
-                        && let (Some(p), Some(action)) =
-                            (self.parse.as_ref(), self.grammar.actions[1].get(s2))
-                    {
-                        let finals = draw_finals_from(
-                            action,
-                            p.last_robot(),
-                            self.cfg.status.hand_proposals,
-                            rng,
-                        )?;
-                        for (a, (desired, local)) in status.arms.iter_mut().zip(finals) {
-                            a.desired = desired;
-                            a.hand_local = local;
-                        }
-                    }
-                    self.drawn
-                        .push((s2, sample, status.arms.map(|a| (a.desired, a.hand_local))))
-                }
-            },
+            None => self
+                .drawn
+                .push((s2, sample, status.arms.map(|a| (a.desired, a.hand_local)))),
         }
         // A hand without a target goes where the action puts it relative
         // to the robot's body, which is where the base is now.

@@ -221,3 +221,70 @@ fn a_cup_relation_needs_a_seen_cup() {
     assert_eq!(st.arms[hand].hand, a.object.unwrap());
     assert_eq!(st.arms[hand].mode, Mode::HandMoving);
 }
+
+/// Given where the robot is, a new action's final angles are drawn from
+/// its final and change terms together (`sample_status_from`), so that a
+/// static limb ends near where it starts; without it, from the final term
+/// alone, as `sample_status` draws them, number for number. Fails if the
+/// start is ignored.
+#[test]
+fn a_start_pulls_the_final_angles_of_a_static_limb_towards_it() {
+    use sag_infer::sample_status_from;
+    use sag_skeleton::grounding::{AgentFrame, FacingSource};
+    let g = shake();
+    let a = agent1();
+    let cfg = StatusConfig::default();
+    let mut checked = 0;
+    for (s2, action) in g.actions[1].iter().enumerate() {
+        for l in 0..2 {
+            if action.motion[l] != Motion::Static {
+                continue;
+            }
+            // The limb 0.4 rad off its final mean in every angle.
+            let mean = action.limbs[l].final_angles.factors().map(|f| f.mu());
+            let here = mean.map(|m| m + 0.4);
+            let from = AgentFrame {
+                angles: [here, here],
+                hands: [DVec3::new(0.3, 0.2, 0.4), DVec3::new(0.3, -0.2, 0.4)],
+                base: BaseFrame {
+                    origin: DVec3::ZERO,
+                    yaw: 0.0,
+                },
+                facing: FacingSource::Robot,
+            };
+            let off = |st: &sag_infer::RobotStatus| -> f64 {
+                (0..4)
+                    .map(|k| sag_dist::angle_diff(st.arms[l].desired[k], here[k]).abs())
+                    .sum::<f64>()
+            };
+            let (mut given, mut alone) = (Vec::new(), Vec::new());
+            for seed in 0..200 {
+                let with =
+                    sample_status_from(g, 0, s2, &a, None, Some(&from), &cfg, &mut rng(seed))
+                        .unwrap();
+                let without =
+                    sample_status_from(g, 0, s2, &a, None, None, &cfg, &mut rng(seed)).unwrap();
+                let plain = sample_status(g, 0, s2, &a, None, &cfg, &mut rng(seed)).unwrap();
+                assert_eq!(without, plain, "no start: the draws of sample_status");
+                given.push(off(&with));
+                alone.push(off(&without));
+            }
+            // Closer on average by more than five standard errors of the
+            // difference of the two means (a false alarm below 3e-7).
+            let stats = |x: &[f64]| {
+                let n = x.len() as f64;
+                let m = x.iter().sum::<f64>() / n;
+                let v = x.iter().map(|y| (y - m).powi(2)).sum::<f64>() / (n - 1.0);
+                (m, v / n)
+            };
+            let ((mg, vg), (ma, va)) = (stats(&given), stats(&alone));
+            assert!(
+                mg < ma - 5.0 * (vg + va).sqrt(),
+                "action {s2} limb {l}: {mg} rad given the start, {ma} alone (se {})",
+                (vg + va).sqrt()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "the grammar has a static limb");
+}
