@@ -56,7 +56,7 @@ fn safe(c: Category, runs: &[SimRun]) {
         let s = &r.summary;
         assert_eq!(s.limit_interventions, 0, "{}: {s:?}", s.source);
         assert_eq!(s.robot_clearance_violations, 0, "{}: {s:?}", s.source);
-        let cuts = body_cuts(r);
+        let cuts = common::body_cuts(r);
         assert_eq!(
             cuts, 0,
             "{}: {cuts} arm commands cut for the robot's body",
@@ -76,30 +76,6 @@ fn safe(c: Category, runs: &[SimRun]) {
             }
         }
     }
-}
-
-/// Arm commands the collision guard cut because of the robot's torso,
-/// head or pedestal (the guard logs one intervention per joint of a cut
-/// command; they are counted once per tick and arm). The body does not
-/// move; the controller plans the servo's straight path with a margin the
-/// guard keeps inside, so it should never need this (the other arm and the
-/// person do move).
-fn body_cuts(r: &SimRun) -> usize {
-    let mut cut: Vec<(u64, bool)> = r
-        .steps
-        .iter()
-        .flat_map(|s| &s.interventions)
-        .filter(|i| i.by == "collision_guard" && i.what != "base")
-        .filter(|i| {
-            ["- torso)", "- head)", "- pedestal)"]
-                .iter()
-                .any(|b| i.reason.contains(b))
-        })
-        .map(|i| (i.t.to_bits(), i.what.starts_with("left_")))
-        .collect();
-    cut.sort_unstable();
-    cut.dedup();
-    cut.len()
 }
 
 fn count(runs: &[SimRun], f: impl Fn(&SimRun) -> bool) -> usize {
@@ -198,7 +174,7 @@ fn a_seated_person_s_cup_is_reached_past_the_pedestal() {
     for i in [0, 1] {
         let seq = generate(Category::HandOver, 4, i, 6, &SynthConfig::default()).unwrap();
         let r = run_in_sim(&g, &seq, &opts, &dir).unwrap();
-        assert_eq!(body_cuts(&r), 0, "{}", report(&[r]));
+        assert_eq!(common::body_cuts(&r), 0, "{}", report(&[r]));
         let closest = r.summary.min_target_distance.unwrap();
         assert!(closest < 0.2, "{}", report(&[r]));
     }

@@ -41,6 +41,8 @@ struct Tally {
     purpose: usize,
     left_raised: usize,
     violations: usize,
+    /// Arm commands the guard cut for the robot's own body.
+    body_cuts: usize,
     mjad: f64,
 }
 
@@ -79,13 +81,14 @@ fn every_test_recording() {
             let per: Vec<String> = rows.iter().map(|t| t.purpose.to_string()).collect();
             let sum = |f: fn(&Tally) -> usize| rows.iter().map(|t| f(t)).sum::<usize>();
             eprintln!(
-                "{:12} purpose {} = {}/{}; left arm raised {}; clearance violations {}; mean joint-angle difference {:.3}",
+                "{:12} purpose {} = {}/{}; left arm raised {}; clearance violations {}; body cuts {}; mean joint-angle difference {:.3}",
                 c.name(),
                 per.join(" "),
                 sum(|t| t.purpose),
                 sum(|t| t.runs),
                 sum(|t| t.left_raised),
                 sum(|t| t.violations),
+                sum(|t| t.body_cuts),
                 rows.iter().map(|t| t.mjad).sum::<f64>() / rows.len() as f64
             );
         }
@@ -122,6 +125,7 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
         opts.runner.inference.status.hand_proposals = k;
     }
     let (mut n, mut contact, mut near, mut cup, mut lim, mut viol) = (0, 0, 0, 0, 0, 0);
+    let mut cuts = 0;
     let mut raised = [0usize; 2];
     let (mut mjad, mut compared) = (0.0, 0usize);
     let mut times = Vec::new();
@@ -138,7 +142,17 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
         };
         std::fs::create_dir_all(&out).unwrap();
         let r = match run_in_sim(&g, &seq, &opts, &out) {
-            Ok(r) => r.summary,
+            Ok(r) => {
+                let own = common::body_cuts(&r);
+                cuts += own;
+                if own > 0 {
+                    eprintln!(
+                        "{}: {own} arm commands cut for the robot's body",
+                        seq.meta.name
+                    );
+                }
+                r.summary
+            }
             Err(e) => {
                 eprintln!("{}: error: {e}", seq.meta.name);
                 continue;
@@ -179,7 +193,7 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     times.sort_by(f64::total_cmp);
     let mjad = mjad / compared.max(1) as f64;
     eprintln!(
-        "== {} (seed {seed}): {n} runs; contact {contact}, within 0.15 m {near}, cup {cup}; hands ranging over 0.6 m {} {}; mean joint-angle difference {:.3}; limit interventions {lim}; robot clearance violations {viol}; median decision {:.2} ms",
+        "== {} (seed {seed}): {n} runs; contact {contact}, within 0.15 m {near}, cup {cup}; hands ranging over 0.6 m {} {}; mean joint-angle difference {:.3}; limit interventions {lim}; robot clearance violations {viol}; body cuts {cuts}; median decision {:.2} ms",
         c.name(),
         raised[0],
         raised[1],
@@ -196,6 +210,7 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
         },
         left_raised: raised[0],
         violations: viol,
+        body_cuts: cuts,
         mjad,
     }
 }
