@@ -88,6 +88,22 @@ fn bench(c: &mut Criterion) {
                 BatchSize::SmallInput,
             )
         });
+        // The arm 0.05 rad behind its targets in every joint, as a moving
+        // arm lags its servo: eq. 13 then also checks the line from there.
+        let lagging = RobotNow {
+            measured: robot
+                .commanded
+                .clone()
+                .map(|q| q.iter().map(|x| x - 0.05).collect()),
+            ..robot.clone()
+        };
+        c.bench_function(&format!("decision {}, arm lagging", cat.name()), |bch| {
+            bch.iter_batched(
+                || (inference.clone(), rng.clone()),
+                |(mut inf, mut r)| black_box(inf.step(&obs, &lagging, &mut r).unwrap()),
+                BatchSize::SmallInput,
+            )
+        });
         if cat == Category::ShakeHands {
             frame = Some((seq.clone(), k));
             let rec = inference.recognizer().clone();
