@@ -76,10 +76,12 @@ pub struct StatusConfig {
     /// the arm is, which its concentrated change terms rate tens of nats
     /// below the action the robot is in, so that it stays in that action:
     /// over twelve seeds of the synthetic test recordings the robot waved
-    /// back with an arm in 158 of 300 Wave Hands runs that way and in 227
-    /// drawn given the start. It is not the default yet: its runs bring out
-    /// a command the collision guard cuts for the robot's own body and a
-    /// tick below `d_safe` in the behaviour tests (docs/evaluation.md).
+    /// back with an arm in 158 of 300 Wave Hands runs that way and in 221
+    /// drawn given the start. It is not the default: the extra waves are
+    /// mostly of the left arm (the right waved in 132 against 134), no
+    /// interaction's purpose changes by more than the seeds' spread (paired
+    /// t within +-0.8 over twelve seeds; Hand Over's cups 259 against 263),
+    /// and one seated person's cup is no longer reached (docs/evaluation.md).
     pub from_start: bool,
     /// Hand positions proposed per arm for that draw.
     pub hand_proposals: usize,

@@ -202,7 +202,7 @@ fn wave_hands_keeps_its_hands_away_from_the_person() {
     // robot's motion scored by its likelihood (the paper's posterior), 1 of
     // 5: the idle actions' concentrated terms outbid the wave. Over every
     // test recording, the right arm waves in 11 of 25 at seed 2017 and in
-    // 133 of 300 over twelve seeds (87 by likelihood); docs/evaluation.md.
+    // 134 of 300 over twelve seeds (87 by likelihood); docs/evaluation.md.
     let r = runs(Category::WaveHands);
     safe(Category::WaveHands, &r);
     let extents: Vec<[f64; 2]> = r.iter().map(|x| x.summary.hand_extent).collect();
