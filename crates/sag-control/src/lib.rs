@@ -257,6 +257,10 @@ pub enum Status {
     NoDescent,
     /// Stopped at the iteration limit; the command is the best safe one found.
     IterationLimit,
+    /// A QP of the SQP could not be solved (clarabel did not converge, or
+    /// the hand's Jacobian could not be computed); the command is the best
+    /// safe one found before it, the start if none.
+    QpFailed,
     /// The hand target is farther than the arm reaches; the command goes towards it.
     TargetUnreachable,
     /// Some monitored pair was closer than `d_safe` at the start; the command
@@ -622,6 +626,7 @@ impl ArmSolver for ClarabelSqp {
             let mut g = vec![0.0; n];
             if let Some(h) = req.hand_target {
                 let Ok(tip) = req.chain.tip_and_jacobian(&q, &mut jac) else {
+                    status = Status::QpFailed;
                     break;
                 };
                 let r = tip - h;
@@ -693,11 +698,13 @@ impl ArmSolver for ClarabelSqp {
                     .tol_feas(1e-7)
                     .build()
                 else {
+                    status = Status::QpFailed;
                     break;
                 };
                 let Ok(mut solver) =
                     DefaultSolver::new(&p_csc, &g, &a_csc, &b, &cones, qp_settings)
                 else {
+                    status = Status::QpFailed;
                     break;
                 };
                 solver.solve();
@@ -705,6 +712,7 @@ impl ArmSolver for ClarabelSqp {
                     solver.solution.status,
                     SolverStatus::Solved | SolverStatus::AlmostSolved
                 ) {
+                    status = Status::QpFailed;
                     break;
                 }
                 solver.solution.x.clone()

@@ -135,6 +135,7 @@ proptest! {
         }
         prop_assert!(eq13(&b, &req, &cmd.q) <= eq13(&b, &req, &prev) + 1e-12);
         prop_assert!((cmd.cost - eq13(&b, &req, &cmd.q)).abs() <= 1e-9 * cmd.cost.max(1.0));
+        prop_assert!(cmd.q != prev || !matches!(cmd.status, Status::Converged | Status::IterationLimit), "{:?} without a step", cmd.status);
         // Same inputs, same output.
         let again = ClarabelSqp::new(settings).solve(&req, &s);
         prop_assert_eq!(again.q, cmd.q);
@@ -160,6 +161,8 @@ proptest! {
         let settings = Settings::default();
         let cmd = ClarabelSqp::new(settings).solve(&req, &s);
         let moved = cmd.q != prev;
+        // No step taken is never called converged or an iteration limit.
+        prop_assert!(moved || !matches!(cmd.status, Status::Converged | Status::IterationLimit), "{:?} without a step", cmd.status);
         for (from, which) in [(&prev, "previous"), (&measured, "measured")] {
             if !moved {
                 break;

@@ -196,6 +196,7 @@ fn status_name(s: &Status) -> String {
         Status::Converged => "converged".into(),
         Status::NoDescent => "no_descent".into(),
         Status::IterationLimit => "iteration_limit".into(),
+        Status::QpFailed => "qp_failed".into(),
         Status::TargetUnreachable => "target_unreachable".into(),
         Status::StartTooClose => "start_too_close".into(),
         Status::InvalidInput(e) => format!("invalid_input: {e}"),
