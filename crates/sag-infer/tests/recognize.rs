@@ -436,7 +436,7 @@ mod interaction {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(sag_testkit::config(64, 0x7265_6331))]
         /// The posterior is a distribution: non-negative, summing to 1,
         /// ordered as prior plus tempered evidence; an option without
         /// evidence gets 0, and none with any gives the prior.
@@ -471,7 +471,7 @@ mod interaction {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(12))]
+        #![proptest_config(sag_testkit::config(12, 0x7265_6332))]
         /// With labels drawn from `softmax(prior + e / T)`, the fitted
         /// temperature is the maximum-likelihood one: 2000 cases put it
         /// within 25 % of the true `T` (its standard error there is about
@@ -501,7 +501,7 @@ mod interaction {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(12))]
+        #![proptest_config(sag_testkit::config(12, 0x7265_6332))]
         /// Labels drawn from `softmax(prior + e / T)`, with `b` added to
         /// "none"'s logit and the prior of four interactions and "none"
         /// weighing `w`: the known cases (an interaction drawn) and the
@@ -559,11 +559,72 @@ mod interaction {
         assert_eq!((none.temperature, none.none_bias), (1.0, 0.0));
     }
 
+    /// The standard errors of the weights `w_2`, `w_3` fitted by maximum
+    /// likelihood to `cases` drawn at `w` and `t`: the model's logits are
+    /// `prior + a e_1 + b_2 e_2 + b_3 e_3` with `a = 1 / t`, `b_k = w_k / t`,
+    /// its Fisher information the sum over cases of the covariance of the
+    /// options' evidence under the posterior, and `w_k = b_k / a` by the
+    /// delta method.
+    fn weight_standard_errors(
+        cases: &[(Vec<[f64; 3]>, usize)],
+        w: [f64; 3],
+        t: f64,
+        ln_prior: &[f64],
+    ) -> [f64; 2] {
+        let mut info = [[0.0f64; 3]; 3];
+        for (e, _) in cases {
+            let p = posterior(&combine(e, &w), ln_prior, t);
+            let mut m = [0.0; 3];
+            for (pj, x) in p.iter().zip(e) {
+                for r in 0..3 {
+                    m[r] += pj * x[r];
+                }
+            }
+            for (pj, x) in p.iter().zip(e) {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        info[r][c] += pj * (x[r] - m[r]) * (x[c] - m[c]);
+                    }
+                }
+            }
+        }
+        // The inverse of the 3 x 3 information by cofactors.
+        let i = info;
+        let cof = |r: usize, c: usize| {
+            let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+            let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
+            i[r1][c1] * i[r2][c2] - i[r1][c2] * i[r2][c1]
+        };
+        let det: f64 = (0..3).map(|c| i[0][c] * cof(0, c)).sum();
+        let inv = |r: usize, c: usize| cof(c, r) / det;
+        let (a, b) = (1.0 / t, [w[1] / t, w[2] / t]);
+        [0, 1].map(|k| {
+            let g = [
+                -b[k] / (a * a),
+                if k == 0 { 1.0 / a } else { 0.0 },
+                if k == 1 { 1.0 / a } else { 0.0 },
+            ];
+            let mut v = 0.0;
+            for r in 0..3 {
+                for c in 0..3 {
+                    v += g[r] * inv(r, c) * g[c];
+                }
+            }
+            v.max(0.0).sqrt()
+        })
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(4))]
+        #![proptest_config(sag_testkit::config(4, 0x7765_6967))]
         /// Labels drawn from `softmax(prior + (e_1 + w_2 e_2 + w_3 e_3) /
-        /// T)`: the fitted weights are within 25 % of `w_2` and `w_3`
-        /// (1500 cases; a track that never has evidence keeps weight 1).
+        /// T)`: the fitted weights are within five standard errors of `w_2`
+        /// and `w_3` (the maximum-likelihood estimate's, from the Fisher
+        /// information at the true weights; a false alarm below 6e-7 per
+        /// weight), over 1500 cases; a track that never has evidence keeps
+        /// weight 1. (Within 25 % of them, as this test first asked, is
+        /// more than the estimate can promise where the third track decides
+        /// most labels: at T = 1, w = [1, 0.57, 2.52] the fitted w_2 was
+        /// 0.41, 28 % off, 3.7 of its standard errors, 0.044.)
         #[test]
         fn the_fitted_track_weights_are_the_ones_that_made_the_labels(
             ln_t in (1.0f64).ln()..(50.0f64).ln(),
@@ -587,8 +648,9 @@ mod interaction {
                 .collect();
             let fit = fit_track_weights(&cases, 1.0);
             prop_assert_eq!(fit[0], 1.0);
+            let se = weight_standard_errors(&cases, w, t, &ln_prior);
             for k in 1..3 {
-                prop_assert!((fit[k] / w[k] - 1.0).abs() < 0.25, "track {}: true {:?}, fitted {:?}", k, w, fit);
+                prop_assert!((fit[k] - w[k]).abs() < 5.0 * se[k - 1], "track {}: true {:?}, fitted {:?}, standard errors {:?}", k, w, fit, se);
             }
             // Without the third track's evidence its weight stays 1.
             let blind: Vec<(Vec<[f64; 3]>, usize)> = cases
