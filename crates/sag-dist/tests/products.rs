@@ -8,6 +8,8 @@ use proptest::prelude::*;
 use sag_dist::VonMises;
 
 proptest! {
+    #![proptest_config(sag_testkit::config(256, 0x766d_7072))]
+
     #[test]
     fn the_product_of_a_density_and_a_shifted_one_is_the_von_mises_returned(
         m1 in -4.0f64..4.0,

@@ -81,7 +81,7 @@ fn target(mf: f64, kf: f64, s: f64, mc: f64, kc: f64) -> (f64, f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #![proptest_config(sag_testkit::config(32, 0x6669_6e61))]
 
     /// The kept angles' first trigonometric moment, `E[e^{i(x - mu)}] =
     /// A(r)` for the product von Mises, is met within five standard errors
