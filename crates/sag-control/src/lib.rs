@@ -614,7 +614,7 @@ impl ArmSolver for ClarabelSqp {
             .collect();
         let mut path_q = Vec::with_capacity(n);
         let mut end_d = Vec::with_capacity(floors.len());
-        let reach = sweep_radius(req.chain, &q, &start_caps);
+        let radii = sag_kinematics::collision::sweep_radii(req.chain, &q, &start_caps);
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
@@ -753,12 +753,15 @@ impl ArmSolver for ClarabelSqp {
                     // way, so a pair clear of its floor by more than that
                     // at the origin or the end (in proportion to the part
                     // of the way) needs no look.
-                    let swept = reach
-                        * from
+                    let swept = if radii.len() == n {
+                        radii
                             .iter()
-                            .zip(&cand)
-                            .map(|(s, e)| (e - s).abs())
-                            .sum::<f64>();
+                            .zip(from.iter().zip(&cand))
+                            .map(|(r, (s, e))| r * (e - s).abs())
+                            .sum::<f64>()
+                    } else {
+                        f64::INFINITY
+                    };
                     for k in 1..PATH_SAMPLES {
                         let a = k as f64 / PATH_SAMPLES as f64;
                         // Decided without collecting the pairs: this runs
@@ -953,32 +956,6 @@ fn cholesky_solve(a: &mut [Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
     Some(x)
 }
 
-/// A bound on how far any point of the arm's capsules is from the axis of
-/// any joint that moves it, at every configuration: the chain's length
-/// from joint to joint plus the furthest capsule end from the last joint
-/// that moves it (both fixed by the links' shapes). A joint motion `dq`
-/// then moves no point further than this times `sum |dq_i|`. Infinite
-/// when the chain cannot be placed (every pair is then checked).
-fn sweep_radius(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> f64 {
-    let mut axes = Vec::new();
-    if chain.axes_into(q, &mut axes).is_err() || axes.is_empty() {
-        return f64::INFINITY;
-    }
-    let length: f64 = axes.windows(2).map(|w| (w[1].1 - w[0].1).length()).sum();
-    let mut offset = 0.0_f64;
-    for pc in caps {
-        for (end, by) in [pc.capsule.a, pc.capsule.b].into_iter().zip(pc.moved_by) {
-            if let Some(k) = by {
-                match axes.get(k) {
-                    Some((_, origin)) => offset = offset.max((end - *origin).length()),
-                    None => return f64::INFINITY,
-                }
-            }
-        }
-    }
-    length + offset
-}
-
 /// The distance from the first joint to the tip with the arm straight: an
 /// upper bound of the reach.
 fn arm_reach(chain: &Chain) -> f64 {
@@ -1072,80 +1049,5 @@ mod tests {
                 assert!((mine[i] - theirs[i]).abs() < 1e-5, "{mine:?} vs {theirs:?}");
             }
         }
-    }
-
-    /// The largest share of the sweep bound any capsule end used over 500
-    /// random motions of up to 0.3 rad a joint; panics if one exceeds it.
-    fn tightest_sweep(chain: &Chain, arm: &sag_kinematics::ArmCapsules) -> f64 {
-        let mut seed = 0x5a6_u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut tightest = 0.0_f64;
-        for _ in 0..500 {
-            let q: Vec<f64> = chain
-                .limits()
-                .iter()
-                .map(|l| l.lower + next() * (l.upper - l.lower))
-                .collect();
-            let mut q1: Vec<f64> = q.iter().map(|x| x + 0.6 * next() - 0.3).collect();
-            chain.clamp(&mut q1);
-            let c0 = arm.place(chain, &q, &mut Vec::new()).expect("placed");
-            let c1 = arm.place(chain, &q1, &mut Vec::new()).expect("placed");
-            let bound = sweep_radius(chain, &q, &c0)
-                * q.iter().zip(&q1).map(|(a, b)| (b - a).abs()).sum::<f64>();
-            for (a, b) in c0.iter().zip(&c1) {
-                for (e0, e1) in [(a.capsule.a, b.capsule.a), (a.capsule.b, b.capsule.b)] {
-                    let moved = (e1 - e0).length();
-                    assert!(
-                        moved <= bound + 1e-12,
-                        "{} moved {moved} > {bound}",
-                        a.capsule.name
-                    );
-                    if bound > 0.0 {
-                        tightest = tightest.max(moved / bound);
-                    }
-                }
-            }
-        }
-        tightest
-    }
-
-    #[test]
-    fn no_capsule_end_of_baxter_moves_further_than_the_sweep_radius_allows() {
-        let b = sag_kinematics::Baxter::load().expect("Baxter's model");
-        let tightest = tightest_sweep(&b.right, &b.right_capsules);
-        // A bound, not a guess: some end moves a good part of it.
-        assert!(
-            tightest > 0.3,
-            "the bound is loose: at most {tightest} of it used"
-        );
-    }
-
-    /// Two joints 2 cm apart and a paddle reaching 0.8 m past the last:
-    /// the capsule's end, not the chain, makes the sweep.
-    #[test]
-    fn a_paddle_far_beyond_its_last_joint_is_within_the_sweep_radius() {
-        let urdf = r#"<robot name="paddle">
-          <link name="base"/><link name="l1"/><link name="l2"/><link name="tip"/>
-          <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-          <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.02 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
-          <joint name="tip_fixed" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.8 0 0" rpy="0 0 0"/></joint>
-        </robot>"#;
-        let robot = sag_kinematics::Robot::from_urdf_str(urdf, "paddle.urdf").expect("URDF");
-        let chain = robot.chain("base", "tip").expect("chain");
-        let json = r#"{ "format": "sag-collision", "version": 1, "capsules": [
-          { "name": "paddle", "radius": 0.02, "a": { "link": "l2" }, "b": { "link": "tip" } } ] }"#;
-        let model = sag_kinematics::CollisionModel::from_json(json, "paddle.collision.json")
-            .expect("model");
-        let arm = model.arm(&chain).expect("arm");
-        let tightest = tightest_sweep(&chain, &arm);
-        assert!(
-            tightest > 0.3,
-            "the bound is loose: at most {tightest} of it used"
-        );
     }
 }

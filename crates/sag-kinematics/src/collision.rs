@@ -356,3 +356,55 @@ impl ArmCapsules {
             .collect())
     }
 }
+
+/// Per joint `j`, a bound on how far any point of the arm's capsules that
+/// joint `j` moves is from its axis, at every configuration: the chain's
+/// length from joint `j` to the last joint `k` that moves the point, plus
+/// the point's distance from joint `k` (both fixed by the links' shapes; a
+/// capsule's points lie between its ends, which bound them). A joint
+/// motion `dq` then moves no point further than `sum r_j |dq_j|`. Empty
+/// when the chain cannot be placed (a caller then checks every pair).
+///
+/// The distal joints' radii are the short ones: a turn of the wrist moves
+/// the hand by a few centimetres a radian, a turn of the shoulder by a
+/// metre.
+pub fn sweep_radii(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> Vec<f64> {
+    let mut axes = Vec::new();
+    if chain.axes_into(q, &mut axes).is_err() || axes.is_empty() {
+        return Vec::new();
+    }
+    // from[j]: the chain's length from joint 0 to joint j.
+    let mut from = vec![0.0; axes.len()];
+    for j in 1..axes.len() {
+        from[j] = from[j - 1] + (axes[j].1 - axes[j - 1].1).length();
+    }
+    let mut radii = vec![0.0_f64; axes.len()];
+    for pc in caps {
+        for (end, by) in [pc.capsule.a, pc.capsule.b].into_iter().zip(pc.moved_by) {
+            let Some(k) = by else { continue };
+            let Some((_, origin)) = axes.get(k) else {
+                return Vec::new();
+            };
+            let offset = (end - *origin).length();
+            for j in 0..=k {
+                radii[j] = radii[j].max(from[k] - from[j] + offset);
+            }
+        }
+    }
+    radii
+}
+
+/// How far any point of the arm's capsules moves at most on the straight
+/// line in joint space from `q` to `q1`: [`sweep_radii`] weighed by each
+/// joint's travel. Infinite when the chain cannot be placed.
+pub fn sweep_between(chain: &Chain, q: &[f64], q1: &[f64], caps: &[PlacedCapsule]) -> f64 {
+    let radii = sweep_radii(chain, q, caps);
+    if radii.len() != q.len() || q1.len() != q.len() {
+        return f64::INFINITY;
+    }
+    radii
+        .iter()
+        .zip(q.iter().zip(q1))
+        .map(|(r, (a, b))| r * (b - a).abs())
+        .sum()
+}

@@ -1,0 +1,94 @@
+//! The sweep bound of `sag_kinematics::collision::sweep_between`: no point
+//! of an arm's capsules moves further than it allows, and some move a good
+//! part of it (a bound that is never approached would make every caller
+//! check more than it needs).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use sag_kinematics::collision::sweep_between;
+use sag_kinematics::{ArmCapsules, Baxter, Chain, CollisionModel, Robot};
+
+/// The largest share of the sweep bound any capsule end used over 500
+/// random motions of up to 0.3 rad a joint; panics if one exceeds it.
+fn tightest_sweep(chain: &Chain, arm: &ArmCapsules) -> f64 {
+    let mut seed = 0x5a6_u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut tightest = 0.0_f64;
+    for _ in 0..500 {
+        let q: Vec<f64> = chain
+            .limits()
+            .iter()
+            .map(|l| l.lower + next() * (l.upper - l.lower))
+            .collect();
+        let mut q1: Vec<f64> = q.iter().map(|x| x + 0.6 * next() - 0.3).collect();
+        chain.clamp(&mut q1);
+        let c0 = arm.place(chain, &q, &mut Vec::new()).expect("placed");
+        let bound = sweep_between(chain, &q, &q1, &c0);
+        // The length of each capsule end's path along the straight line in
+        // joint space, summed over fine steps: what the bound bounds.
+        let steps = 64;
+        let mut travelled = vec![[0.0_f64; 2]; c0.len()];
+        let mut last = c0.clone();
+        for k in 1..=steps {
+            let a = k as f64 / steps as f64;
+            let qk: Vec<f64> = q.iter().zip(&q1).map(|(x, y)| x + a * (y - x)).collect();
+            let ck = arm.place(chain, &qk, &mut Vec::new()).expect("placed");
+            for ((t, p), c) in travelled.iter_mut().zip(&last).zip(&ck) {
+                t[0] += (c.capsule.a - p.capsule.a).length();
+                t[1] += (c.capsule.b - p.capsule.b).length();
+            }
+            last = ck;
+        }
+        for (c, t) in c0.iter().zip(&travelled) {
+            for moved in *t {
+                assert!(
+                    moved <= bound + 1e-12,
+                    "{} moved {moved} > {bound}",
+                    c.capsule.name
+                );
+                if bound > 0.0 {
+                    tightest = tightest.max(moved / bound);
+                }
+            }
+        }
+    }
+    tightest
+}
+
+#[test]
+fn no_capsule_end_of_baxter_moves_further_than_the_sweep_radius_allows() {
+    let b = Baxter::load().expect("Baxter's model");
+    let tightest = tightest_sweep(&b.right, &b.right_capsules);
+    // A bound, not a guess: some end moves a good part of it.
+    assert!(
+        tightest > 0.3,
+        "the bound is loose: at most {tightest} of it used"
+    );
+}
+
+/// Two joints 2 cm apart and a paddle reaching 0.8 m past the last:
+/// the capsule's end, not the chain, makes the sweep.
+#[test]
+fn a_paddle_far_beyond_its_last_joint_is_within_the_sweep_radius() {
+    let urdf = r#"<robot name="paddle">
+      <link name="base"/><link name="l1"/><link name="l2"/><link name="tip"/>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.02 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="tip_fixed" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.8 0 0" rpy="0 0 0"/></joint>
+    </robot>"#;
+    let robot = Robot::from_urdf_str(urdf, "paddle.urdf").expect("URDF");
+    let chain = robot.chain("base", "tip").expect("chain");
+    let json = r#"{ "format": "sag-collision", "version": 1, "capsules": [
+      { "name": "paddle", "radius": 0.02, "a": { "link": "l2" }, "b": { "link": "tip" } } ] }"#;
+    let model = CollisionModel::from_json(json, "paddle.collision.json").expect("model");
+    let arm = model.arm(&chain).expect("arm");
+    let tightest = tightest_sweep(&chain, &arm);
+    assert!(
+        tightest > 0.3,
+        "the bound is loose: at most {tightest} of it used"
+    );
+}
