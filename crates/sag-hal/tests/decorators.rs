@@ -15,6 +15,9 @@ use sag_hal::{
 use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
 use sag_kinematics::{BasePose, Baxter};
 
+/// Points along a joint path at which the tests measure it.
+const FINE: usize = 24;
+
 const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
 
 fn baxter() -> Baxter {
@@ -114,32 +117,35 @@ proptest! {
             let q: Vec<f64> = b.right.limits().iter().zip(f).map(|(l, f)| at(l, *f)).collect();
             d.command_joints(&JointCommand::new(ArmSide::Right, b.right.joint_names(), &q)).unwrap();
             let after = clearance(&d.inner.state);
-            // What the target would give, at it and at the points every
-            // eighth of the way (the guard's documented path).
+            // What the target would give along the whole way, finely (the
+            // guard certifies the way between the points it checks).
             let mut wanted = f64::INFINITY;
-            for k in 1..=8 {
-                wanted = wanted.min(clearance(&right_arm_along(&before, &q, k as f64 / 8.0)));
+            for k in 1..=FINE {
+                wanted = wanted.min(clearance(&right_arm_along(&before, &q, k as f64 / FINE as f64)));
             }
-            // The path to what was sent, at the guard's eight points.
+            // The way to what was sent, as finely.
             let mut path = f64::INFINITY;
             let sent = d.inner.state.arms[1].position.clone();
-            for k in 1..=8 {
-                path = path.min(clearance(&right_arm_along(&before, &sent, k as f64 / 8.0)));
+            for k in 1..=FINE {
+                path = path.min(clearance(&right_arm_along(&before, &sent, k as f64 / FINE as f64)));
             }
             if start >= d_safe {
                 prop_assert!(after >= d_safe, "sent a configuration {after} m from the human or body (start {start})");
-                prop_assert!(path >= d_safe, "the way there comes {path} m close");
+                prop_assert!(path >= d_safe - 1e-6, "the way there comes {path} m close");
             } else {
                 prop_assert!(after >= start.min(wanted) - 1e-12, "made an already close configuration closer");
             }
-            if wanted >= d_safe {
-                prop_assert_eq!(&d.inner.state.arms[1].position, &q, "a safe target must pass unchanged");
-            }
+            // (A safe target may be cut here: a jump across the joints'
+            // ranges sweeps metres, more than the guard's budget of points
+            // certifies; the next test holds it to passing the steps a
+            // speed-limited controller sends.)
             // A cut names the pair that made it: one that the way to the
             // target takes below its floor.
             let mut log = Vec::new();
             d.drain_interventions(&mut log);
-            if let Some(cut) = log.iter().find(|i| i.by == "collision_guard") {
+            // (A cut whose way the guard's budget could not show clear
+            // says so and names the pair it was least sure of.)
+            if let Some(cut) = log.iter().find(|i| i.by == "collision_guard" && !i.reason.contains("not shown clear")) {
                 let named = cut.reason.rsplit_once('(').and_then(|(_, r)| r.split_once(')')).map(|(p, _)| p.to_owned());
                 prop_assert!(named.is_some(), "no pair named: {}", cut.reason);
                 let named = named.unwrap();
@@ -154,6 +160,54 @@ proptest! {
                     lowest = lowest.min(pair_at(&right_arm_along(&before, &q, k as f64 / 256.0)));
                 }
                 prop_assert!(lowest < floor + 2e-3, "{named} named, but the way keeps it at {lowest} (floor {floor})");
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(sag_testkit::config(32, 0x4841_4c02))]
+
+    /// The steps a controller behind the velocity limiter sends (each
+    /// joint at most its speed limit times the period): one whose way keeps
+    /// `d_safe` passes unchanged, and what is sent keeps it on the way.
+    #[test]
+    fn a_speed_limited_step_whose_way_is_clear_passes_unchanged(
+        start in prop::array::uniform7(0.0f64..1.0),
+        steps in prop::collection::vec(prop::array::uniform7(-1.0f64..1.0), 1..8),
+        period in 0.02f64..0.1,
+        hx in 0.5f64..1.3, hy in -0.6f64..0.6,
+    ) {
+        let b = baxter();
+        let geometry = RobotGeometry::baxter(&b).unwrap();
+        let human = SharedHuman::new();
+        human.set(Some(standing(hx, hy)));
+        let d_safe = 0.05;
+        let mut d = CollisionGuard::new(dummy(&b), geometry.clone(), human.clone(), d_safe, period);
+        d.inner.state.arms[1].position = b.right.limits().iter().zip(&start).map(|(l, f)| at(l, *f)).collect();
+        let caps = geometry.human_in_base(&human.get().unwrap(), &BasePose::default());
+        let clearance = |s: &sag_hal::RobotState| independent_clearance(&b, s, &caps);
+        for u in &steps {
+            let before = d.inner.state.clone();
+            let mut q: Vec<f64> = before.arms[1].position.iter().zip(b.right.limits()).zip(u)
+                .map(|((p, l), u)| p + u * l.velocity * period)
+                .collect();
+            b.right.clamp(&mut q);
+            d.command_joints(&JointCommand::new(ArmSide::Right, b.right.joint_names(), &q)).unwrap();
+            let mut wanted = f64::INFINITY;
+            let mut path = f64::INFINITY;
+            let sent = d.inner.state.arms[1].position.clone();
+            for k in 0..=FINE {
+                let a = k as f64 / FINE as f64;
+                wanted = wanted.min(clearance(&right_arm_along(&before, &q, a)));
+                path = path.min(clearance(&right_arm_along(&before, &sent, a)));
+            }
+            if wanted >= d_safe {
+                prop_assert_eq!(&sent, &q, "a step whose way keeps {} m (at least {}) was cut", wanted, d_safe);
+            }
+            let start = clearance(&before);
+            if start >= d_safe {
+                prop_assert!(path >= d_safe - 1e-6, "the way to what was sent comes {path} m close");
             }
         }
     }
@@ -325,6 +379,79 @@ fn the_guard_slows_a_base_driving_into_the_human_and_stops_a_goal_inside_them() 
     assert!(
         log.iter()
             .all(|i| i.by == "collision_guard" && i.what == "base")
+    );
+}
+
+/// A base goal whose straight way brushes past the person between the
+/// points a sampled check would look at (every eighth of the way) is cut
+/// short: the guard certifies the whole way, and the way to what it sends
+/// keeps `d_safe` everywhere. The case is found by search, so that it is
+/// one the eight points miss.
+#[test]
+fn a_base_goal_that_brushes_past_the_person_between_checked_points_is_cut() {
+    let b = baxter();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let q = [NEUTRAL.to_vec(), NEUTRAL.to_vec()];
+    let goal = BasePose {
+        x: 0.0,
+        y: 3.0,
+        yaw: 0.0,
+    };
+    let along = |to: &BasePose, a: f64| BasePose {
+        x: a * to.x,
+        y: a * to.y,
+        yaw: a * to.yaw,
+    };
+    let clear = |person: &HumanPoints, pose: &BasePose| {
+        geometry
+            .clearance([&q[0], &q[1]], &[], &geometry.human_in_base(person, pose))
+            .unwrap()
+    };
+    let fine = |person: &HumanPoints, to: &BasePose| {
+        (0..=1500)
+            .map(|k| clear(person, &along(to, k as f64 / 1500.0)))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut found = None;
+    'search: for i in 0..30 {
+        let hx = 1.3 + 0.005 * i as f64;
+        for j in 0..40 {
+            let hy = 1.0 + 0.01 * j as f64;
+            let person = standing(hx, hy);
+            let eighths = (1..=8)
+                .map(|k| clear(&person, &along(&goal, k as f64 / 8.0)))
+                .fold(clear(&person, &BasePose::default()), f64::min);
+            if eighths >= 0.05 && fine(&person, &goal) < 0.04 {
+                found = Some(person);
+                break 'search;
+            }
+        }
+    }
+    let person = found.expect("a way the eighths miss");
+    let human = SharedHuman::new();
+    human.set(Some(person));
+    let mut d = CollisionGuard::new(dummy(&b), geometry.clone(), human, 0.05, 0.05);
+    d.command_base(&BaseCommand::Goal(goal)).unwrap();
+    let sent = match *d.inner.base_commands.last().unwrap() {
+        BaseCommand::Goal(g) => g,
+        BaseCommand::Velocity(_) => BasePose::default(),
+    };
+    assert!(sent.y < goal.y, "the goal passed unchanged: {sent:?}");
+    let way = fine(&person, &sent);
+    assert!(
+        way >= 0.05 - 1e-6,
+        "the way to {sent:?} comes {way} m close"
+    );
+    // And not cut far short of where the way first comes too close.
+    let first = (0..=1500)
+        .map(|k| k as f64 / 1500.0)
+        .find(|&a| clear(&person, &along(&goal, a)) < 0.05)
+        .unwrap();
+    assert!(
+        sent.y >= (first - 2.0 / 1500.0) * goal.y,
+        "stopped at {} m, the way first comes too close at {} m",
+        sent.y,
+        first * goal.y
     );
 }
 

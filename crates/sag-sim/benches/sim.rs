@@ -86,6 +86,44 @@ fn bench(c: &mut Criterion) {
         },
     );
 
+    // The guard alone on a base goal 3 m to the side, past a person whose
+    // hands the robot's pass within d_safe between the eighths of the way
+    // (the case of the guard's test): the way is certified, halved where
+    // in doubt, and cut by bisection.
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let side = SharedHuman::new();
+    let p = |x: f64, y: f64, z: f64| DVec3::new(1.3 + x, 1.0 + y, z);
+    side.set(Some(HumanPoints {
+        pelvis: p(0.0, 0.0, 0.95),
+        chest: p(0.0, 0.0, 1.4),
+        head: p(0.0, 0.0, 1.65),
+        shoulders: [p(0.0, -0.18, 1.4), p(0.0, 0.18, 1.4)],
+        elbows: [p(-0.25, -0.2, 1.25), p(-0.25, 0.2, 1.25)],
+        wrists: [p(-0.45, -0.2, 1.2), p(-0.45, 0.2, 1.2)],
+        hands: [p(-0.52, -0.2, 1.2), p(-0.52, 0.2, 1.2)],
+    }));
+    let mut dummy = sag_hal::DummyDriver::new(b.left.joint_names(), b.right.joint_names());
+    dummy.state.arms[0].position = NEUTRAL.to_vec();
+    dummy.state.arms[1].position = NEUTRAL.to_vec();
+    let mut guard = CollisionGuard::new(dummy, geometry, side, 0.05, 0.05);
+    let goal = sag_hal::BaseCommand::Goal(BasePose {
+        x: 0.0,
+        y: 3.0,
+        yaw: 0.0,
+    });
+    c.bench_function(
+        "hal/collision guard, base goal brushing past the person (cut)",
+        |bench| {
+            bench.iter(|| {
+                guard.command_base(black_box(&goal)).unwrap();
+                guard.inner.base_commands.clear();
+                let mut log = Vec::new();
+                guard.drain_interventions(&mut log);
+                black_box(log);
+            })
+        },
+    );
+
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
     let seq = sag_skeleton::read_any(&root.join("synth/wave-hands-s2-000.sagseq")).unwrap();
     let dir = std::env::temp_dir().join(format!("sag-bench-{}", std::process::id()));

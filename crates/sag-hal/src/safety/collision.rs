@@ -1,6 +1,9 @@
 //! The collision guard.
 
+use std::cell::Cell;
+
 use glam::DVec3;
+use sag_kinematics::collision::sweep_between;
 use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
 use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel};
 
@@ -60,6 +63,20 @@ impl RobotGeometry {
             hands: human.hands.map(to),
         };
         h.capsules()
+    }
+
+    /// The largest horizontal distance of any point of the robot's
+    /// capsules' axes from the base's vertical axis, with the arms at `q`.
+    pub fn radius(&self, q: [&[f64]; 2]) -> Result<f64, HalError> {
+        let caps = self
+            .collision
+            .capsules(&[(&self.chains[0], q[0]), (&self.chains[1], q[1])])
+            .map_err(|e| HalError::Kinematics(e.to_string()))?;
+        Ok(caps
+            .iter()
+            .flat_map(|c| [c.a, c.b])
+            .map(|p| p.x.hypot(p.y))
+            .fold(0.0, f64::max))
     }
 
     /// The smallest clearance, metres, between the capsules of the arms
@@ -196,7 +213,8 @@ fn arms<'a>(side: ArmSide, q: &'a [f64], other: &'a [f64]) -> [&'a [f64]; 2] {
     }
 }
 
-/// Points checked along a joint command's path from the measured configuration.
+/// Points of a command's way the guard checks first (each stretch between
+/// two it then certifies or halves).
 const PATH_SAMPLES: usize = 8;
 
 /// Refuses or shortens a command that would bring the robot closer than
@@ -204,23 +222,32 @@ const PATH_SAMPLES: usize = 8;
 /// for the pairs the human's [`SharedHuman::allow_contact`] allows to
 /// touch (a hand shaking a hand).
 ///
-/// A joint command for one arm is checked at the configuration it asks
-/// for and at seven points on the straight line in joint space to it from
-/// the measured configuration (the other arm where it is measured and
-/// where it was last sent): the moving arm's capsules against the body,
-/// the other arm and the human. If that is closer than `d_safe`, the guard
-/// sends the furthest point of the straight line from the measured
-/// configuration that keeps `d_safe` (found by bisection); a pair that is
-/// closer than `d_safe` already may get no closer (each pair its own floor,
-/// so that one pair that starts close does not license another to close
-/// in). The check holds for a servo that keeps to that line (sag-sim's
-/// slows the whole arm when one joint would pass its velocity limit); one
-/// that caps each joint on its own leaves it whenever the target leads the
-/// arm by more than a joint's speed limit times the servo's time constant,
-/// and the arm can then pass closer than any point checked. A base
-/// velocity is checked at the pose one `period` ahead and scaled down the
-/// same way; a base goal whose pose would be too close is moved back along
-/// the straight line from the current pose to the furthest safe point (a
+/// A joint command for one arm is checked along the whole straight line in
+/// joint space to it from the measured configuration (the other arm where
+/// it is measured and where it was last sent): the moving arm's capsules
+/// against the body, the other arm and the human. Not at a few points: no
+/// point of the arm moves further than the joints' travel weighed by their
+/// sweep radii ([`sag_kinematics::collision::sweep_between`]), so a pair
+/// whose distances at two points of the way are `d_a` and `d_b` is nowhere
+/// between them closer than `(d_a + d_b - moved) / 2`, and the guard halves
+/// every stretch that bound leaves in doubt until the stretch moves no
+/// point more than 3 mm (judged then by its ends), within a budget of 256
+/// points a command (what it cannot show clear within it counts as not
+/// clear, and the log says so). If the way comes closer than `d_safe`, the
+/// guard sends the furthest point of the line up to which it is clear
+/// (found by bisection); a pair that is closer than `d_safe` already may
+/// get no closer (each pair its own floor, so that one pair that starts
+/// close does not license another to close in). The check holds for a
+/// servo that keeps to that line (sag-sim's slows the whole arm when one
+/// joint would pass its velocity limit); one that caps each joint on its
+/// own leaves it whenever the target leads the arm by more than a joint's
+/// speed limit times the servo's time constant, and the arm can then pass
+/// closer than any point checked. A base velocity is checked the same way
+/// on the way to the pose one `period` ahead and scaled down, and a base
+/// goal on the straight way to it (no point of the robot moves more than
+/// the base's travel plus its turn times the robot's radius about the
+/// base's axis); a goal whose way comes too close is moved back to the
+/// furthest point up to which it is clear (a
 /// stop when there is none).
 #[derive(Debug, Clone)]
 pub struct CollisionGuard<D> {
@@ -282,36 +309,152 @@ impl<D: RobotDriver> CollisionGuard<D> {
             .unwrap_or_default()
     }
 
-    /// The largest `alpha` in `[0, 1]` at which every pair distance of
-    /// `dists(alpha)` stays at least `d_safe`, or, for a pair closer than
-    /// that at `alpha = 0`, no closer than it was (a pair that starts too
-    /// close may part, never close in; it does not lower the floor of the
-    /// others). 0 when no motion keeps that.
+    /// The largest `alpha` in `[0, 1]` such that on the whole way from 0
+    /// to `alpha` every pair distance of `dists` stays at least `d_safe`,
+    /// or, for a pair closer than that at `alpha = 0`, no closer than it
+    /// was (a pair that starts too close may part, never close in; it does
+    /// not lower the floor of the others). 0 when no motion keeps that.
+    ///
+    /// `sweep` bounds how far any point of the robot moves per unit of
+    /// `alpha`, so that the way between two points checked is certified,
+    /// not sampled: a pair whose distances at the two ends are `d_a` and
+    /// `d_b` is nowhere between them closer than `(d_a + d_b - moved) / 2`
+    /// (`moved` the most a point moves between them). The way is checked at
+    /// [`PATH_SAMPLES`] points and each stretch a pair near its floor leaves
+    /// uncertain is halved, until no point moves more than [`RESOLUTION`]
+    /// along it (judged then by its ends); past [`POINT_BUDGET`] points the
+    /// rest of the way counts as unsafe.
     fn furthest_safe(
         &self,
         dists: impl Fn(f64) -> Result<Vec<f64>, HalError>,
-    ) -> Result<f64, HalError> {
-        let floors: Vec<f64> = dists(0.0)?
-            .into_iter()
-            .map(|d| d.min(self.d_safe))
-            .collect();
-        let ok = |alpha: f64| -> Result<bool, HalError> {
-            let d = dists(alpha)?;
-            Ok(d.len() == floors.len() && d.iter().zip(&floors).all(|(x, f)| *x >= *f - 1e-12))
+        sweep: f64,
+    ) -> Result<Reach, HalError> {
+        let d0 = dists(0.0)?;
+        let floors: Vec<f64> = d0.iter().map(|d| d.min(self.d_safe)).collect();
+        let way = Way {
+            dists: &dists,
+            floors: &floors,
+            sweep,
+            exhausted: Cell::new(false),
         };
-        if ok(1.0)? {
-            return Ok(1.0);
-        }
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..12 {
-            let mid = 0.5 * (lo + hi);
-            if ok(mid)? {
-                lo = mid;
-            } else {
-                hi = mid;
+        let mut budget = POINT_BUDGET;
+        let (mut a, mut da) = (0.0, d0);
+        for k in 1..=PATH_SAMPLES {
+            let b = k as f64 / PATH_SAMPLES as f64;
+            let db = dists(b)?;
+            if way.meets(&db) && way.clear_between(a, &da, b, &db, &mut budget)? {
+                (a, da) = (b, db);
+                continue;
             }
+            // The way is clear up to `a` and not to `b`: the furthest
+            // point in between up to which it is, by bisection.
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..12 {
+                let mid = 0.5 * (lo + hi);
+                let dm = dists(mid)?;
+                if way.meets(&dm) && way.clear_between(lo, &da, mid, &dm, &mut budget)? {
+                    (lo, da) = (mid, dm);
+                } else {
+                    hi = mid;
+                }
+            }
+            return Ok(Reach {
+                alpha: lo,
+                unproven: way.exhausted.get(),
+            });
         }
-        Ok(lo)
+        Ok(Reach {
+            alpha: 1.0,
+            unproven: false,
+        })
+    }
+}
+
+/// Metres: a stretch of the way along which no point of the robot moves
+/// further than this is judged by the distances at its two ends. Capsule
+/// distances are smooth away from contact, so what a pair can dip between
+/// two ends this close is of the order of ten micrometres (a curvature of
+/// 1 / 5 cm times a 3 mm stretch squared over 8). At 1 mm a pair that
+/// stays near its floor along a whole step (a hand beside the person's
+/// arm in Pull Up) ran through the budget in one command of twenty.
+const RESOLUTION: f64 = 0.003;
+
+/// Points the guard may add to one command's check to certify the way;
+/// past them the rest of the way counts as unsafe.
+const POINT_BUDGET: usize = 256;
+
+/// The smallest stretch of `alpha` the guard halves (when `sweep` is
+/// unknown, the halving stops here).
+const MIN_STEP: f64 = 1.0 / 32768.0;
+
+/// A way being checked: the pair distances at each point of it, each
+/// pair's floor, and the most a point of the robot moves per unit of it.
+struct Way<'a, F> {
+    dists: &'a F,
+    floors: &'a [f64],
+    sweep: f64,
+    /// Whether the budget ran out on the way.
+    exhausted: Cell<bool>,
+}
+
+/// How far along a way the guard lets a command go.
+#[derive(Debug, Clone, Copy)]
+struct Reach {
+    /// The part of the way that is clear, in `[0, 1]`.
+    alpha: f64,
+    /// The way past `alpha` was cut because the budget of points ran out
+    /// before it could be shown clear, not because a pair was found closer
+    /// than its floor.
+    unproven: bool,
+}
+
+impl Reach {
+    /// What the log adds when the cut is `unproven`.
+    fn note(self) -> &'static str {
+        if self.unproven {
+            " (not shown clear within the guard's budget of points)"
+        } else {
+            ""
+        }
+    }
+}
+
+impl<F: Fn(f64) -> Result<Vec<f64>, HalError>> Way<'_, F> {
+    fn meets(&self, d: &[f64]) -> bool {
+        d.len() == self.floors.len() && d.iter().zip(self.floors).all(|(x, f)| *x >= *f - 1e-12)
+    }
+
+    /// Whether the way from `a` to `b`, both of whose ends meet the
+    /// floors, keeps every pair at its floor in between.
+    fn clear_between(
+        &self,
+        a: f64,
+        da: &[f64],
+        b: f64,
+        db: &[f64],
+        budget: &mut usize,
+    ) -> Result<bool, HalError> {
+        let moved = self.sweep * (b - a);
+        let certain = moved <= RESOLUTION
+            || b - a <= MIN_STEP
+            || da
+                .iter()
+                .zip(db)
+                .zip(self.floors)
+                .all(|((x, y), f)| 0.5 * (x + y - moved) >= *f);
+        if certain {
+            return Ok(true);
+        }
+        if *budget == 0 {
+            self.exhausted.set(true);
+            return Ok(false);
+        }
+        *budget -= 1;
+        let m = 0.5 * (a + b);
+        let dm = (self.dists)(m)?;
+        Ok(self.meets(&dm)
+            && self.clear_between(a, da, m, &dm, budget)?
+            && self.clear_between(m, &dm, b, db, budget)?)
     }
 }
 
@@ -360,15 +503,20 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             Ok(())
         };
         // Along the way, not only at its end: the servo moves the arm
-        // along the straight line in joint space.
-        let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
+        // along the straight line in joint space, and no point of the arm
+        // moves further than the joints' travel weighed by their sweep radii.
+        let point = |alpha: f64| -> Result<Vec<f64>, HalError> {
             let mut out = Vec::new();
-            for k in 1..=PATH_SAMPLES {
-                dists_at(alpha * k as f64 / PATH_SAMPLES as f64, &mut out)?;
-            }
+            dists_at(alpha, &mut out)?;
             Ok(out)
         };
-        let alpha = self.furthest_safe(path)?;
+        let i = side.index();
+        let placed = self.geometry.arms[i]
+            .place(&self.geometry.chains[i], &cur, &mut Vec::new())
+            .map_err(|e| HalError::Kinematics(e.to_string()))?;
+        let sweep = sweep_between(&self.geometry.chains[i], &cur, &cand, &placed);
+        let reach = self.furthest_safe(point, sweep)?;
+        let alpha = reach.alpha;
         if alpha >= 1.0 {
             self.targets[side.index()] = Some(cand);
             return self.inner.command_joints(cmd);
@@ -421,8 +569,9 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 requested: Some(*p),
                 sent: Some(q[i]),
                 reason: format!(
-                    "the target comes closer than {:.3} m{pair}; {:.0} % of the way sent",
+                    "the target comes closer than {:.3} m{pair}{}; {:.0} % of the way sent",
                     self.d_safe,
+                    reach.note(),
                     alpha * 100.0
                 ),
             });
@@ -448,6 +597,13 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             _ => q[i].clone(),
         });
         let allowed = self.human.contacts();
+        // No point of the robot is further from the base's axis than this,
+        // with the arms where they are or where they are going: a turn by
+        // `w` moves none by more than `radius * w`.
+        let radius = self
+            .geometry
+            .radius([&q[0], &q[1]])?
+            .max(self.geometry.radius([&going[0], &going[1]])?);
         let dists_at = |pose: &BasePose, out: &mut Vec<f64>| -> Result<(), HalError> {
             let human = self.human_at(pose);
             out.extend(
@@ -476,14 +632,14 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                         yaw: b.yaw + v.wz * dt,
                     }
                 };
-                let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
+                let point = |alpha: f64| -> Result<Vec<f64>, HalError> {
                     let mut out = Vec::new();
-                    for k in 1..=PATH_SAMPLES {
-                        dists_at(&ahead(alpha * k as f64 / PATH_SAMPLES as f64), &mut out)?;
-                    }
+                    dists_at(&ahead(alpha), &mut out)?;
                     Ok(out)
                 };
-                let alpha = self.furthest_safe(path)?;
+                let sweep = (v.vx.hypot(v.vy) + v.wz.abs() * radius) * self.period;
+                let reach = self.furthest_safe(point, sweep)?;
+                let alpha = reach.alpha;
                 if alpha >= 1.0 {
                     return self.inner.command_base(cmd);
                 }
@@ -499,8 +655,9 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                     requested: Some(v.vx.hypot(v.vy)),
                     sent: Some(scaled.vx.hypot(scaled.vy)),
                     reason: format!(
-                        "the base would come closer than {:.3} m to the human",
-                        self.d_safe
+                        "the base would come closer than {:.3} m to the human{}",
+                        self.d_safe,
+                        reach.note()
                     ),
                 });
                 self.inner.command_base(&BaseCommand::Velocity(scaled))
@@ -514,16 +671,17 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                     y: b.y + alpha * (goal.y - b.y),
                     yaw: b.yaw + alpha * sag_dist::wrap_angle(goal.yaw - b.yaw),
                 };
-                let path = |alpha: f64| -> Result<Vec<f64>, HalError> {
+                let point = |alpha: f64| -> Result<Vec<f64>, HalError> {
                     let mut out = Vec::new();
-                    for k in 1..=PATH_SAMPLES {
-                        dists_at(&along(alpha * k as f64 / PATH_SAMPLES as f64), &mut out)?;
-                    }
+                    dists_at(&along(alpha), &mut out)?;
                     Ok(out)
                 };
+                let sweep = (goal.x - b.x).hypot(goal.y - b.y)
+                    + sag_dist::wrap_angle(goal.yaw - b.yaw).abs() * radius;
                 // The furthest pose on the way that keeps d_safe: a goal
                 // next to the person is approached as far as is safe.
-                let alpha = self.furthest_safe(path)?;
+                let reach = self.furthest_safe(point, sweep)?;
+                let alpha = reach.alpha;
                 if alpha >= 1.0 {
                     return self.inner.command_base(cmd);
                 }
@@ -536,8 +694,9 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                         requested: Some((goal.x - b.x).hypot(goal.y - b.y)),
                         sent: Some((stop.x - b.x).hypot(stop.y - b.y)),
                         reason: format!(
-                            "the goal is closer than {:.3} m to the human; {:.0} % of the way sent",
+                            "the goal is closer than {:.3} m to the human{}; {:.0} % of the way sent",
                             self.d_safe,
+                            reach.note(),
                             alpha * 100.0
                         ),
                     });
@@ -550,8 +709,9 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                     requested: Some((goal.x - b.x).hypot(goal.y - b.y)),
                     sent: Some(0.0),
                     reason: format!(
-                        "the goal is closer than {:.3} m to the human and no part of the way is clear; stopped",
-                        self.d_safe
+                        "the goal is closer than {:.3} m to the human{} and no part of the way is clear; stopped",
+                        self.d_safe,
+                        reach.note()
                     ),
                 });
                 self.inner
