@@ -18,10 +18,13 @@
 //! closest points of two capsules); a backtracking line search accepts a
 //! step only if the true cost decreases and the exact distances stay at least
 //! `d_safe` (or do not get worse, if the start was already closer), at the
-//! new point and along the straight line in joint space from `theta_prev` to
-//! it, and, when the request gives the measured joints, from there too (the
-//! path a servo that has not arrived takes; a safety layer that checks that
-//! path, such as sag-hal's collision guard, then has nothing to cut). A QP
+//! new point and all along the straight line in joint space from
+//! `theta_prev` to it, and, when the request gives the measured joints, from
+//! there too (the path a servo that has not arrived takes; a safety layer
+//! that checks that path, such as sag-hal's collision guard, then has
+//! nothing to cut). All along, not at a few points: the way is certified
+//! as the guard certifies it ([`sag_kinematics::way`], with the sweep radii
+//! of `sag_kinematics::collision`). A QP
 //! with no clearance row (nothing near) is box-constrained and is solved
 //! exactly by a small active-set method instead, ten times faster. So the
 //! cost never rises above its value at `theta_prev`, and the command never
@@ -41,7 +44,9 @@ use clarabel::solver::{
 use glam::DVec3;
 use sag_kinematics::collision::PlacedCapsule;
 use sag_kinematics::geometry::{Capsule, DisabledPairs};
+use sag_kinematics::way::Way;
 use sag_kinematics::{ArmCapsules, Chain};
+use std::convert::Infallible;
 
 /// The weights of eq. 13.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -347,10 +352,6 @@ struct Clearances {
     /// `(pair, distance, gradient)` of the pairs within `activation`.
     rows: Vec<(usize, f64, Vec<f64>)>,
 }
-
-/// Points checked along the straight line in joint space from the start to
-/// a candidate (the candidate itself is the last).
-const PATH_SAMPLES: usize = 8;
 
 /// Where a servo's straight path to a candidate may begin: the joints, the
 /// monitored pairs' distances there, and each pair's floor.
@@ -744,15 +745,16 @@ impl ArmSolver for ClarabelSqp {
                     ok
                 };
                 let mut safe = c < current && keeps(&cand, &mut buf, &mut end_d);
-                'origins: for origin in &origins {
+                for origin in &origins {
                     if !safe {
                         break;
                     }
                     let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
                     // No point of the arm moves further than `swept` on the
-                    // way, so a pair clear of its floor by more than that
-                    // at the origin or the end (in proportion to the part
-                    // of the way) needs no look.
+                    // way, so a pair clear of its floor at the two ends by
+                    // more than that allows is clear all along; the others
+                    // are certified along the way (sag_kinematics::way), as
+                    // the collision guard certifies it.
                     let swept = if radii.len() == n {
                         radii
                             .iter()
@@ -762,32 +764,34 @@ impl ArmSolver for ClarabelSqp {
                     } else {
                         f64::INFINITY
                     };
-                    for k in 1..PATH_SAMPLES {
-                        let a = k as f64 / PATH_SAMPLES as f64;
-                        // Decided without collecting the pairs: this runs
-                        // in the SQP's inner loop.
-                        let near = |i: usize| {
-                            from_d[i] - a * swept < floors[i]
-                                && end_d[i] - (1.0 - a) * swept < floors[i]
-                        };
-                        if !(0..floors.len()).any(near) {
-                            continue;
-                        }
-                        path_q.clear();
-                        path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
-                        place(&path_q, &mut buf);
-                        let clear = (0..floors.len()).filter(|&i| near(i)).all(|i| {
-                            let (ci, oi) = monitored[i];
-                            match (buf.get(ci), obstacles.get(oi)) {
-                                (Some(pc), Some(o)) => pc.capsule.distance(o).0 >= floors[i],
-                                _ => false,
-                            }
-                        });
-                        if !clear {
-                            safe = false;
-                            break 'origins;
-                        }
+                    let near: Vec<usize> = (0..floors.len())
+                        .filter(|&i| from_d[i] + end_d[i] - swept < 2.0 * floors[i])
+                        .collect();
+                    if near.is_empty() {
+                        continue;
                     }
+                    let pick = |d: &[f64]| -> Vec<f64> { near.iter().map(|&i| d[i]).collect() };
+                    let (da, db, near_floors) = (pick(from_d), pick(&end_d), pick(floors));
+                    let mut way = Way::new(
+                        |a: f64| -> Result<Vec<f64>, Infallible> {
+                            path_q.clear();
+                            path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
+                            place(&path_q, &mut buf);
+                            Ok(near
+                                .iter()
+                                .map(|&i| {
+                                    let (ci, oi) = monitored[i];
+                                    match (buf.get(ci), obstacles.get(oi)) {
+                                        (Some(pc), Some(o)) => pc.capsule.distance(o).0,
+                                        _ => f64::NEG_INFINITY,
+                                    }
+                                })
+                                .collect())
+                        },
+                        &near_floors,
+                        swept,
+                    );
+                    safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
                 }
                 if safe {
                     let change = current - c;

@@ -14,6 +14,9 @@ use sag_kinematics::geometry::{DisabledPairs, HumanPoints};
 
 const DT: f64 = 0.05;
 
+/// Points along a joint path at which the tests measure it.
+const FINE: u32 = 24;
+
 fn baxter() -> Baxter {
     Baxter::load().unwrap()
 }
@@ -120,14 +123,15 @@ proptest! {
             prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-6, "pair {k}: {p0} -> {p1}");
         }
         // And on the way: the servo moves the arm along the straight line
-        // in joint space, and a guard checking that line (sag-hal's, at
-        // eight points) must find nothing to cut. To 10 um: along a path
-        // parry's iterative distance was seen 3 um from the exact segment
-        // solution the controller uses; the polyline of the SQP's steps
-        // dipped 20-90 um below the floors here before the controller
-        // checked the line.
-        for i in 1..8 {
-            let a = f64::from(i) / 8.0;
+        // in joint space, and a guard checking that line (sag-hal's, which
+        // certifies all of it) must find nothing to cut. At 24 points, two
+        // between each of the eighths the controller once sampled. To 10
+        // um: along a path parry's iterative distance was seen 3 um from
+        // the exact segment solution the controller uses; the polyline of
+        // the SQP's steps dipped 20-90 um below the floors here before the
+        // controller checked the line.
+        for i in 1..FINE {
+            let a = f64::from(i) / f64::from(FINE);
             let on: Vec<f64> = prev.iter().zip(&cmd.q).map(|(p, q)| p + a * (q - p)).collect();
             for (k, (p0, p1)) in before.iter().zip(&pair_clearances(&b, &s, &on)).enumerate() {
                 prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-5, "pair {k} at {a} of the way: {p0} -> {p1}");
@@ -144,7 +148,7 @@ proptest! {
     /// A servo that has not arrived moves to the new command from where the
     /// arm is measured, and the guard checks that line: given the measured
     /// joints, the controller's command keeps every pair at its floor there
-    /// (d_safe, or no closer than it is) at the guard's eight points, and
+    /// (d_safe, or no closer than it is) all along the way (at 24 points), and
     /// still keeps the floors of the path from the previous command. A
     /// solve that takes no step sends the previous command again, whose
     /// way from the measured joints the controller cannot change; that is
@@ -168,8 +172,8 @@ proptest! {
                 break;
             }
             let before = pair_clearances(&b, &s, from);
-            for i in 1..=8 {
-                let a = f64::from(i) / 8.0;
+            for i in 1..=FINE {
+                let a = f64::from(i) / f64::from(FINE);
                 let on: Vec<f64> = from.iter().zip(&cmd.q).map(|(p, q)| p + a * (q - p)).collect();
                 for (k, (p0, p1)) in before.iter().zip(&pair_clearances(&b, &s, &on)).enumerate() {
                     prop_assert!(*p1 >= p0.min(settings.d_safe) - 1e-5, "pair {k} at {a} of the way from the {which} joints: {p0} -> {p1}");

@@ -9,7 +9,9 @@
 //! position and the position Jacobian, in f64 with glam. A planar
 //! [`BasePose`] (the mobility base under Baxter's torso) places the robot in
 //! the world frame. [`collision`] reads a robot's collision model (capsules
-//! anchored in link frames) and places an arm's capsules; [`geometry`]
+//! anchored in link frames), places an arm's capsules and bounds how far
+//! a joint motion moves them; [`way`] certifies from that bound that a
+//! path keeps every pair of capsules at its floor everywhere; [`geometry`]
 //! gives the capsules of a human body, exact capsule distances, and the
 //! self-collision pairs the SRDF leaves to check.
 //!
@@ -25,6 +27,7 @@
 
 pub mod collision;
 pub mod geometry;
+pub mod way;
 
 pub use collision::{ArmCapsules, CollisionModel};
 use geometry::Capsule;

@@ -1,10 +1,9 @@
 //! The collision guard.
 
-use std::cell::Cell;
-
 use glam::DVec3;
 use sag_kinematics::collision::sweep_between;
 use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
+use sag_kinematics::way::Way;
 use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel};
 
 use super::{SharedHuman, forward};
@@ -316,33 +315,23 @@ impl<D: RobotDriver> CollisionGuard<D> {
     /// not lower the floor of the others). 0 when no motion keeps that.
     ///
     /// `sweep` bounds how far any point of the robot moves per unit of
-    /// `alpha`, so that the way between two points checked is certified,
-    /// not sampled: a pair whose distances at the two ends are `d_a` and
-    /// `d_b` is nowhere between them closer than `(d_a + d_b - moved) / 2`
-    /// (`moved` the most a point moves between them). The way is checked at
-    /// [`PATH_SAMPLES`] points and each stretch a pair near its floor leaves
-    /// uncertain is halved, until no point moves more than [`RESOLUTION`]
-    /// along it (judged then by its ends); past [`POINT_BUDGET`] points the
-    /// rest of the way counts as unsafe.
+    /// `alpha`, so that the way between the points checked is certified,
+    /// not sampled ([`sag_kinematics::way`]): the way is checked at
+    /// [`PATH_SAMPLES`] points and each stretch in doubt is halved.
     fn furthest_safe(
         &self,
-        dists: impl Fn(f64) -> Result<Vec<f64>, HalError>,
+        dists: impl FnMut(f64) -> Result<Vec<f64>, HalError>,
         sweep: f64,
     ) -> Result<Reach, HalError> {
+        let mut dists = dists;
         let d0 = dists(0.0)?;
         let floors: Vec<f64> = d0.iter().map(|d| d.min(self.d_safe)).collect();
-        let way = Way {
-            dists: &dists,
-            floors: &floors,
-            sweep,
-            exhausted: Cell::new(false),
-        };
-        let mut budget = POINT_BUDGET;
+        let mut way = Way::new(dists, &floors, sweep);
         let (mut a, mut da) = (0.0, d0);
         for k in 1..=PATH_SAMPLES {
             let b = k as f64 / PATH_SAMPLES as f64;
-            let db = dists(b)?;
-            if way.meets(&db) && way.clear_between(a, &da, b, &db, &mut budget)? {
+            let db = way.at(b)?;
+            if way.meets(&db) && way.clear_between(a, &da, b, &db)? {
                 (a, da) = (b, db);
                 continue;
             }
@@ -351,8 +340,8 @@ impl<D: RobotDriver> CollisionGuard<D> {
             let (mut lo, mut hi) = (a, b);
             for _ in 0..12 {
                 let mid = 0.5 * (lo + hi);
-                let dm = dists(mid)?;
-                if way.meets(&dm) && way.clear_between(lo, &da, mid, &dm, &mut budget)? {
+                let dm = way.at(mid)?;
+                if way.meets(&dm) && way.clear_between(lo, &da, mid, &dm)? {
                     (lo, da) = (mid, dm);
                 } else {
                     hi = mid;
@@ -360,7 +349,7 @@ impl<D: RobotDriver> CollisionGuard<D> {
             }
             return Ok(Reach {
                 alpha: lo,
-                unproven: way.exhausted.get(),
+                unproven: way.exhausted(),
             });
         }
         Ok(Reach {
@@ -368,33 +357,6 @@ impl<D: RobotDriver> CollisionGuard<D> {
             unproven: false,
         })
     }
-}
-
-/// Metres: a stretch of the way along which no point of the robot moves
-/// further than this is judged by the distances at its two ends. Capsule
-/// distances are smooth away from contact, so what a pair can dip between
-/// two ends this close is of the order of ten micrometres (a curvature of
-/// 1 / 5 cm times a 3 mm stretch squared over 8). At 1 mm a pair that
-/// stays near its floor along a whole step (a hand beside the person's
-/// arm in Pull Up) ran through the budget in one command of twenty.
-const RESOLUTION: f64 = 0.003;
-
-/// Points the guard may add to one command's check to certify the way;
-/// past them the rest of the way counts as unsafe.
-const POINT_BUDGET: usize = 256;
-
-/// The smallest stretch of `alpha` the guard halves (when `sweep` is
-/// unknown, the halving stops here).
-const MIN_STEP: f64 = 1.0 / 32768.0;
-
-/// A way being checked: the pair distances at each point of it, each
-/// pair's floor, and the most a point of the robot moves per unit of it.
-struct Way<'a, F> {
-    dists: &'a F,
-    floors: &'a [f64],
-    sweep: f64,
-    /// Whether the budget ran out on the way.
-    exhausted: Cell<bool>,
 }
 
 /// How far along a way the guard lets a command go.
@@ -416,45 +378,6 @@ impl Reach {
         } else {
             ""
         }
-    }
-}
-
-impl<F: Fn(f64) -> Result<Vec<f64>, HalError>> Way<'_, F> {
-    fn meets(&self, d: &[f64]) -> bool {
-        d.len() == self.floors.len() && d.iter().zip(self.floors).all(|(x, f)| *x >= *f - 1e-12)
-    }
-
-    /// Whether the way from `a` to `b`, both of whose ends meet the
-    /// floors, keeps every pair at its floor in between.
-    fn clear_between(
-        &self,
-        a: f64,
-        da: &[f64],
-        b: f64,
-        db: &[f64],
-        budget: &mut usize,
-    ) -> Result<bool, HalError> {
-        let moved = self.sweep * (b - a);
-        let certain = moved <= RESOLUTION
-            || b - a <= MIN_STEP
-            || da
-                .iter()
-                .zip(db)
-                .zip(self.floors)
-                .all(|((x, y), f)| 0.5 * (x + y - moved) >= *f);
-        if certain {
-            return Ok(true);
-        }
-        if *budget == 0 {
-            self.exhausted.set(true);
-            return Ok(false);
-        }
-        *budget -= 1;
-        let m = 0.5 * (a + b);
-        let dm = (self.dists)(m)?;
-        Ok(self.meets(&dm)
-            && self.clear_between(a, da, m, &dm, budget)?
-            && self.clear_between(m, &dm, b, db, budget)?)
     }
 }
 
