@@ -455,6 +455,110 @@ fn a_base_goal_that_brushes_past_the_person_between_checked_points_is_cut() {
     );
 }
 
+/// Both arms moving at once: the right arm is sent on its way, then the
+/// left; each way is clear with the other arm at either end of its own,
+/// but the two in lockstep (as two first-order servos given targets move)
+/// come closer than `d_safe`. The guard cuts the left arm, and the joint way
+/// to what it sends is clear. The case is found by search (a fixed
+/// generator), so that it is one the one-arm checks miss.
+#[test]
+fn two_arms_closing_on_each_other_at_once_are_cut() {
+    let b = baxter();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let d_safe = 0.05;
+    let mut seed = 0x2a_u64;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let lerp = |a: &[f64], c: &[f64], s: f64| -> Vec<f64> {
+        a.iter().zip(c).map(|(x, y)| x + s * (y - x)).collect()
+    };
+    // The smallest clearance of the left arm to the right arm and the body
+    // over 200 points of a way.
+    let fine = |way: &dyn Fn(f64) -> [Vec<f64>; 2]| {
+        (0..=200)
+            .map(|k| {
+                let [l, r] = way(k as f64 / 200.0);
+                geometry.clearance([&l, &r], &[ArmSide::Left], &[]).unwrap()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut found = None;
+    for _ in 0..20_000 {
+        let pick = |chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64| -> Vec<f64> {
+            chain
+                .limits()
+                .iter()
+                .map(|l| at(l, 0.2 + 0.6 * next()))
+                .collect()
+        };
+        let (l0, r0) = (pick(&b.left, &mut next), pick(&b.right, &mut next));
+        let (l1, r1) = (pick(&b.left, &mut next), pick(&b.right, &mut next));
+        if geometry
+            .clearance([&l0, &r0], &[ArmSide::Left], &[])
+            .unwrap()
+            < d_safe
+            || geometry
+                .clearance([&l0, &r0], &[ArmSide::Right], &[])
+                .unwrap()
+                < d_safe
+        {
+            continue;
+        }
+        let right_alone = fine(&|s| [l0.clone(), lerp(&r0, &r1, s)]);
+        let left_at_start = fine(&|s| [lerp(&l0, &l1, s), r0.clone()]);
+        let left_at_end = fine(&|s| [lerp(&l0, &l1, s), r1.clone()]);
+        if right_alone < d_safe + 0.01
+            || left_at_start < d_safe + 0.01
+            || left_at_end < d_safe + 0.01
+        {
+            continue;
+        }
+        let together = fine(&|s| [lerp(&l0, &l1, s), lerp(&r0, &r1, s)]);
+        if together < d_safe - 0.01 {
+            found = Some((l0, r0, l1, r1));
+            break;
+        }
+    }
+    let (l0, r0, l1, r1) = found.expect("two ways that only the lockstep check catches");
+    let mut driver = dummy(&b);
+    driver.state.arms[0].position = l0.clone();
+    driver.state.arms[1].position = r0.clone();
+    let mut d = CollisionGuard::new(driver, geometry.clone(), SharedHuman::new(), d_safe, 0.05);
+    d.command_joints(&JointCommand::new(
+        ArmSide::Right,
+        b.right.joint_names(),
+        &r1,
+    ))
+    .unwrap();
+    assert_eq!(
+        d.sent(ArmSide::Right).unwrap(),
+        r1.as_slice(),
+        "the right arm's way alone is clear"
+    );
+    // The dummy arrives at once; a servo has not moved yet.
+    d.inner.state.arms[1].position = r0.clone();
+    d.command_joints(&JointCommand::new(ArmSide::Left, b.left.joint_names(), &l1))
+        .unwrap();
+    let sent = d.sent(ArmSide::Left).unwrap().to_vec();
+    assert_ne!(sent, l1, "the left arm was sent into the right one");
+    let way = fine(&|s| [lerp(&l0, &sent, s), lerp(&r0, &r1, s)]);
+    assert!(
+        way >= d_safe - 1e-6,
+        "the joint way to what was sent comes {way} m close"
+    );
+    let mut log = Vec::new();
+    d.drain_interventions(&mut log);
+    assert!(
+        log.iter()
+            .any(|i| i.reason.contains("other arm moving at once")),
+        "{log:?}"
+    );
+}
+
 #[test]
 fn a_non_finite_or_unknown_target_is_refused_and_nothing_is_sent() {
     let b = baxter();

@@ -232,7 +232,12 @@ const PATH_SAMPLES: usize = 8;
 /// every stretch that bound leaves in doubt until the stretch moves no
 /// point more than 3 mm (judged then by its ends), within a budget of 256
 /// points a command (what it cannot show clear within it counts as not
-/// clear, and the log says so). If the way comes closer than `d_safe`, the
+/// clear, and the log says so). When the other arm is still on its way to
+/// the target it was last sent, the two arms' joint way is checked too, in
+/// lockstep (each the same fraction of its own line, as two first-order
+/// servos given targets move; an arm slowed by its speed limit lags and is
+/// not covered), and this arm's part halved until it is clear (the log
+/// says "with the other arm moving at once"). If the way comes closer than `d_safe`, the
 /// guard sends the furthest point of the line up to which it is clear
 /// (found by bisection); a pair that is closer than `d_safe` already may
 /// get no closer (each pair its own floor, so that one pair that starts
@@ -439,7 +444,46 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             .map_err(|e| HalError::Kinematics(e.to_string()))?;
         let sweep = sweep_between(&self.geometry.chains[i], &cur, &cand, &placed);
         let reach = self.furthest_safe(point, sweep)?;
-        let alpha = reach.alpha;
+        let mut alpha = reach.alpha;
+        // Both arms at once: the other arm is on its way to its last target
+        // while this one moves, and two first-order servos given targets
+        // move in lockstep (each the same fraction of its own line; one
+        // slowed by its speed limit lags and is not covered). The joint way
+        // to what is about to be sent is checked, and this arm's part of it
+        // halved until it is clear; at none of it, this arm stays, and the
+        // other's own command was checked against it where it is.
+        let mut together = false;
+        if let Some(going) = &other_going
+            && alpha > 0.0
+        {
+            let o = side.other().index();
+            let o_placed = self.geometry.arms[o]
+                .place(&self.geometry.chains[o], &other, &mut Vec::new())
+                .map_err(|e| HalError::Kinematics(e.to_string()))?;
+            let o_sweep = sweep_between(&self.geometry.chains[o], &other, going, &o_placed);
+            let mut clear = false;
+            for _ in 0..12 {
+                let lockstep = |s: f64| -> Result<Vec<f64>, HalError> {
+                    let q = at(s * alpha);
+                    let og: Vec<f64> = other
+                        .iter()
+                        .zip(going)
+                        .map(|(a, b)| a + s * (b - a))
+                        .collect();
+                    self.geometry
+                        .pair_distances(arms(side, &q, &og), &[side], &human, &allowed)
+                };
+                if self.furthest_safe(lockstep, alpha * sweep + o_sweep)?.alpha >= 1.0 {
+                    clear = true;
+                    break;
+                }
+                together = true;
+                alpha *= 0.5;
+            }
+            if !clear {
+                alpha = 0.0;
+            }
+        }
         if alpha >= 1.0 {
             self.targets[side.index()] = Some(cand);
             return self.inner.command_joints(cmd);
@@ -492,9 +536,14 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                 requested: Some(*p),
                 sent: Some(q[i]),
                 reason: format!(
-                    "the target comes closer than {:.3} m{pair}{}; {:.0} % of the way sent",
+                    "the target comes closer than {:.3} m{pair}{}{}; {:.0} % of the way sent",
                     self.d_safe,
                     reach.note(),
+                    if together {
+                        " (with the other arm moving at once)"
+                    } else {
+                        ""
+                    },
                     alpha * 100.0
                 ),
             });
