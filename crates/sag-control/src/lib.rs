@@ -42,7 +42,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 use glam::DVec3;
-use sag_kinematics::collision::PlacedCapsule;
+use sag_kinematics::collision::{PlacedCapsule, sweep_along, sweep_radii};
 use sag_kinematics::geometry::{Capsule, DisabledPairs};
 use sag_kinematics::way::Way;
 use sag_kinematics::{ArmCapsules, Chain};
@@ -615,7 +615,7 @@ impl ArmSolver for ClarabelSqp {
             .collect();
         let mut path_q = Vec::with_capacity(n);
         let mut end_d = Vec::with_capacity(floors.len());
-        let radii = sag_kinematics::collision::sweep_radii(req.chain, &q, &start_caps);
+        let radii = sweep_radii(req.chain, &q, &start_caps);
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
@@ -755,15 +755,7 @@ impl ArmSolver for ClarabelSqp {
                     // more than that allows is clear all along; the others
                     // are certified along the way (sag_kinematics::way), as
                     // the collision guard certifies it.
-                    let swept = if radii.len() == n {
-                        radii
-                            .iter()
-                            .zip(from.iter().zip(&cand))
-                            .map(|(r, (s, e))| r * (e - s).abs())
-                            .sum::<f64>()
-                    } else {
-                        f64::INFINITY
-                    };
+                    let swept = sweep_along(&radii, from, &cand);
                     let near: Vec<usize> = (0..floors.len())
                         .filter(|&i| from_d[i] + end_d[i] - swept < 2.0 * floors[i])
                         .collect();

@@ -398,7 +398,14 @@ pub fn sweep_radii(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> Vec<f64>
 /// line in joint space from `q` to `q1`: [`sweep_radii`] weighed by each
 /// joint's travel. Infinite when the chain cannot be placed.
 pub fn sweep_between(chain: &Chain, q: &[f64], q1: &[f64], caps: &[PlacedCapsule]) -> f64 {
-    let radii = sweep_radii(chain, q, caps);
+    sweep_along(&sweep_radii(chain, q, caps), q, q1)
+}
+
+/// [`sweep_between`] from radii computed once ([`sweep_radii`] are fixed
+/// by the links' shapes, so a control loop need not place the arm for
+/// them): each joint's travel weighed by its radius. Infinite when the
+/// lengths disagree (as when the radii are empty).
+pub fn sweep_along(radii: &[f64], q: &[f64], q1: &[f64]) -> f64 {
     if radii.len() != q.len() || q1.len() != q.len() {
         return f64::INFINITY;
     }

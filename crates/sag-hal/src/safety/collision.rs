@@ -1,7 +1,7 @@
 //! The collision guard.
 
 use glam::DVec3;
-use sag_kinematics::collision::sweep_between;
+use sag_kinematics::collision::{sweep_along, sweep_radii};
 use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
 use sag_kinematics::way::Way;
 use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel};
@@ -226,7 +226,7 @@ const PATH_SAMPLES: usize = 8;
 /// it is measured and where it was last sent): the moving arm's capsules
 /// against the body, the other arm and the human. Not at a few points: no
 /// point of the arm moves further than the joints' travel weighed by their
-/// sweep radii ([`sag_kinematics::collision::sweep_between`]), so a pair
+/// sweep radii ([`sag_kinematics::collision::sweep_along`]), so a pair
 /// whose distances at two points of the way are `d_a` and `d_b` is nowhere
 /// between them closer than `(d_a + d_b - moved) / 2`, and the guard halves
 /// every stretch that bound leaves in doubt until the stretch moves no
@@ -266,6 +266,11 @@ pub struct CollisionGuard<D> {
     /// The joint targets last sent per arm, chain order: a base command is
     /// checked with the arms where they are and where they are going.
     targets: [Option<Vec<f64>>; 2],
+    /// Each arm's sweep radii (`sag_kinematics::collision::sweep_radii`),
+    /// fixed by the links' shapes, so computed once; empty when the arm
+    /// cannot be placed (its ways are then never certified between points
+    /// closer than the guard's smallest step).
+    radii: [Vec<f64>; 2],
 }
 
 impl<D: RobotDriver> CollisionGuard<D> {
@@ -278,6 +283,18 @@ impl<D: RobotDriver> CollisionGuard<D> {
         d_safe: f64,
         period: f64,
     ) -> Self {
+        let radii = [0, 1].map(|i| {
+            let chain = &geometry.chains[i];
+            let mid: Vec<f64> = chain
+                .limits()
+                .iter()
+                .map(|l| 0.5 * (l.lower + l.upper))
+                .collect();
+            geometry.arms[i]
+                .place(chain, &mid, &mut Vec::new())
+                .map(|caps| sweep_radii(chain, &mid, &caps))
+                .unwrap_or_default()
+        });
         CollisionGuard {
             inner,
             geometry,
@@ -287,6 +304,7 @@ impl<D: RobotDriver> CollisionGuard<D> {
             log: Vec::new(),
             now: 0.0,
             targets: [None, None],
+            radii,
         }
     }
 
@@ -325,10 +343,9 @@ impl<D: RobotDriver> CollisionGuard<D> {
     /// [`PATH_SAMPLES`] points and each stretch in doubt is halved.
     fn furthest_safe(
         &self,
-        dists: impl FnMut(f64) -> Result<Vec<f64>, HalError>,
+        mut dists: impl FnMut(f64) -> Result<Vec<f64>, HalError>,
         sweep: f64,
     ) -> Result<Reach, HalError> {
-        let mut dists = dists;
         let d0 = dists(0.0)?;
         let floors: Vec<f64> = d0.iter().map(|d| d.min(self.d_safe)).collect();
         let mut way = Way::new(dists, &floors, sweep);
@@ -438,11 +455,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             dists_at(alpha, &mut out)?;
             Ok(out)
         };
-        let i = side.index();
-        let placed = self.geometry.arms[i]
-            .place(&self.geometry.chains[i], &cur, &mut Vec::new())
-            .map_err(|e| HalError::Kinematics(e.to_string()))?;
-        let sweep = sweep_between(&self.geometry.chains[i], &cur, &cand, &placed);
+        let sweep = sweep_along(&self.radii[side.index()], &cur, &cand);
         let reach = self.furthest_safe(point, sweep)?;
         let mut alpha = reach.alpha;
         // Both arms at once: the other arm is on its way to its last target
@@ -456,11 +469,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
         if let Some(going) = &other_going
             && alpha > 0.0
         {
-            let o = side.other().index();
-            let o_placed = self.geometry.arms[o]
-                .place(&self.geometry.chains[o], &other, &mut Vec::new())
-                .map_err(|e| HalError::Kinematics(e.to_string()))?;
-            let o_sweep = sweep_between(&self.geometry.chains[o], &other, going, &o_placed);
+            let o_sweep = sweep_along(&self.radii[side.other().index()], &other, going);
             let mut clear = false;
             for _ in 0..12 {
                 let lockstep = |s: f64| -> Result<Vec<f64>, HalError> {
