@@ -1,0 +1,498 @@
+//! [`ClarabelSqp`]: eq. 13 by sequential quadratic programming, with a
+//! line search that certifies every way a servo may take to a step.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use sag_kinematics::Chain;
+use sag_kinematics::collision::{PlacedCapsule, sweep_along, sweep_radii};
+use sag_kinematics::geometry::Capsule;
+use sag_kinematics::way::Way;
+use std::convert::Infallible;
+
+use crate::box_qp::box_qp;
+use crate::clearance::clearances;
+use crate::{ArmSolver, Command, ControlError, Request, Scene, Settings, Status};
+
+/// Sequential QP with clarabel.
+///
+/// ```
+/// use glam::DVec3;
+/// use sag_control::{ArmSolver, ClarabelSqp, Mode, Request, Scene};
+///
+/// let b = sag_kinematics::Baxter::load()?;
+/// let q = [0.0, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+/// let target = b.right.tip_position(&q)? + DVec3::new(0.0, 0.0, 0.05);
+/// let req = Request {
+///     chain: &b.right,
+///     arm: &b.right_capsules,
+///     previous: &q,
+///     desired: &q,
+///     measured: None,
+///     hand_target: Some(target),
+///     weights: Mode::HandMoving.weights(),
+///     dt: 0.05,
+/// };
+/// let cmd = ClarabelSqp::default().solve(&req, &Scene::default());
+/// let after = (b.right.tip_position(&cmd.q)? - target).length();
+/// assert!(after < 0.05 * 0.5, "one step closes more than half of 5 cm: {after}");
+/// # Ok::<(), sag_kinematics::KinematicsError>(())
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct ClarabelSqp {
+    /// Settings.
+    pub settings: Settings,
+}
+
+fn cost(req: &Request<'_>, q: &[f64]) -> f64 {
+    let mut c = 0.0;
+    if let (Some(h), Ok(p)) = (req.hand_target, req.chain.tip_position(q)) {
+        c += req.weights.hand * (p - h).length_squared();
+    }
+    for i in 0..q.len() {
+        c += req.weights.angles * (q[i] - req.desired[i]).powi(2)
+            + req.weights.smooth * (q[i] - req.previous[i]).powi(2);
+    }
+    c
+}
+
+/// Where a servo's straight path to a candidate may begin: the joints, the
+/// monitored pairs' distances there, and each pair's floor.
+struct Origin {
+    q: Vec<f64>,
+    pairs: Vec<f64>,
+    floors: Vec<f64>,
+}
+
+impl ClarabelSqp {
+    /// A solver with the given settings.
+    pub fn new(settings: Settings) -> Self {
+        ClarabelSqp { settings }
+    }
+}
+
+/// The joint values reachable in one step from `p`: the limits intersected
+/// with `p +- v dt`. A `p` outside the limits by more than one step gets the
+/// single point one step towards them, never a jump onto them.
+fn reach(l: &sag_kinematics::JointLimits, p: f64, dt: f64) -> (f64, f64) {
+    let v = l.velocity * dt;
+    let lo = l.lower.max(p - v);
+    let hi = l.upper.min(p + v);
+    if lo <= hi {
+        (lo, hi)
+    } else if p > l.upper {
+        (p - v, p - v)
+    } else {
+        (p + v, p + v)
+    }
+}
+
+fn box_of(req: &Request<'_>) -> (Vec<f64>, Vec<f64>) {
+    req.chain
+        .limits()
+        .iter()
+        .zip(req.previous)
+        .map(|(l, &p)| reach(l, p, req.dt))
+        .unzip()
+}
+
+impl ArmSolver for ClarabelSqp {
+    fn solve(&mut self, req: &Request<'_>, scene: &Scene) -> Command {
+        let n = req.chain.dof();
+        let fallback = |why: ControlError| {
+            let dt = if req.dt > 0.0 && req.dt.is_finite() {
+                req.dt
+            } else {
+                0.0
+            };
+            let q: Vec<f64> = req
+                .chain
+                .limits()
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    let p = req.previous.get(i).copied().unwrap_or(f64::NAN);
+                    if p.is_finite() {
+                        let (lo, hi) = reach(l, p, dt);
+                        p.max(lo).min(hi)
+                    } else if l.lower.is_finite() && l.upper.is_finite() {
+                        0.5 * (l.lower + l.upper)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            Command {
+                q,
+                status: Status::InvalidInput(why),
+                cost: f64::NAN,
+                iterations: 0,
+                clearance: f64::NAN,
+            }
+        };
+        if req.previous.len() != n || req.desired.len() != n {
+            return fallback(ControlError::WrongLength {
+                expected: n,
+                previous: req.previous.len(),
+                desired: req.desired.len(),
+            });
+        }
+        if req.previous.iter().any(|x| !x.is_finite()) {
+            return fallback(ControlError::NonFinite("previous joint values"));
+        }
+        if req.desired.iter().any(|x| !x.is_finite()) {
+            return fallback(ControlError::NonFinite("desired joint values"));
+        }
+        if let Some(m) = req.measured {
+            if m.len() != n {
+                return fallback(ControlError::MeasuredLength {
+                    expected: n,
+                    got: m.len(),
+                });
+            }
+            if m.iter().any(|x| !x.is_finite()) {
+                return fallback(ControlError::NonFinite("measured joint values"));
+            }
+        }
+        if req.hand_target.is_some_and(|h| !h.is_finite()) {
+            return fallback(ControlError::NonFinite("hand target"));
+        }
+        let w = req.weights;
+        if !(w.hand >= 0.0
+            && w.angles >= 0.0
+            && w.smooth >= 0.0
+            && req.dt > 0.0
+            && req.dt.is_finite()
+            && (w.hand + w.angles + w.smooth).is_finite()
+            && w.hand + w.angles + w.smooth > 0.0)
+        {
+            return fallback(ControlError::BadWeights);
+        }
+        let settings = self.settings;
+        // The capsules fit the chain (checked on the start below), so this
+        // cannot fail for the later iterates.
+        let mut poses = Vec::new();
+        let mut place = |q: &[f64], out: &mut Vec<PlacedCapsule>| {
+            if req.arm.place_into(req.chain, q, &mut poses, out).is_err() {
+                out.clear();
+            }
+        };
+        let (lo, hi) = box_of(req);
+        // Start from the previous command, clamped into the box.
+        let mut q: Vec<f64> = req
+            .previous
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .map(|(p, (l, h))| p.clamp(*l, *h))
+            .collect();
+        // Without the arm's capsules no clearance can be checked: refuse the
+        // request rather than run without collision constraints.
+        let start_caps = match req.arm.place(req.chain, &q, &mut Vec::new()) {
+            Ok(c) if !c.is_empty() => c,
+            Ok(_) => {
+                return fallback(ControlError::NoCapsules(
+                    "the arm has no capsules".to_owned(),
+                ));
+            }
+            Err(e) => return fallback(ControlError::NoCapsules(e.to_string())),
+        };
+        // The monitored pairs, once: every arm capsule against every
+        // obstacle the scene does not skip.
+        let obstacles: Vec<&Capsule> = scene.robot.iter().chain(&scene.human).collect();
+        let mut monitored = Vec::new();
+        for (ci, pc) in start_caps.iter().enumerate() {
+            let c = &pc.capsule;
+            for (oi, o) in obstacles.iter().enumerate() {
+                let skipped = scene
+                    .skip
+                    .iter()
+                    .any(|(a, b)| (a == &c.name && b == &o.name) || (a == &o.name && b == &c.name));
+                if !skipped {
+                    monitored.push((ci, oi));
+                }
+            }
+        }
+        let clearances = |q: &[f64], caps: &[PlacedCapsule], grad: bool| {
+            clearances(req, &obstacles, &monitored, q, &settings, caps, grad)
+        };
+        let start_cl = clearances(&q, &start_caps, false);
+        let mut buf = start_caps.clone();
+        let start_ok = start_cl.min >= settings.d_safe;
+        // Each pair must stay at least d_safe apart, or, if it started
+        // closer, get no closer: a pair that starts too close does not
+        // lower the floor of the others.
+        let floors: Vec<f64> = start_cl
+            .pairs
+            .iter()
+            .map(|d| d.min(settings.d_safe))
+            .collect();
+        // The straight lines a servo may take to the command: from the
+        // start and, if the arm is measured elsewhere, from there, each
+        // with the pair distances and floors at its origin.
+        let mut origins = vec![Origin {
+            q: q.clone(),
+            pairs: start_cl.pairs.clone(),
+            floors: floors.clone(),
+        }];
+        if let Some(m) = req.measured
+            && m != q.as_slice()
+        {
+            place(m, &mut buf);
+            let pairs = clearances(m, &buf, false).pairs;
+            if buf.len() != start_caps.len() || pairs.len() != floors.len() {
+                return fallback(ControlError::NoCapsules(
+                    "the arm's capsules cannot be placed at the measured joints".to_owned(),
+                ));
+            }
+            let floors = pairs.iter().map(|d| d.min(settings.d_safe)).collect();
+            origins.push(Origin {
+                q: m.to_vec(),
+                pairs,
+                floors,
+            });
+        }
+        // The linearised rows aim at the highest floor of a pair over the
+        // origins: the line search holds each origin's.
+        let row_floors: Vec<f64> = (0..floors.len())
+            .map(|i| {
+                origins
+                    .iter()
+                    .filter_map(|o| o.floors.get(i).copied())
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
+        let mut path_q = Vec::with_capacity(n);
+        let mut end_d = Vec::with_capacity(floors.len());
+        let radii = sweep_radii(req.chain, &q, &start_caps);
+        let mut current = cost(req, &q);
+        let mut status = Status::IterationLimit;
+        let mut iterations = 0;
+        let mut jac = Vec::with_capacity(n);
+        for _ in 0..settings.max_iterations {
+            iterations += 1;
+            // The QP in delta: 1/2 d' P d + g' d.
+            let mut p_mat = vec![vec![0.0; n]; n];
+            let mut g = vec![0.0; n];
+            if let Some(h) = req.hand_target {
+                let Ok(tip) = req.chain.tip_and_jacobian(&q, &mut jac) else {
+                    status = Status::QpFailed;
+                    break;
+                };
+                let r = tip - h;
+                for i in 0..n {
+                    g[i] += 2.0 * w.hand * jac[i].dot(r);
+                    for j in 0..n {
+                        p_mat[i][j] += 2.0 * w.hand * jac[i].dot(jac[j]);
+                    }
+                }
+            }
+            for i in 0..n {
+                // Levenberg-Marquardt damping of the model only (the line
+                // search judges steps on the true cost): keeps the
+                // redundant arm's null-space steps short.
+                p_mat[i][i] += 2.0 * (w.angles + w.smooth) + settings.damping;
+                g[i] += 2.0 * w.angles * (q[i] - req.desired[i])
+                    + 2.0 * w.smooth * (q[i] - req.previous[i]);
+            }
+            place(&q, &mut buf);
+            let cl = clearances(&q, &buf, true);
+            // Constraints A d <= b: box, then clearance rows -grad.d <= d - target.
+            let mut a_rows: Vec<Vec<f64>> = Vec::new();
+            let mut b = Vec::new();
+            for i in 0..n {
+                let mut e = vec![0.0; n];
+                e[i] = 1.0;
+                a_rows.push(e.clone());
+                b.push(hi[i] - q[i]);
+                e[i] = -1.0;
+                a_rows.push(e);
+                b.push(q[i] - lo[i]);
+            }
+            for (pair, d, grad) in &cl.rows {
+                let target = row_floors.get(*pair).copied().unwrap_or(settings.d_safe);
+                a_rows.push(grad.iter().map(|x| -x).collect());
+                b.push(d - target - settings.buffer.max(0.0));
+            }
+            let box_lo: Vec<f64> = (0..n).map(|i| lo[i] - q[i]).collect();
+            let box_hi: Vec<f64> = (0..n).map(|i| hi[i] - q[i]).collect();
+            // No clearance row: a box-constrained QP, solved exactly by an
+            // active-set method; otherwise (or if that fails) clarabel.
+            let exact_box = if cl.rows.is_empty() {
+                box_qp(&p_mat, &g, &box_lo, &box_hi)
+            } else {
+                None
+            };
+            let delta = if let Some(d) = exact_box {
+                d
+            } else {
+                let upper: Vec<Vec<f64>> = (0..n)
+                    .map(|i| {
+                        (0..n)
+                            .map(|j| if j >= i { p_mat[i][j] } else { 0.0 })
+                            .collect()
+                    })
+                    .collect();
+                let p_csc = CscMatrix::from(&upper);
+                let a_csc = CscMatrix::from(&a_rows);
+                let cones = [NonnegativeConeT(b.len())];
+                // A 7-variable QP: equilibration and iterative refinement cost more
+                // than they bring, and 1e-7 is far below a millimetre or a milliradian.
+                let Ok(qp_settings) = DefaultSettingsBuilder::default()
+                    .verbose(false)
+                    .max_iter(50)
+                    .equilibrate_enable(false)
+                    .iterative_refinement_enable(false)
+                    .tol_gap_abs(1e-7)
+                    .tol_gap_rel(1e-7)
+                    .tol_feas(1e-7)
+                    .build()
+                else {
+                    status = Status::QpFailed;
+                    break;
+                };
+                let Ok(mut solver) =
+                    DefaultSolver::new(&p_csc, &g, &a_csc, &b, &cones, qp_settings)
+                else {
+                    status = Status::QpFailed;
+                    break;
+                };
+                solver.solve();
+                if !matches!(
+                    solver.solution.status,
+                    SolverStatus::Solved | SolverStatus::AlmostSolved
+                ) {
+                    status = Status::QpFailed;
+                    break;
+                }
+                solver.solution.x.clone()
+            };
+            // Backtracking line search on the true cost and exact clearances.
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            while alpha > 1e-3 {
+                let cand: Vec<f64> = q
+                    .iter()
+                    .zip(&delta)
+                    .zip(lo.iter().zip(&hi))
+                    .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
+                    .collect();
+                let c = cost(req, &cand);
+                // The exact distances at the candidate, and along the
+                // straight line in joint space from the start, which is the
+                // path a servo takes to it: the SQP's steps add up to a
+                // polyline, and a candidate clear of every obstacle can
+                // still be reached only by passing closer than the floors.
+                let mut keeps = |x: &[f64], buf: &mut Vec<PlacedCapsule>, d: &mut Vec<f64>| {
+                    place(x, buf);
+                    let m = clearances(x, buf, false);
+                    let ok = origins.iter().all(|o| {
+                        m.pairs.len() == o.floors.len()
+                            && m.pairs.iter().zip(&o.floors).all(|(d, f)| d >= f)
+                    });
+                    *d = m.pairs;
+                    ok
+                };
+                let mut safe = c < current && keeps(&cand, &mut buf, &mut end_d);
+                for origin in &origins {
+                    if !safe {
+                        break;
+                    }
+                    let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
+                    // No point of the arm moves further than `swept` on the
+                    // way, so a pair clear of its floor at the two ends by
+                    // more than that allows is clear all along; the others
+                    // are certified along the way (sag_kinematics::way), as
+                    // the collision guard certifies it.
+                    let swept = sweep_along(&radii, from, &cand);
+                    let near: Vec<usize> = (0..floors.len())
+                        .filter(|&i| from_d[i] + end_d[i] - swept < 2.0 * floors[i])
+                        .collect();
+                    if near.is_empty() {
+                        continue;
+                    }
+                    let pick = |d: &[f64]| -> Vec<f64> { near.iter().map(|&i| d[i]).collect() };
+                    let (da, db, near_floors) = (pick(from_d), pick(&end_d), pick(floors));
+                    let mut way = Way::new(
+                        |a: f64| -> Result<Vec<f64>, Infallible> {
+                            path_q.clear();
+                            path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
+                            place(&path_q, &mut buf);
+                            Ok(near
+                                .iter()
+                                .map(|&i| {
+                                    let (ci, oi) = monitored[i];
+                                    match (buf.get(ci), obstacles.get(oi)) {
+                                        (Some(pc), Some(o)) => pc.capsule.distance(o).0,
+                                        _ => f64::NEG_INFINITY,
+                                    }
+                                })
+                                .collect())
+                        },
+                        &near_floors,
+                        swept,
+                    );
+                    safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
+                }
+                if safe {
+                    let change = current - c;
+                    q = cand;
+                    current = c;
+                    accepted = true;
+                    if change <= settings.tolerance * current.max(1e-12) {
+                        status = Status::Converged;
+                    }
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                // Nothing accepted at all: say so rather than claim convergence.
+                status = if iterations == 1 {
+                    Status::NoDescent
+                } else {
+                    Status::Converged
+                };
+                break;
+            }
+            if status == Status::Converged {
+                break;
+            }
+        }
+        place(&q, &mut buf);
+        let clearance = clearances(&q, &buf, false).min;
+        if !start_ok {
+            status = Status::StartTooClose;
+        } else if let Some(h) = req.hand_target {
+            let reach = arm_reach(req.chain);
+            let base = req
+                .chain
+                .forward(&vec![0.0; n])
+                .ok()
+                .and_then(|f| f.first().map(|p| p.translation))
+                .unwrap_or_default();
+            if (h - base).length() > reach {
+                status = Status::TargetUnreachable;
+            }
+        }
+        Command {
+            q,
+            status,
+            cost: current,
+            iterations,
+            clearance,
+        }
+    }
+}
+
+/// The distance from the first joint to the tip with the arm straight: an
+/// upper bound of the reach.
+fn arm_reach(chain: &Chain) -> f64 {
+    let Ok(frames) = chain.forward(&vec![0.0; chain.dof()]) else {
+        return f64::INFINITY;
+    };
+    frames
+        .windows(2)
+        .map(|w| (w[1].translation - w[0].translation).length())
+        .sum()
+}
