@@ -24,6 +24,7 @@ fn bench(c: &mut Criterion) {
         previous: &prev,
         desired: &prev,
         measured: None,
+        other: None,
         hand_target: Some(target),
         weights: Mode::HandMoving.weights(),
         dt: 0.05,

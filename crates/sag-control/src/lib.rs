@@ -116,12 +116,40 @@ pub struct Request<'a> {
     /// against its own floor here (`min(d_safe, distance here)`). `None`
     /// checks the path from `previous` only.
     pub measured: Option<&'a [f64]>,
+    /// The robot's other arm, when it is on its way to a target it was
+    /// sent: this arm's ways are then also checked against it at that
+    /// target, and the way from the measured joints with both arms moving
+    /// at once (as sag-hal's collision guard checks them). `None`: the
+    /// other arm stays where `Scene::robot` has it.
+    pub other: Option<OtherArm<'a>>,
     /// Desired hand position `h`, if any.
     pub hand_target: Option<DVec3>,
     /// Weights.
     pub weights: Weights,
     /// Control period, seconds.
     pub dt: f64,
+}
+
+/// The robot's other arm on its way to a target, in the same frame as
+/// [`Request::chain`] (Baxter's two chains share the base frame).
+///
+/// Two first-order servos given targets move in lockstep: each arm the same
+/// fraction of its own straight line in joint space. So while this arm goes
+/// from where it is measured to the command, the other goes from `from` to
+/// `to` by the same fraction, and the controller certifies the pairs of the
+/// two arms along that joint way; this arm's every way is also checked
+/// against the other parked at `to`, where it is about to be. `Scene::robot`
+/// is expected to hold the other arm's capsules at `from`.
+#[derive(Debug, Clone, Copy)]
+pub struct OtherArm<'a> {
+    /// The other arm's chain.
+    pub chain: &'a Chain,
+    /// The other arm's collision capsules.
+    pub arm: &'a ArmCapsules,
+    /// Where the other arm is (measured), chain order.
+    pub from: &'a [f64],
+    /// The target it was last sent (or is about to be sent), chain order.
+    pub to: &'a [f64],
 }
 
 /// What the controller may not touch, and how close it may get.
@@ -229,6 +257,18 @@ pub enum ControlError {
         expected: usize,
         /// Length of `measured`.
         got: usize,
+    },
+    /// The other arm's joint vectors do not match its chain.
+    #[error(
+        "expected {expected} joint values of the other arm, got {from} measured and {to} target"
+    )]
+    OtherArmLength {
+        /// Degrees of freedom of the other arm's chain.
+        expected: usize,
+        /// Length of `OtherArm::from`.
+        from: usize,
+        /// Length of `OtherArm::to`.
+        to: usize,
     },
     /// A joint value or the hand target is NaN or infinite.
     #[error("non-finite input: {0}")]

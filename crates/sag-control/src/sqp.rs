@@ -30,6 +30,7 @@ use crate::{ArmSolver, Command, ControlError, Request, Scene, Settings, Status};
 ///     previous: &q,
 ///     desired: &q,
 ///     measured: None,
+///     other: None,
 ///     hand_target: Some(target),
 ///     weights: Mode::HandMoving.weights(),
 ///     dt: 0.05,
@@ -155,6 +156,19 @@ impl ArmSolver for ClarabelSqp {
                 return fallback(ControlError::NonFinite("measured joint values"));
             }
         }
+        if let Some(o) = req.other {
+            let m = o.chain.dof();
+            if o.from.len() != m || o.to.len() != m {
+                return fallback(ControlError::OtherArmLength {
+                    expected: m,
+                    from: o.from.len(),
+                    to: o.to.len(),
+                });
+            }
+            if o.from.iter().chain(o.to).any(|x| !x.is_finite()) {
+                return fallback(ControlError::NonFinite("the other arm's joint values"));
+            }
+        }
         if req.hand_target.is_some_and(|h| !h.is_finite()) {
             return fallback(ControlError::NonFinite("hand target"));
         }
@@ -197,9 +211,39 @@ impl ArmSolver for ClarabelSqp {
             }
             Err(e) => return fallback(ControlError::NoCapsules(e.to_string())),
         };
+        // The other arm on its way: its capsules at its target are
+        // obstacles too (after the robot's, named as the ones where it is,
+        // so that the scene's skips hold for them).
+        let mut other_poses = Vec::new();
+        let other = match req.other {
+            Some(o) if o.from != o.to => {
+                let placed = o
+                    .arm
+                    .place(o.chain, o.from, &mut other_poses)
+                    .and_then(|from| Ok((from, o.arm.place(o.chain, o.to, &mut other_poses)?)));
+                match placed {
+                    Ok((from, to)) => Some((o, from, to)),
+                    Err(e) => {
+                        return fallback(ControlError::NoCapsules(format!(
+                            "the other arm's capsules cannot be placed: {e}"
+                        )));
+                    }
+                }
+            }
+            _ => None,
+        };
+        let at_target: Vec<Capsule> = other
+            .iter()
+            .flat_map(|(_, _, to)| to.iter().map(|p| p.capsule.clone()))
+            .collect();
         // The monitored pairs, once: every arm capsule against every
         // obstacle the scene does not skip.
-        let obstacles: Vec<&Capsule> = scene.robot.iter().chain(&scene.human).collect();
+        let obstacles: Vec<&Capsule> = scene
+            .robot
+            .iter()
+            .chain(&at_target)
+            .chain(&scene.human)
+            .collect();
         let mut monitored = Vec::new();
         for (ci, pc) in start_caps.iter().enumerate() {
             let c = &pc.capsule;
@@ -262,6 +306,30 @@ impl ArmSolver for ClarabelSqp {
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .collect();
+        // Both arms at once: the pairs of this arm and the other (where it
+        // is, in the scene), each with the monitored pair of the same
+        // capsules against the other arm at its target (the two ends of
+        // the joint way), and how far the other arm's points move on it.
+        let lockstep = other.as_ref().map(|(o, from, _)| {
+            let r = scene.robot.len();
+            let pairs: Vec<(usize, usize, usize)> = monitored
+                .iter()
+                .enumerate()
+                .filter_map(|(i, &(ci, oi))| {
+                    if oi >= r {
+                        return None;
+                    }
+                    let name = &obstacles.get(oi)?.name;
+                    let k = o.arm.names().position(|x| x == name)?;
+                    let end = monitored.iter().position(|&p| p == (ci, r + k))?;
+                    Some((i, end, k))
+                })
+                .collect();
+            let swept = sweep_along(&sweep_radii(o.chain, o.from, from), o.from, o.to);
+            (pairs, swept)
+        });
+        let mut other_buf = Vec::new();
+        let mut path_o = Vec::new();
         let mut path_q = Vec::with_capacity(n);
         let mut end_d = Vec::with_capacity(floors.len());
         let radii = sweep_radii(req.chain, &q, &start_caps);
@@ -433,6 +501,57 @@ impl ArmSolver for ClarabelSqp {
                         swept,
                     );
                     safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
+                }
+                // The two arms' joint way, from where this arm is measured
+                // (the servos start there) with the other on its way: the
+                // pairs between the arms, whose two ends are checked above.
+                if let (Some((o, _, _)), Some((pairs, o_swept)), Some(origin)) =
+                    (&other, &lockstep, origins.last())
+                    && safe
+                {
+                    let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
+                    let swept = sweep_along(&radii, from, &cand) + o_swept;
+                    // The joint way's end keeps the floors it has at its start.
+                    safe = pairs.iter().all(|&(i, e, _)| end_d[e] >= floors[i]);
+                    let near: Vec<(usize, usize, usize)> = pairs
+                        .iter()
+                        .copied()
+                        .filter(|&(i, e, _)| from_d[i] + end_d[e] - swept < 2.0 * floors[i])
+                        .collect();
+                    if safe && !near.is_empty() {
+                        let da: Vec<f64> = near.iter().map(|p| from_d[p.0]).collect();
+                        let db: Vec<f64> = near.iter().map(|p| end_d[p.1]).collect();
+                        let near_floors: Vec<f64> = near.iter().map(|p| floors[p.0]).collect();
+                        let mut way = Way::new(
+                            |a: f64| -> Result<Vec<f64>, Infallible> {
+                                path_q.clear();
+                                path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
+                                place(&path_q, &mut buf);
+                                path_o.clear();
+                                path_o
+                                    .extend(o.from.iter().zip(o.to).map(|(s, e)| s + a * (e - s)));
+                                if o.arm
+                                    .place_into(o.chain, &path_o, &mut other_poses, &mut other_buf)
+                                    .is_err()
+                                {
+                                    other_buf.clear();
+                                }
+                                Ok(near
+                                    .iter()
+                                    .map(|&(i, _, k)| {
+                                        let (ci, _) = monitored[i];
+                                        match (buf.get(ci), other_buf.get(k)) {
+                                            (Some(a), Some(b)) => a.capsule.distance(&b.capsule).0,
+                                            _ => f64::NEG_INFINITY,
+                                        }
+                                    })
+                                    .collect())
+                            },
+                            &near_floors,
+                            swept,
+                        );
+                        safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
+                    }
                 }
                 if safe {
                     let change = current - c;

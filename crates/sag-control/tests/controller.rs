@@ -102,7 +102,7 @@ proptest! {
         let desired = within(&b, &v);
         let start = clearance(&b, &s, &prev);
         let h = b.right.tip_position(&prev).unwrap() + DVec3::from_array(target);
-        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: None, hand_target: Some(h), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: None, other: None, hand_target: Some(h), weights: m.weights(), dt: DT };
         let settings = Settings::default();
         let cmd = ClarabelSqp::new(settings).solve(&req, &s);
         for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
@@ -161,7 +161,7 @@ proptest! {
         let measured: Vec<f64> = prev.iter().zip(&lag).zip(b.right.limits()).map(|((p, d), l)| (p + d).clamp(l.lower, l.upper)).collect();
         let desired = within(&b, &v);
         let h = b.right.tip_position(&prev).unwrap() + DVec3::from_array(target);
-        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: Some(&measured), hand_target: Some(h), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: Some(&measured), other: None, hand_target: Some(h), weights: m.weights(), dt: DT };
         let settings = Settings::default();
         let cmd = ClarabelSqp::new(settings).solve(&req, &s);
         let moved = cmd.q != prev;
@@ -201,7 +201,7 @@ proptest! {
         let mut solver = ClarabelSqp::new({ let mut value = Settings::default(); value.max_iterations = 10; value });
         let mut err = f64::INFINITY;
         for _ in 0..60 {
-            let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &q, desired: &desired, measured: None, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
+            let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &q, desired: &desired, measured: None, other: None, hand_target: Some(target), weights: Weights { hand: 1.0, angles: 0.0, smooth: 0.0 }, dt: DT };
             q = solver.solve(&req, &empty).q;
             err = (b.right.tip_position(&q).unwrap() - target).length();
             if err < 1e-3 {
@@ -228,7 +228,7 @@ proptest! {
             // Invalid input takes the fallback path, which must not jump either.
             hand = DVec3::NAN;
         }
-        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: None, hand_target: Some(hand), weights: m.weights(), dt: DT };
+        let req = Request { chain: &b.right, arm: &b.right_capsules, previous: &prev, desired: &desired, measured: None, other: None, hand_target: Some(hand), weights: m.weights(), dt: DT };
         let cmd = ClarabelSqp::default().solve(&req, &s);
         for ((q, p), l) in cmd.q.iter().zip(&prev).zip(b.right.limits()) {
             prop_assert!((q - p).abs() <= l.velocity * DT + 1e-9, "jump {} > {}", (q - p).abs(), l.velocity * DT);
@@ -254,6 +254,7 @@ fn a_start_that_is_already_best_is_not_called_converged() {
         previous: &prev,
         desired: &prev,
         measured: None,
+        other: None,
         hand_target: None,
         weights: Mode::MotionMimicking.weights(),
         dt: DT,
@@ -298,6 +299,7 @@ fn bad_requests_get_a_status_and_a_safe_command() {
         previous: &nan,
         desired: &prev,
         measured: None,
+        other: None,
         hand_target: None,
         weights: Mode::MotionMimicking.weights(),
         dt: DT,
@@ -322,6 +324,7 @@ fn bad_requests_get_a_status_and_a_safe_command() {
         let req = Request {
             previous: &prev,
             measured: Some(measured),
+            other: None,
             ..req
         };
         let cmd = solver.solve(&req, &s);
@@ -345,6 +348,7 @@ fn bad_requests_get_a_status_and_a_safe_command() {
         previous: &prev,
         desired: &prev,
         measured: None,
+        other: None,
         hand_target: Some(DVec3::new(3.0, -2.0, 0.3)),
         weights: Mode::HandMoving.weights(),
         dt: DT,
@@ -395,6 +399,7 @@ fn reach_failure_rate() {
                     previous: &q,
                     desired: &desired,
                     measured: None,
+                    other: None,
                     hand_target: Some(target),
                     weights: Weights {
                         hand: 1.0,
@@ -434,6 +439,7 @@ fn iterations_used() {
         previous: &prev,
         desired: &prev,
         measured: None,
+        other: None,
         hand_target: Some(target),
         weights: Mode::HandMoving.weights(),
         dt: DT,
@@ -470,6 +476,7 @@ fn a_chain_without_baxter_arm_capsules_is_refused() {
         previous: &prev,
         desired: &prev,
         measured: None,
+        other: None,
         hand_target: Some(DVec3::new(0.6, -0.4, 0.2)),
         weights: Mode::HandMoving.weights(),
         dt: DT,

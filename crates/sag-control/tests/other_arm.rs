@@ -94,6 +94,7 @@ fn a_six_joint_arm_from_its_urdf_and_collision_file() {
                 previous: &q,
                 desired: &q0,
                 measured: None,
+                other: None,
                 hand_target: Some(target),
                 weights: Weights {
                     hand: 1.0,

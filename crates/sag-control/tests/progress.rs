@@ -105,6 +105,7 @@ fn every_step_closes_a_fifth_of_the_distance_to_a_reachable_target() {
                 previous: &q,
                 desired: &desired,
                 measured: None,
+                other: None,
                 hand_target: Some(target),
                 weights: hand_only(),
                 dt: DT,
@@ -177,6 +178,7 @@ fn targets_behind_an_obstacle_are_reached_without_violating_d_safe() {
                 previous: &q,
                 desired: &desired,
                 measured: None,
+                other: None,
                 hand_target: Some(target),
                 weights: Weights {
                     smooth: 0.01,

@@ -45,6 +45,7 @@ proptest! {
             previous: &prev,
             desired: &desired,
             measured: None,
+            other: None,
             hand_target: target.map(DVec3::from_array),
             weights: Weights { hand: w[0], angles: w[1], smooth: w[2] },
             dt,

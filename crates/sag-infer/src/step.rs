@@ -5,7 +5,7 @@
 use glam::DVec3;
 use rand::Rng;
 use sag_aog::{Grammar, Target};
-use sag_control::{ArmSolver, Command, Mode, Request, Scene, Settings, Status};
+use sag_control::{ArmSolver, Command, Mode, OtherArm, Request, Scene, Settings, Status};
 use sag_hal::{ArmSide, RobotGeometry};
 use sag_kinematics::BasePose;
 use sag_kinematics::geometry::{Capsule, HumanPoints};
@@ -232,7 +232,7 @@ pub struct Inference<S> {
 type FinalState = ([f64; 7], DVec3);
 
 /// What an arm's solve depends on within a step (bit patterns).
-type SolveKey = (usize, [u64; 7], [u64; 3], [u64; 3], usize);
+type SolveKey = (usize, [u64; 7], [u64; 3], [u64; 3], usize, Vec<u64>);
 
 /// A candidate of a step: a compatible pair, a status sampled for it, and
 /// its posterior terms.
@@ -644,7 +644,11 @@ impl<S: ArmSolver> Inference<S> {
             .capsules(&[(&g.chains[0], q[0]), (&g.chains[1], q[1])])
             .unwrap_or_default();
         let memo = &mut self.memo;
-        let mut solve = |solver: &mut S, i: usize| {
+        // The left arm is commanded first: its ways are checked against
+        // the right on its way to its last command, and the right's
+        // against the left on its way to this step's (sag-hal's collision
+        // guard checks them so).
+        let mut solve = |solver: &mut S, i: usize, going: &[f64]| {
             let arm = &status.arms[i];
             let hand = to_base.apply(arm.hand);
             let w = arm.mode.weights();
@@ -654,6 +658,7 @@ impl<S: ArmSolver> Inference<S> {
                 hand.to_array().map(f64::to_bits),
                 [w.hand, w.angles, w.smooth].map(f64::to_bits),
                 contacts.len(),
+                going.iter().map(|x| x.to_bits()).collect(),
             );
             if let Some((_, c)) = memo.iter().find(|(k, _)| *k == key) {
                 return c.clone();
@@ -666,6 +671,12 @@ impl<S: ArmSolver> Inference<S> {
                 previous: &robot.commanded[i],
                 desired: &arm.desired,
                 measured: Some(q[i]),
+                other: Some(OtherArm {
+                    chain: &g.chains[1 - i],
+                    arm: &g.arms[1 - i],
+                    from: q[1 - i],
+                    to: going,
+                }),
                 hand_target: Some(hand),
                 weights: w,
                 dt: self.cfg.period,
@@ -674,8 +685,8 @@ impl<S: ArmSolver> Inference<S> {
             memo.push((key, c.clone()));
             c
         };
-        let left = solve(&mut self.solver, 0);
-        let right = solve(&mut self.solver, 1);
+        let left = solve(&mut self.solver, 0, &robot.commanded[1]);
+        let right = solve(&mut self.solver, 1, &left.q);
         [left, right]
     }
 

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use sag_control::{
-    ArmSolver, ClarabelSqp, Mode, Request, Scene, Settings, desired_from_arm_angles,
+    ArmSolver, ClarabelSqp, Mode, OtherArm, Request, Scene, Settings, desired_from_arm_angles,
 };
 use sag_dist::angle_diff;
 use sag_hal::{
@@ -368,6 +368,11 @@ pub fn track(
             ArmSide::BOTH.map(|s| sim.commanded(s).1.to_vec())
         };
         let to_base = state.base.to_pose(geometry.height).inverse();
+        // Where each arm is going: the left arm's way is checked against
+        // the right on its way to its last command, the right's against
+        // the left on its way to the one just sent, after the decorators
+        // (as the guard checks them).
+        let mut going = commanded.clone();
         for side in ArmSide::BOTH {
             let i = side.index();
             let (chain, arm) = if side == ArmSide::Left {
@@ -386,12 +391,27 @@ pub fn track(
                 previous: &commanded[i],
                 desired: &desired,
                 measured: Some(&q[i]),
+                other: Some(OtherArm {
+                    chain: if side == ArmSide::Left {
+                        &b.right
+                    } else {
+                        &b.left
+                    },
+                    arm: if side == ArmSide::Left {
+                        &b.right_capsules
+                    } else {
+                        &b.left_capsules
+                    },
+                    from: &q[1 - i],
+                    to: &going[1 - i],
+                }),
                 hand_target,
                 weights: ask.mode.weights(),
                 dt: opts.period,
             };
             let cmd = solver.solve(&req, &scene);
             robot.command_joints(&JointCommand::new(side, chain.joint_names(), &cmd.q))?;
+            going[i] = robot.driver().commanded(side).1.to_vec();
         }
         robot.command_base(&BaseCommand::Goal(plan.base))?;
         robot.tick(t)?;

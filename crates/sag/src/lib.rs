@@ -72,6 +72,7 @@
 //!     previous: &q,
 //!     desired: &desired_from_arm_angles([0.2, -0.5, 0.1, 1.2]),
 //!     measured: None,
+//!     other: None,
 //!     hand_target: Some(hand + DVec3::new(0.05, 0.0, 0.0)),
 //!     weights: Mode::HandMoving.weights(),
 //!     dt: 0.05,

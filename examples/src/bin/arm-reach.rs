@@ -75,6 +75,7 @@ fn run(out: &PathBuf) -> Result<(), String> {
                 previous: &q,
                 desired: &REST,
                 measured: None,
+                other: None,
                 hand_target: Some(*t),
                 weights: Mode::HandMoving.weights(),
                 dt: DT,

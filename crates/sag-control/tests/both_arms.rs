@@ -1,0 +1,173 @@
+//! Eq. 13 with the robot's other arm on its way (`Request::other`): two
+//! first-order servos given targets move in lockstep, so the controller
+//! must keep the two arms apart along their joint way, not only against
+//! the other arm where it is and where it is going.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use sag_control::{ArmSolver, ClarabelSqp, OtherArm, Request, Scene, Settings, Weights};
+use sag_kinematics::Baxter;
+use sag_kinematics::geometry::DisabledPairs;
+
+/// A long control period, so that one step can go far enough to meet the
+/// other arm.
+const DT: f64 = 0.5;
+
+fn lerp(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
+}
+
+/// The smallest distance between a left-arm capsule and a right-arm one
+/// (pairs the SRDF disables skipped), by parry3d's distance query.
+fn between_arms(b: &Baxter, disabled: &DisabledPairs, l: &[f64], r: &[f64]) -> f64 {
+    let caps = b.capsules(l, r).unwrap();
+    let (left, right): (Vec<_>, Vec<_>) = caps
+        .iter()
+        .filter(|c| b.left_capsules.contains(&c.name) || b.right_capsules.contains(&c.name))
+        .partition(|c| b.left_capsules.contains(&c.name));
+    let mut min = f64::INFINITY;
+    for a in &left {
+        for c in &right {
+            if let (Some(la), Some(lc)) = (&a.link, &c.link)
+                && disabled.contains(la, lc)
+            {
+                continue;
+            }
+            min = min.min(common::parry_distance(a, c));
+        }
+    }
+    min
+}
+
+/// The smallest distance between the arms over 200 points of a joint way.
+fn along(way: impl Fn(f64) -> (Vec<f64>, Vec<f64>), dist: impl Fn(&[f64], &[f64]) -> f64) -> f64 {
+    (0..=200)
+        .map(|k| {
+            let (l, r) = way(k as f64 / 200.0);
+            dist(&l, &r)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
+    let b = Baxter::load().unwrap();
+    let disabled = DisabledPairs::baxter().unwrap();
+    let d_safe = Settings::default().d_safe;
+    let dist = |l: &[f64], r: &[f64]| between_arms(&b, &disabled, l, r);
+    let mut seed = 0x13_u64;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let pick = |chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64| -> Vec<f64> {
+        chain
+            .limits()
+            .iter()
+            .map(|l| l.lower + (0.2 + 0.6 * next()) * (l.upper - l.lower))
+            .collect()
+    };
+    let mut cases = 0;
+    let mut tries = 0;
+    while cases < 3 {
+        tries += 1;
+        assert!(
+            tries < 200_000,
+            "only {cases} ways that only the lockstep check catches"
+        );
+        let (l0, r0, r1) = (
+            pick(&b.left, &mut next),
+            pick(&b.right, &mut next),
+            pick(&b.right, &mut next),
+        );
+        // The left arm's target within one step of where it is.
+        let l1: Vec<f64> = l0
+            .iter()
+            .zip(b.left.limits())
+            .map(|(q, l)| {
+                let v = l.velocity * DT;
+                (q + v * (2.0 * next() - 1.0)).clamp(l.lower, l.upper)
+            })
+            .collect();
+        if dist(&l0, &r0) < d_safe + 0.01 || dist(&l0, &r1) < d_safe + 0.01 {
+            continue;
+        }
+        // Cheapest filters first, each at 50 points of the way (the
+        // assertions below measure at 200).
+        let coarse = |way: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>)| {
+            (0..=50)
+                .map(|k| {
+                    let (l, r) = way(k as f64 / 50.0);
+                    dist(&l, &r)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        if coarse(&|s| (lerp(&l0, &l1, s), lerp(&r0, &r1, s))) > d_safe - 0.01 {
+            continue;
+        }
+        // The left arm's way is clear of the right where it is and where it
+        // is going, and the right arm's way of the left where it is (the
+        // left arm staying put is safe): only the two moving at once meet.
+        if coarse(&|s| (lerp(&l0, &l1, s), r0.clone())) < d_safe + 0.01
+            || coarse(&|s| (lerp(&l0, &l1, s), r1.clone())) < d_safe + 0.01
+            || coarse(&|s| (l0.clone(), lerp(&r0, &r1, s))) < d_safe + 0.01
+        {
+            continue;
+        }
+        let lockstep = |l: &[f64]| along(|s| (lerp(&l0, l, s), lerp(&r0, &r1, s)), dist);
+        let scene = Scene::for_arm(
+            &b.capsules(&l0, &r0).unwrap(),
+            &b.left_capsules,
+            &disabled,
+            Vec::new(),
+        );
+        let blind_request = Request {
+            chain: &b.left,
+            arm: &b.left_capsules,
+            previous: &l0,
+            desired: &l1,
+            measured: Some(&l0),
+            other: None,
+            hand_target: Some(b.left.tip_position(&l1).unwrap()),
+            weights: Weights {
+                hand: 1.0,
+                angles: 1.0,
+                smooth: 0.0,
+            },
+            dt: DT,
+        };
+        let mut solver = ClarabelSqp::default();
+        // Unaware of the right arm's way, the controller drives into it
+        // (else the case shows nothing: try another).
+        let blind = solver.solve(&blind_request, &scene);
+        if lockstep(&blind.q) > d_safe - 0.005 {
+            continue;
+        }
+        let other = OtherArm {
+            chain: &b.right,
+            arm: &b.right_capsules,
+            from: &r0,
+            to: &r1,
+        };
+        let aware = Request {
+            other: Some(other),
+            ..blind_request.clone()
+        };
+        let cmd = solver.solve(&aware, &scene);
+        let way = lockstep(&cmd.q);
+        assert!(
+            way >= d_safe - 1e-6,
+            "case {cases}: the arms' joint way to the command comes {way} m close \
+             (blind: {} m)",
+            lockstep(&blind.q)
+        );
+        assert!(
+            along(|s| (lerp(&l0, &cmd.q, s), r1.clone()), dist) >= d_safe - 1e-6,
+            "case {cases}: the way to the command passes the right arm at its target"
+        );
+        cases += 1;
+    }
+}
