@@ -6,7 +6,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 use sag_kinematics::Chain;
-use sag_kinematics::collision::{PlacedCapsule, sweep_along, sweep_radii};
+use sag_kinematics::collision::{PlacedCapsule, capsule_sweep_radii, sweep_along};
 use sag_kinematics::geometry::Capsule;
 use sag_kinematics::way::Way;
 use std::convert::Infallible;
@@ -325,14 +325,30 @@ impl ArmSolver for ClarabelSqp {
                     Some((i, end, k))
                 })
                 .collect();
-            let swept = sweep_along(&sweep_radii(o.chain, o.from, from), o.from, o.to);
+            // How far each of the other arm's capsules moves on its way.
+            let swept: Vec<f64> = capsule_sweep_radii(o.chain, o.from, from)
+                .iter()
+                .map(|r| sweep_along(r, o.from, o.to))
+                .collect();
             (pairs, swept)
         });
         let mut other_buf = Vec::new();
         let mut path_o = Vec::new();
         let mut path_q = Vec::with_capacity(n);
         let mut end_d = Vec::with_capacity(floors.len());
-        let radii = sweep_radii(req.chain, &q, &start_caps);
+        // Per capsule of the arm, fixed by the links' shapes.
+        let radii = capsule_sweep_radii(req.chain, &q, &start_caps);
+        // How far each capsule moves at most on the way from `from` to `to`
+        // (without the radii, without bound).
+        let swept_by = |from: &[f64], to: &[f64]| -> Vec<f64> {
+            (0..start_caps.len())
+                .map(|c| {
+                    radii
+                        .get(c)
+                        .map_or(f64::INFINITY, |r| sweep_along(r, from, to))
+                })
+                .collect()
+        };
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
@@ -472,16 +488,23 @@ impl ArmSolver for ClarabelSqp {
                     // more than that allows is clear all along; the others
                     // are certified along the way (sag_kinematics::way), as
                     // the collision guard certifies it.
-                    let swept = sweep_along(&radii, from, &cand);
+                    let swept = swept_by(from, &cand);
+                    let pair_swept = |i: usize| swept.get(monitored[i].0).copied();
                     let near: Vec<usize> = (0..floors.len())
-                        .filter(|&i| from_d[i] + end_d[i] - swept < 2.0 * floors[i])
+                        .filter(|&i| {
+                            pair_swept(i).is_none_or(|s| from_d[i] + end_d[i] - s < 2.0 * floors[i])
+                        })
                         .collect();
                     if near.is_empty() {
                         continue;
                     }
                     let pick = |d: &[f64]| -> Vec<f64> { near.iter().map(|&i| d[i]).collect() };
                     let (da, db, near_floors) = (pick(from_d), pick(&end_d), pick(floors));
-                    let mut way = Way::new(
+                    let near_swept: Vec<f64> = near
+                        .iter()
+                        .map(|&i| pair_swept(i).unwrap_or(f64::INFINITY))
+                        .collect();
+                    let mut way = Way::per_pair(
                         |a: f64| -> Result<Vec<f64>, Infallible> {
                             path_q.clear();
                             path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
@@ -498,7 +521,7 @@ impl ArmSolver for ClarabelSqp {
                                 .collect())
                         },
                         &near_floors,
-                        swept,
+                        near_swept,
                     );
                     safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
                 }
@@ -510,19 +533,29 @@ impl ArmSolver for ClarabelSqp {
                     && safe
                 {
                     let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
-                    let swept = sweep_along(&radii, from, &cand) + o_swept;
+                    // A pair of the two arms moves by both capsules' sweeps.
+                    let swept = swept_by(from, &cand);
+                    let pair_swept = |i: usize, k: usize| -> f64 {
+                        let mine = swept.get(monitored[i].0).copied();
+                        mine.unwrap_or(f64::INFINITY)
+                            + o_swept.get(k).copied().unwrap_or(f64::INFINITY)
+                    };
                     // The joint way's end keeps the floors it has at its start.
                     safe = pairs.iter().all(|&(i, e, _)| end_d[e] >= floors[i]);
                     let near: Vec<(usize, usize, usize)> = pairs
                         .iter()
                         .copied()
-                        .filter(|&(i, e, _)| from_d[i] + end_d[e] - swept < 2.0 * floors[i])
+                        .filter(|&(i, e, k)| {
+                            from_d[i] + end_d[e] - pair_swept(i, k) < 2.0 * floors[i]
+                        })
                         .collect();
                     if safe && !near.is_empty() {
                         let da: Vec<f64> = near.iter().map(|p| from_d[p.0]).collect();
                         let db: Vec<f64> = near.iter().map(|p| end_d[p.1]).collect();
                         let near_floors: Vec<f64> = near.iter().map(|p| floors[p.0]).collect();
-                        let mut way = Way::new(
+                        let near_swept: Vec<f64> =
+                            near.iter().map(|&(i, _, k)| pair_swept(i, k)).collect();
+                        let mut way = Way::per_pair(
                             |a: f64| -> Result<Vec<f64>, Infallible> {
                                 path_q.clear();
                                 path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
@@ -548,7 +581,7 @@ impl ArmSolver for ClarabelSqp {
                                     .collect())
                             },
                             &near_floors,
-                            swept,
+                            near_swept,
                         );
                         safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
                     }

@@ -369,6 +369,26 @@ impl ArmCapsules {
 /// the hand by a few centimetres a radian, a turn of the shoulder by a
 /// metre.
 pub fn sweep_radii(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> Vec<f64> {
+    let rows = capsule_sweep_radii(chain, q, caps);
+    let Some(first) = rows.first() else {
+        return Vec::new();
+    };
+    let mut radii = vec![0.0_f64; first.len()];
+    for row in &rows {
+        for (r, x) in radii.iter_mut().zip(row) {
+            *r = r.max(*x);
+        }
+    }
+    radii
+}
+
+/// [`sweep_radii`] of each capsule alone: row `c` bounds, per joint, how
+/// far any point of `caps[c]` is from that joint's axis (0 for a joint
+/// that does not move it). A pair's way moves it no further than its
+/// capsule's row weighed by the joints' travel: the upper arm's leaves the
+/// elbow and the wrist out, and the forearm's the wrist. Empty when the
+/// chain cannot be placed.
+pub fn capsule_sweep_radii(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> Vec<Vec<f64>> {
     let mut axes = Vec::new();
     if chain.axes_into(q, &mut axes).is_err() || axes.is_empty() {
         return Vec::new();
@@ -378,8 +398,9 @@ pub fn sweep_radii(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> Vec<f64>
     for j in 1..axes.len() {
         from[j] = from[j - 1] + (axes[j].1 - axes[j - 1].1).length();
     }
-    let mut radii = vec![0.0_f64; axes.len()];
+    let mut rows = Vec::with_capacity(caps.len());
     for pc in caps {
+        let mut radii = vec![0.0_f64; axes.len()];
         for (end, by) in [pc.capsule.a, pc.capsule.b].into_iter().zip(pc.moved_by) {
             let Some(k) = by else { continue };
             let Some((_, origin)) = axes.get(k) else {
@@ -390,8 +411,9 @@ pub fn sweep_radii(chain: &Chain, q: &[f64], caps: &[PlacedCapsule]) -> Vec<f64>
                 radii[j] = radii[j].max(from[k] - from[j] + offset);
             }
         }
+        rows.push(radii);
     }
-    radii
+    rows
 }
 
 /// How far any point of the arm's capsules moves at most on the straight

@@ -6,9 +6,12 @@
 //! [`crate::collision::sweep_between`]), and a distance between two sets
 //! moves no more than their points do. So a pair whose distances at `a`
 //! and `b` are `d_a` and `d_b` is nowhere between them closer than
-//! `(d_a + d_b - sweep (b - a)) / 2`. [`Way::clear_between`] halves every
-//! stretch that bound leaves in doubt until no point moves more than the
-//! resolution along it (judged then by its two ends), within a budget of
+//! `(d_a + d_b - sweep (b - a)) / 2`, with each pair's own sweep when the
+//! caller knows it ([`Way::per_pair`]: a pair of the upper arm moves less
+//! than one of the hand). [`Way::clear_between`] halves every
+//! stretch that bound leaves in doubt until no point of a pair in doubt
+//! moves more than the resolution along it (judged then by its two ends),
+//! within a budget of
 //! points; what it cannot show clear within the budget counts as not
 //! clear. sag-control's line search and sag-hal's collision guard use it,
 //! so that a step eq. 13 accepts is one the guard passes.
@@ -31,23 +34,33 @@ pub const POINT_BUDGET: usize = 256;
 const MIN_STEP: f64 = 1.0 / 32768.0;
 
 /// A way being checked: the pair distances at each point of it (`dists`,
-/// in a fixed order of pairs), each pair's floor, and the most a point
-/// moves per unit of the parameter.
+/// in a fixed order of pairs), each pair's floor, and per pair the most
+/// its two sets' points move (together) per unit of the parameter.
 pub struct Way<'a, F> {
     dists: F,
     floors: &'a [f64],
-    sweep: f64,
+    sweeps: Vec<f64>,
     budget: usize,
     exhausted: bool,
 }
 
 impl<'a, E, F: FnMut(f64) -> Result<Vec<f64>, E>> Way<'a, F> {
-    /// A way with the default budget ([`POINT_BUDGET`]).
+    /// A way with the default budget ([`POINT_BUDGET`]) along which no
+    /// point moves more than `sweep` per unit of the parameter.
     pub fn new(dists: F, floors: &'a [f64], sweep: f64) -> Self {
+        Self::per_pair(dists, floors, vec![sweep; floors.len()])
+    }
+
+    /// A way whose pairs each have their own sweep (`sweeps[i]`: how far
+    /// pair `i`'s points move at most per unit of the parameter, as when
+    /// the upper arm moves less than the hand; its length is the floors').
+    /// A pair whose sweep is missing counts as moving without bound.
+    pub fn per_pair(dists: F, floors: &'a [f64], mut sweeps: Vec<f64>) -> Self {
+        sweeps.resize(floors.len(), f64::INFINITY);
         Way {
             dists,
             floors,
-            sweep,
+            sweeps,
             budget: POINT_BUDGET,
             exhausted: false,
         }
@@ -73,14 +86,19 @@ impl<'a, E, F: FnMut(f64) -> Result<Vec<f64>, E>> Way<'a, F> {
     /// floors (distances `da` and `db`), keeps every pair at its floor in
     /// between.
     pub fn clear_between(&mut self, a: f64, da: &[f64], b: f64, db: &[f64]) -> Result<bool, E> {
-        let moved = self.sweep * (b - a);
-        let certain = moved <= RESOLUTION
-            || b - a <= MIN_STEP
+        // Each pair is settled on this stretch when its points move no
+        // more than the resolution along it, or its bound keeps its floor.
+        let len = b - a;
+        let certain = len <= MIN_STEP
             || da
                 .iter()
                 .zip(db)
                 .zip(self.floors)
-                .all(|((x, y), f)| 0.5 * (x + y - moved) >= *f);
+                .zip(&self.sweeps)
+                .all(|(((x, y), f), s)| {
+                    let moved = s * len;
+                    moved <= RESOLUTION || 0.5 * (x + y - moved) >= *f
+                });
         if certain {
             return Ok(true);
         }

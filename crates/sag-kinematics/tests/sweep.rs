@@ -4,45 +4,61 @@
 //! check more than it needs).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use sag_kinematics::collision::sweep_between;
+use sag_kinematics::collision::{capsule_sweep_radii, sweep_along, sweep_between};
 use sag_kinematics::{ArmCapsules, Baxter, Chain, CollisionModel, Robot};
 
-/// The largest share of the sweep bound any capsule end used over 500
-/// random motions of up to 0.3 rad a joint; panics if one exceeds it.
-fn tightest_sweep(chain: &Chain, arm: &ArmCapsules) -> f64 {
-    let mut seed = 0x5a6_u64;
-    let mut next = || {
+/// A deterministic stream of uniform numbers in [0, 1) (an LCG).
+fn stream(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
         seed = seed
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
         (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    }
+}
+
+/// A configuration anywhere in the limits and a motion of up to 0.3 rad a
+/// joint from it.
+fn random_motion(chain: &Chain, next: &mut dyn FnMut() -> f64) -> (Vec<f64>, Vec<f64>) {
+    let q: Vec<f64> = chain
+        .limits()
+        .iter()
+        .map(|l| l.lower + next() * (l.upper - l.lower))
+        .collect();
+    let mut q1: Vec<f64> = q.iter().map(|x| x + 0.6 * next() - 0.3).collect();
+    chain.clamp(&mut q1);
+    (q, q1)
+}
+
+/// The length of each capsule end's path along the straight line in joint
+/// space from `q` to `q1`, summed over fine steps: what the bounds bound.
+fn travelled(chain: &Chain, arm: &ArmCapsules, q: &[f64], q1: &[f64]) -> Vec<[f64; 2]> {
+    let steps = 64;
+    let mut last = arm.place(chain, q, &mut Vec::new()).expect("placed");
+    let mut out = vec![[0.0_f64; 2]; last.len()];
+    for k in 1..=steps {
+        let a = k as f64 / steps as f64;
+        let qk: Vec<f64> = q.iter().zip(q1).map(|(x, y)| x + a * (y - x)).collect();
+        let ck = arm.place(chain, &qk, &mut Vec::new()).expect("placed");
+        for ((t, p), c) in out.iter_mut().zip(&last).zip(&ck) {
+            t[0] += (c.capsule.a - p.capsule.a).length();
+            t[1] += (c.capsule.b - p.capsule.b).length();
+        }
+        last = ck;
+    }
+    out
+}
+
+/// The largest share of the sweep bound any capsule end used over 500
+/// random motions of up to 0.3 rad a joint; panics if one exceeds it.
+fn tightest_sweep(chain: &Chain, arm: &ArmCapsules) -> f64 {
+    let mut next = stream(0x5a6);
     let mut tightest = 0.0_f64;
     for _ in 0..500 {
-        let q: Vec<f64> = chain
-            .limits()
-            .iter()
-            .map(|l| l.lower + next() * (l.upper - l.lower))
-            .collect();
-        let mut q1: Vec<f64> = q.iter().map(|x| x + 0.6 * next() - 0.3).collect();
-        chain.clamp(&mut q1);
+        let (q, q1) = random_motion(chain, &mut next);
         let c0 = arm.place(chain, &q, &mut Vec::new()).expect("placed");
         let bound = sweep_between(chain, &q, &q1, &c0);
-        // The length of each capsule end's path along the straight line in
-        // joint space, summed over fine steps: what the bound bounds.
-        let steps = 64;
-        let mut travelled = vec![[0.0_f64; 2]; c0.len()];
-        let mut last = c0.clone();
-        for k in 1..=steps {
-            let a = k as f64 / steps as f64;
-            let qk: Vec<f64> = q.iter().zip(&q1).map(|(x, y)| x + a * (y - x)).collect();
-            let ck = arm.place(chain, &qk, &mut Vec::new()).expect("placed");
-            for ((t, p), c) in travelled.iter_mut().zip(&last).zip(&ck) {
-                t[0] += (c.capsule.a - p.capsule.a).length();
-                t[1] += (c.capsule.b - p.capsule.b).length();
-            }
-            last = ck;
-        }
+        let travelled = travelled(chain, arm, &q, &q1);
         for (c, t) in c0.iter().zip(&travelled) {
             for moved in *t {
                 assert!(
@@ -90,5 +106,46 @@ fn a_paddle_far_beyond_its_last_joint_is_within_the_sweep_radius() {
     assert!(
         tightest > 0.3,
         "the bound is loose: at most {tightest} of it used"
+    );
+}
+
+/// Each capsule's own row of `capsule_sweep_radii` bounds its own ends'
+/// paths, and the upper arm's is tighter than the arm's (it leaves the
+/// elbow and the wrist out), which is what makes it worth having.
+#[test]
+fn each_capsule_moves_within_its_own_sweep_and_the_upper_arm_within_less() {
+    let b = Baxter::load().expect("Baxter's model");
+    let (chain, arm) = (&b.right, &b.right_capsules);
+    let mut next = stream(0x5a7);
+    let mut tighter = 0;
+    for _ in 0..200 {
+        let (q, q1) = random_motion(chain, &mut next);
+        let c0 = arm.place(chain, &q, &mut Vec::new()).expect("placed");
+        let rows = capsule_sweep_radii(chain, &q, &c0);
+        assert_eq!(rows.len(), c0.len());
+        let whole = sweep_between(chain, &q, &q1, &c0);
+        let travelled = travelled(chain, arm, &q, &q1);
+        for ((c, row), t) in c0.iter().zip(&rows).zip(&travelled) {
+            let own = sweep_along(row, &q, &q1);
+            assert!(
+                own <= whole + 1e-12,
+                "{}: own {own} > whole {whole}",
+                c.capsule.name
+            );
+            for moved in *t {
+                assert!(
+                    moved <= own + 1e-12,
+                    "{} moved {moved} > {own}",
+                    c.capsule.name
+                );
+            }
+            if c.capsule.name.contains("upper_arm") && own < 0.8 * whole {
+                tighter += 1;
+            }
+        }
+    }
+    assert!(
+        tighter > 150,
+        "the upper arm's own sweep was tighter in only {tighter} of 200"
     );
 }
