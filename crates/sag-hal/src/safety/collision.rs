@@ -147,6 +147,19 @@ impl RobotGeometry {
             .collect())
     }
 
+    /// The distances of the pairs of [`RobotGeometry::pair_distances`]
+    /// between `side`'s capsules and the other arm's (what both arms
+    /// moving at once changes), in the same fixed order.
+    pub fn arm_pair_distances(&self, q: [&[f64]; 2], side: ArmSide) -> Result<Vec<f64>, HalError> {
+        let (caps, pairs) = self.pairs(q, &[side], &[], &[])?;
+        let other = &self.arms[side.other().index()];
+        Ok(pairs
+            .into_iter()
+            .filter(|&(_, _, j)| caps.get(j).is_some_and(|c| other.contains(&c.name)))
+            .map(|p| p.0)
+            .collect())
+    }
+
     /// The robot's capsules at `q` and the checked pairs `(distance, i,
     /// j)`: `j` past the robot's capsules indexes `human`.
     #[allow(clippy::type_complexity)]
@@ -233,7 +246,9 @@ const PATH_SAMPLES: usize = 8;
 /// point more than 3 mm (judged then by its ends), within a budget of 256
 /// points a command (what it cannot show clear within it counts as not
 /// clear, and the log says so). When the other arm is still on its way to
-/// the target it was last sent, the two arms' joint way is checked too, in
+/// the target it was last sent, the two arms' joint way is checked too
+/// (the pairs between the arms: this arm's part of it is a prefix of its
+/// own way, already checked against the body and the human), in
 /// lockstep (each the same fraction of its own line, as two first-order
 /// servos given targets move; an arm slowed by its speed limit lags and is
 /// not covered), and this arm's part halved until it is clear (the log
@@ -472,6 +487,9 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             let o_sweep = sweep_along(&self.radii[side.other().index()], &other, going);
             let mut clear = false;
             for _ in 0..12 {
+                // Only the pairs of the two arms: this arm's part of the
+                // joint way is the prefix of its way already certified
+                // against the body and the human, which do not move.
                 let lockstep = |s: f64| -> Result<Vec<f64>, HalError> {
                     let q = at(s * alpha);
                     let og: Vec<f64> = other
@@ -479,8 +497,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                         .zip(going)
                         .map(|(a, b)| a + s * (b - a))
                         .collect();
-                    self.geometry
-                        .pair_distances(arms(side, &q, &og), &[side], &human, &allowed)
+                    self.geometry.arm_pair_distances(arms(side, &q, &og), side)
                 };
                 if self.furthest_safe(lockstep, alpha * sweep + o_sweep)?.alpha >= 1.0 {
                     clear = true;
