@@ -17,14 +17,18 @@
 //! d_safe` per monitored pair (`d` and its gradient from the exact f64
 //! closest points of two capsules); a backtracking line search accepts a
 //! step only if the true cost decreases and the exact distances stay at least
-//! `d_safe` (or do not get worse, if the start was already closer), at the
-//! new point and all along the straight line in joint space from
-//! `theta_prev` to it, and, when the request gives the measured joints, from
-//! there too (the path a servo that has not arrived takes; a safety layer
-//! that checks that path, such as sag-hal's collision guard, then has
-//! nothing to cut). All along, not at a few points: the way is certified
-//! as the guard certifies it ([`sag_kinematics::way`], with the sweep radii
-//! of `sag_kinematics::collision`). A QP
+//! `d_safe` (or do not get worse, if the start was already closer) at the
+//! new point. The command is then the last iterate whose ways are clear all
+//! along: the straight line in joint space from `theta_prev` to it and,
+//! when the request gives the measured joints, from there too (the path a
+//! servo that has not arrived takes; a safety layer that checks that path,
+//! such as sag-hal's collision guard, then has nothing to cut), and with
+//! [`Request::other`], the two arms' joint way. If the last iterate's are
+//! not, the ones before it, last first, then shorter steps along the first.
+//! All along, not at a few points: the ways are certified as the guard
+//! certifies them ([`sag_kinematics::way`], with each capsule's sweep radii
+//! from `sag_kinematics::collision`), once per solve rather than at every
+//! step the line search tries. A QP
 //! with no clearance row (nothing near) is box-constrained and is solved
 //! exactly by a small active-set method instead, ten times faster. So the
 //! cost never rises above its value at `theta_prev`, and the command never
@@ -335,6 +339,7 @@ pub trait ArmSolver {
 }
 
 mod box_qp;
+mod certify;
 mod clearance;
 mod sqp;
 

@@ -8,10 +8,9 @@ use clarabel::solver::{
 use sag_kinematics::Chain;
 use sag_kinematics::collision::{PlacedCapsule, capsule_sweep_radii, sweep_along};
 use sag_kinematics::geometry::Capsule;
-use sag_kinematics::way::Way;
-use std::convert::Infallible;
 
 use crate::box_qp::box_qp;
+use crate::certify::{Origin, Ways};
 use crate::clearance::clearances;
 use crate::{ArmSolver, Command, ControlError, Request, Scene, Settings, Status};
 
@@ -56,14 +55,6 @@ fn cost(req: &Request<'_>, q: &[f64]) -> f64 {
             + req.weights.smooth * (q[i] - req.previous[i]).powi(2);
     }
     c
-}
-
-/// Where a servo's straight path to a candidate may begin: the joints, the
-/// monitored pairs' distances there, and each pair's floor.
-struct Origin {
-    q: Vec<f64>,
-    pairs: Vec<f64>,
-    floors: Vec<f64>,
 }
 
 impl ClarabelSqp {
@@ -332,23 +323,28 @@ impl ArmSolver for ClarabelSqp {
                 .collect();
             (pairs, swept)
         });
-        let mut other_buf = Vec::new();
-        let mut path_o = Vec::new();
-        let mut path_q = Vec::with_capacity(n);
         let mut end_d = Vec::with_capacity(floors.len());
-        // Per capsule of the arm, fixed by the links' shapes.
-        let radii = capsule_sweep_radii(req.chain, &q, &start_caps);
-        // How far each capsule moves at most on the way from `from` to `to`
-        // (without the radii, without bound).
-        let swept_by = |from: &[f64], to: &[f64]| -> Vec<f64> {
-            (0..start_caps.len())
-                .map(|c| {
-                    radii
-                        .get(c)
-                        .map_or(f64::INFINITY, |r| sweep_along(r, from, to))
-                })
-                .collect()
+        let mut ways = Ways {
+            chain: req.chain,
+            arm: req.arm,
+            obstacles: &obstacles,
+            monitored: &monitored,
+            origins: &origins,
+            radii: capsule_sweep_radii(req.chain, &q, &start_caps),
+            caps: start_caps.len(),
+            other: other
+                .as_ref()
+                .zip(lockstep)
+                .map(|((o, _, _), (pairs, swept))| (*o, pairs, swept)),
+            poses: Vec::new(),
+            buf: start_caps.clone(),
+            other_poses: Vec::new(),
+            other_buf: Vec::new(),
+            path_q: Vec::with_capacity(n),
+            path_o: Vec::new(),
         };
+        // The accepted iterates (the start first), each with its cost.
+        let mut accepted_iterates = vec![(q.clone(), cost(req, &q))];
         let mut current = cost(req, &q);
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
@@ -477,117 +473,12 @@ impl ArmSolver for ClarabelSqp {
                     *d = m.pairs;
                     ok
                 };
-                let mut safe = c < current && keeps(&cand, &mut buf, &mut end_d);
-                for origin in &origins {
-                    if !safe {
-                        break;
-                    }
-                    let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
-                    // No point of the arm moves further than `swept` on the
-                    // way, so a pair clear of its floor at the two ends by
-                    // more than that allows is clear all along; the others
-                    // are certified along the way (sag_kinematics::way), as
-                    // the collision guard certifies it.
-                    let swept = swept_by(from, &cand);
-                    let pair_swept = |i: usize| swept.get(monitored[i].0).copied();
-                    let near: Vec<usize> = (0..floors.len())
-                        .filter(|&i| {
-                            pair_swept(i).is_none_or(|s| from_d[i] + end_d[i] - s < 2.0 * floors[i])
-                        })
-                        .collect();
-                    if near.is_empty() {
-                        continue;
-                    }
-                    let pick = |d: &[f64]| -> Vec<f64> { near.iter().map(|&i| d[i]).collect() };
-                    let (da, db, near_floors) = (pick(from_d), pick(&end_d), pick(floors));
-                    let near_swept: Vec<f64> = near
-                        .iter()
-                        .map(|&i| pair_swept(i).unwrap_or(f64::INFINITY))
-                        .collect();
-                    let mut way = Way::per_pair(
-                        |a: f64| -> Result<Vec<f64>, Infallible> {
-                            path_q.clear();
-                            path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
-                            place(&path_q, &mut buf);
-                            Ok(near
-                                .iter()
-                                .map(|&i| {
-                                    let (ci, oi) = monitored[i];
-                                    match (buf.get(ci), obstacles.get(oi)) {
-                                        (Some(pc), Some(o)) => pc.capsule.distance(o).0,
-                                        _ => f64::NEG_INFINITY,
-                                    }
-                                })
-                                .collect())
-                        },
-                        &near_floors,
-                        near_swept,
-                    );
-                    safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
-                }
-                // The two arms' joint way, from where this arm is measured
-                // (the servos start there) with the other on its way: the
-                // pairs between the arms, whose two ends are checked above.
-                if let (Some((o, _, _)), Some((pairs, o_swept)), Some(origin)) =
-                    (&other, &lockstep, origins.last())
-                    && safe
-                {
-                    let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
-                    // A pair of the two arms moves by both capsules' sweeps.
-                    let swept = swept_by(from, &cand);
-                    let pair_swept = |i: usize, k: usize| -> f64 {
-                        let mine = swept.get(monitored[i].0).copied();
-                        mine.unwrap_or(f64::INFINITY)
-                            + o_swept.get(k).copied().unwrap_or(f64::INFINITY)
-                    };
-                    // The joint way's end keeps the floors it has at its start.
-                    safe = pairs.iter().all(|&(i, e, _)| end_d[e] >= floors[i]);
-                    let near: Vec<(usize, usize, usize)> = pairs
-                        .iter()
-                        .copied()
-                        .filter(|&(i, e, k)| {
-                            from_d[i] + end_d[e] - pair_swept(i, k) < 2.0 * floors[i]
-                        })
-                        .collect();
-                    if safe && !near.is_empty() {
-                        let da: Vec<f64> = near.iter().map(|p| from_d[p.0]).collect();
-                        let db: Vec<f64> = near.iter().map(|p| end_d[p.1]).collect();
-                        let near_floors: Vec<f64> = near.iter().map(|p| floors[p.0]).collect();
-                        let near_swept: Vec<f64> =
-                            near.iter().map(|&(i, _, k)| pair_swept(i, k)).collect();
-                        let mut way = Way::per_pair(
-                            |a: f64| -> Result<Vec<f64>, Infallible> {
-                                path_q.clear();
-                                path_q.extend(from.iter().zip(&cand).map(|(s, e)| s + a * (e - s)));
-                                place(&path_q, &mut buf);
-                                path_o.clear();
-                                path_o
-                                    .extend(o.from.iter().zip(o.to).map(|(s, e)| s + a * (e - s)));
-                                if o.arm
-                                    .place_into(o.chain, &path_o, &mut other_poses, &mut other_buf)
-                                    .is_err()
-                                {
-                                    other_buf.clear();
-                                }
-                                Ok(near
-                                    .iter()
-                                    .map(|&(i, _, k)| {
-                                        let (ci, _) = monitored[i];
-                                        match (buf.get(ci), other_buf.get(k)) {
-                                            (Some(a), Some(b)) => a.capsule.distance(&b.capsule).0,
-                                            _ => f64::NEG_INFINITY,
-                                        }
-                                    })
-                                    .collect())
-                            },
-                            &near_floors,
-                            near_swept,
-                        );
-                        safe = matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true));
-                    }
-                }
+                // The way to it is certified once the SQP has settled
+                // (below): an iterate only needs to keep the floors.
+                let safe = c < current && keeps(&cand, &mut buf, &mut end_d);
                 if safe {
                     let change = current - c;
+                    accepted_iterates.push((cand.clone(), c));
                     q = cand;
                     current = c;
                     accepted = true;
@@ -609,6 +500,59 @@ impl ArmSolver for ClarabelSqp {
             }
             if status == Status::Converged {
                 break;
+            }
+        }
+        // The ways to the last iterate, certified (sag_kinematics::way); if
+        // they are not clear, the iterates before it, last first, then
+        // shorter steps along the first one. Each iterate keeps the floors
+        // and costs less than the one before, and the start (no motion) is
+        // clear, so the command is the best clear one of them. Certifying
+        // once here rather than every step of the line search spends its
+        // points on the way that is sent.
+        let mut clear_way = |x: &[f64]| -> bool {
+            place(x, &mut buf);
+            let m = clearances(x, &buf, false);
+            let ends_keep = origins.iter().all(|o| {
+                m.pairs.len() == o.floors.len()
+                    && m.pairs.iter().zip(&o.floors).all(|(d, f)| d >= f)
+            });
+            ends_keep && ways.clear(x, &m.pairs)
+        };
+        let (start_q, start_cost) = accepted_iterates.swap_remove(0);
+        let mut chosen = accepted_iterates
+            .iter()
+            .rev()
+            .find(|(x, _)| clear_way(x))
+            .cloned();
+        if chosen.is_none()
+            && let Some((first, _)) = accepted_iterates.first()
+        {
+            let mut t = 0.5;
+            while t > 1e-3 {
+                let x: Vec<f64> = start_q
+                    .iter()
+                    .zip(first)
+                    .map(|(s, e)| s + t * (e - s))
+                    .collect();
+                let c = cost(req, &x);
+                if c < start_cost && clear_way(&x) {
+                    chosen = Some((x, c));
+                    break;
+                }
+                t *= 0.5;
+            }
+        }
+        match chosen {
+            Some((x, c)) => {
+                q = x;
+                current = c;
+            }
+            None => {
+                if !accepted_iterates.is_empty() {
+                    status = Status::NoDescent;
+                }
+                q = start_q;
+                current = start_cost;
             }
         }
         place(&q, &mut buf);
