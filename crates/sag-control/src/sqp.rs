@@ -518,7 +518,7 @@ impl ArmSolver for ClarabelSqp {
             });
             ends_keep && ways.clear(x, &m.pairs)
         };
-        let (start_q, start_cost) = accepted_iterates.swap_remove(0);
+        let (start_q, start_cost) = accepted_iterates.remove(0);
         let mut chosen = accepted_iterates
             .iter()
             .rev()

@@ -521,3 +521,41 @@ fn the_arm_scene_holds_the_rest_of_the_robot_and_skips_the_srdf_pairs() {
     );
     assert_eq!(s.skip.len(), 13);
 }
+
+/// With nothing near, every iterate's ways are clear, so the command is
+/// the last iterate: a second SQP iteration lowers the cost of the first.
+#[test]
+fn with_nothing_near_the_command_is_the_last_iterate() {
+    let b = baxter();
+    let q = [0.0, -0.5, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let target = b.right.tip_position(&q).unwrap() + DVec3::new(0.15, -0.1, 0.1);
+    let req = Request {
+        chain: &b.right,
+        arm: &b.right_capsules,
+        previous: &q,
+        desired: &q,
+        measured: None,
+        other: None,
+        hand_target: Some(target),
+        weights: Weights {
+            hand: 1.0,
+            angles: 0.0,
+            smooth: 0.0,
+        },
+        dt: DT,
+    };
+    let solve = |iterations: usize| {
+        let mut settings = Settings::default();
+        settings.max_iterations = iterations;
+        settings.tolerance = 0.0;
+        ClarabelSqp::new(settings).solve(&req, &Scene::default())
+    };
+    let (one, two) = (solve(1), solve(2));
+    assert_eq!(two.iterations, 2);
+    assert!(
+        two.cost < one.cost,
+        "two iterations cost {} against one's {}",
+        two.cost,
+        one.cost
+    );
+}
