@@ -20,17 +20,15 @@ pub(crate) struct Origin {
     pub(crate) floors: Vec<f64>,
 }
 
-/// What certifying a candidate's ways needs: the arm, the obstacles and
-/// monitored pairs (`(arm capsule, obstacle)`), the origins, each
-/// capsule's sweep radii, and the other arm on its way with the pairs
-/// between the arms (`(pair, the same capsules' pair against the other
-/// arm at its target, the other arm's capsule)`) and how far each of its
-/// capsules moves on its way; with buffers of its own.
 /// The other arm on its way: the arm, the pairs between the arms
 /// (`(pair, the same capsules' pair against the other arm at its target,
 /// the other arm's capsule)`), and how far each of its capsules moves.
 pub(crate) type Moving<'s> = (OtherArm<'s>, Vec<(usize, usize, usize)>, Vec<f64>);
 
+/// What certifying a candidate's ways needs: the arm, the obstacles and
+/// monitored pairs (`(arm capsule, obstacle)`), the origins, each
+/// capsule's sweep radii, and the other arm on its way ([`Moving`]); with
+/// buffers of its own.
 pub(crate) struct Ways<'s> {
     pub(crate) chain: &'s Chain,
     pub(crate) arm: &'s ArmCapsules,

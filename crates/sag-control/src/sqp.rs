@@ -1,5 +1,5 @@
-//! [`ClarabelSqp`]: eq. 13 by sequential quadratic programming, with a
-//! line search that certifies every way a servo may take to a step.
+//! [`ClarabelSqp`]: eq. 13 by sequential quadratic programming; the ways
+//! a servo may take to the step it sends are certified ([`crate::certify`]).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -323,7 +323,12 @@ impl ArmSolver for ClarabelSqp {
                 .collect();
             (pairs, swept)
         });
-        let mut end_d = Vec::with_capacity(floors.len());
+        // Whether pair distances keep every origin's floors.
+        let keeps_floors = |pairs: &[f64]| {
+            origins.iter().all(|o| {
+                pairs.len() == o.floors.len() && pairs.iter().zip(&o.floors).all(|(d, f)| d >= f)
+            })
+        };
         let mut ways = Ways {
             chain: req.chain,
             arm: req.arm,
@@ -343,9 +348,11 @@ impl ArmSolver for ClarabelSqp {
             path_q: Vec::with_capacity(n),
             path_o: Vec::new(),
         };
-        // The accepted iterates (the start first), each with its cost.
-        let mut accepted_iterates = vec![(q.clone(), cost(req, &q))];
-        let mut current = cost(req, &q);
+        // The accepted iterates after the start, each with its cost and
+        // its pair distances.
+        let mut accepted_iterates: Vec<(Vec<f64>, f64, Vec<f64>)> = Vec::new();
+        let (start_q, start_cost) = (q.clone(), cost(req, &q));
+        let mut current = start_cost;
         let mut status = Status::IterationLimit;
         let mut iterations = 0;
         let mut jac = Vec::with_capacity(n);
@@ -458,27 +465,17 @@ impl ArmSolver for ClarabelSqp {
                     .map(|((x, d), (l, h))| (x + alpha * d).clamp(*l, *h))
                     .collect();
                 let c = cost(req, &cand);
-                // The exact distances at the candidate, and along the
-                // straight line in joint space from the start, which is the
-                // path a servo takes to it: the SQP's steps add up to a
-                // polyline, and a candidate clear of every obstacle can
-                // still be reached only by passing closer than the floors.
-                let mut keeps = |x: &[f64], buf: &mut Vec<PlacedCapsule>, d: &mut Vec<f64>| {
-                    place(x, buf);
-                    let m = clearances(x, buf, false);
-                    let ok = origins.iter().all(|o| {
-                        m.pairs.len() == o.floors.len()
-                            && m.pairs.iter().zip(&o.floors).all(|(d, f)| d >= f)
-                    });
-                    *d = m.pairs;
-                    ok
-                };
-                // The way to it is certified once the SQP has settled
-                // (below): an iterate only needs to keep the floors.
-                let safe = c < current && keeps(&cand, &mut buf, &mut end_d);
-                if safe {
+                // The exact distances at the candidate keep the floors; the
+                // ways to it are certified once the SQP has settled (below).
+                let kept = (c < current)
+                    .then(|| {
+                        place(&cand, &mut buf);
+                        clearances(&cand, &buf, false).pairs
+                    })
+                    .filter(|pairs| keeps_floors(pairs));
+                if let Some(pairs) = kept {
                     let change = current - c;
-                    accepted_iterates.push((cand.clone(), c));
+                    accepted_iterates.push((cand.clone(), c, pairs));
                     q = cand;
                     current = c;
                     accepted = true;
@@ -509,23 +506,13 @@ impl ArmSolver for ClarabelSqp {
         // clear, so the command is the best clear one of them. Certifying
         // once here rather than every step of the line search spends its
         // points on the way that is sent.
-        let mut clear_way = |x: &[f64]| -> bool {
-            place(x, &mut buf);
-            let m = clearances(x, &buf, false);
-            let ends_keep = origins.iter().all(|o| {
-                m.pairs.len() == o.floors.len()
-                    && m.pairs.iter().zip(&o.floors).all(|(d, f)| d >= f)
-            });
-            ends_keep && ways.clear(x, &m.pairs)
-        };
-        let (start_q, start_cost) = accepted_iterates.remove(0);
         let mut chosen = accepted_iterates
             .iter()
             .rev()
-            .find(|(x, _)| clear_way(x))
-            .cloned();
+            .find(|(x, _, pairs)| ways.clear(x, pairs))
+            .map(|(x, c, _)| (x.clone(), *c));
         if chosen.is_none()
-            && let Some((first, _)) = accepted_iterates.first()
+            && let Some((first, ..)) = accepted_iterates.first()
         {
             let mut t = 0.5;
             while t > 1e-3 {
@@ -535,9 +522,13 @@ impl ArmSolver for ClarabelSqp {
                     .map(|(s, e)| s + t * (e - s))
                     .collect();
                 let c = cost(req, &x);
-                if c < start_cost && clear_way(&x) {
-                    chosen = Some((x, c));
-                    break;
+                if c < start_cost {
+                    place(&x, &mut buf);
+                    let pairs = clearances(&x, &buf, false).pairs;
+                    if keeps_floors(&pairs) && ways.clear(&x, &pairs) {
+                        chosen = Some((x, c));
+                        break;
+                    }
                 }
                 t *= 0.5;
             }
