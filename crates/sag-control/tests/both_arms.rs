@@ -56,13 +56,7 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
     let disabled = DisabledPairs::baxter().unwrap();
     let d_safe = Settings::default().d_safe;
     let dist = |l: &[f64], r: &[f64]| between_arms(&b, &disabled, l, r);
-    let mut seed = 0x13_u64;
-    let mut next = move || {
-        seed = seed
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = sag_testkit::uniform_stream(0x13);
     let pick = |chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64| -> Vec<f64> {
         chain
             .limits()

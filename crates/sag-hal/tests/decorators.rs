@@ -466,13 +466,7 @@ fn two_arms_closing_on_each_other_at_once_are_cut() {
     let b = baxter();
     let geometry = RobotGeometry::baxter(&b).unwrap();
     let d_safe = 0.05;
-    let mut seed = 0x2a_u64;
-    let mut next = move || {
-        seed = seed
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = sag_testkit::uniform_stream(0x2a);
     let lerp = |a: &[f64], c: &[f64], s: f64| -> Vec<f64> {
         a.iter().zip(c).map(|(x, y)| x + s * (y - x)).collect()
     };

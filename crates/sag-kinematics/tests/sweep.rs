@@ -7,16 +7,6 @@
 use sag_kinematics::collision::{capsule_sweep_radii, sweep_along, sweep_between};
 use sag_kinematics::{ArmCapsules, Baxter, Chain, CollisionModel, Robot};
 
-/// A deterministic stream of uniform numbers in [0, 1) (an LCG).
-fn stream(mut seed: u64) -> impl FnMut() -> f64 {
-    move || {
-        seed = seed
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// A configuration anywhere in the limits and a motion of up to 0.3 rad a
 /// joint from it.
 fn random_motion(chain: &Chain, next: &mut dyn FnMut() -> f64) -> (Vec<f64>, Vec<f64>) {
@@ -52,7 +42,7 @@ fn travelled(chain: &Chain, arm: &ArmCapsules, q: &[f64], q1: &[f64]) -> Vec<[f6
 /// The largest share of the sweep bound any capsule end used over 500
 /// random motions of up to 0.3 rad a joint; panics if one exceeds it.
 fn tightest_sweep(chain: &Chain, arm: &ArmCapsules) -> f64 {
-    let mut next = stream(0x5a6);
+    let mut next = sag_testkit::uniform_stream(0x5a6);
     let mut tightest = 0.0_f64;
     for _ in 0..500 {
         let (q, q1) = random_motion(chain, &mut next);
@@ -116,7 +106,7 @@ fn a_paddle_far_beyond_its_last_joint_is_within_the_sweep_radius() {
 fn each_capsule_moves_within_its_own_sweep_and_the_upper_arm_within_less() {
     let b = Baxter::load().expect("Baxter's model");
     let (chain, arm) = (&b.right, &b.right_capsules);
-    let mut next = stream(0x5a7);
+    let mut next = sag_testkit::uniform_stream(0x5a7);
     let mut tighter = 0;
     for _ in 0..200 {
         let (q, q1) = random_motion(chain, &mut next);

@@ -23,6 +23,18 @@ use proptest::test_runner::{Config, RngSeed};
 /// The variable `cargo xtask fuzz` sets.
 pub const CASES_VAR: &str = "SAG_FUZZ_CASES";
 
+/// A deterministic stream of uniform numbers in [0, 1) from `seed` (a
+/// 64-bit LCG, the top 53 bits): for tests that search for a case without
+/// pulling in a generator.
+pub fn uniform_stream(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// `default`, or the count in `SAG_FUZZ_CASES`.
 pub fn cases(default: u32) -> u32 {
     std::env::var(CASES_VAR)
