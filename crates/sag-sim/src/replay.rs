@@ -392,16 +392,8 @@ pub fn track(
                 desired: &desired,
                 measured: Some(&q[i]),
                 other: Some(OtherArm {
-                    chain: if side == ArmSide::Left {
-                        &b.right
-                    } else {
-                        &b.left
-                    },
-                    arm: if side == ArmSide::Left {
-                        &b.right_capsules
-                    } else {
-                        &b.left_capsules
-                    },
+                    chain: &geometry.chains[1 - i],
+                    arm: &geometry.arms[1 - i],
                     from: &q[1 - i],
                     to: &going[1 - i],
                 }),
