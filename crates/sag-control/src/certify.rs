@@ -1,16 +1,16 @@
 //! Certifying the ways a servo may take to a command: the straight lines
 //! in joint space from each origin (the start, and where the arm is
-//! measured), and with the other arm on its way, the two arms' joint way
-//! in lockstep ([`sag_kinematics::way`], with each capsule's sweep bound).
+//! measured), and with the other arm on its way, the two arms at every
+//! pair of fractions of their two ways, whatever their timing
+//! ([`sag_kinematics::way`], with each capsule's sweep bound).
 
 use std::convert::Infallible;
 
+use sag_kinematics::area::{Apart, ArmsApart};
 use sag_kinematics::collision::{PlacedCapsule, sweep_along};
 use sag_kinematics::geometry::Capsule;
 use sag_kinematics::way::Way;
-use sag_kinematics::{ArmCapsules, Chain, Pose};
-
-use crate::OtherArm;
+use sag_kinematics::{ArmCapsules, Chain, KinematicsError, Pose};
 
 /// Where a servo's straight path to a candidate may begin: the joints, the
 /// monitored pairs' distances there, and each pair's floor.
@@ -20,15 +20,11 @@ pub(crate) struct Origin {
     pub(crate) floors: Vec<f64>,
 }
 
-/// The other arm on its way: the arm, the pairs between the arms
-/// (`(pair, the same capsules' pair against the other arm at its target,
-/// the other arm's capsule)`), and how far each of its capsules moves.
-pub(crate) type Moving<'s> = (OtherArm<'s>, Vec<(usize, usize, usize)>, Vec<f64>);
-
 /// What certifying a candidate's ways needs: the arm, the obstacles and
 /// monitored pairs (`(arm capsule, obstacle)`), the origins, each
-/// capsule's sweep radii, and the other arm on its way ([`Moving`]); with
-/// buffers of its own.
+/// capsule's sweep radii, and the pairs between this arm from where it is
+/// measured and the other arm on its way ([`ArmsApart`]); with buffers of
+/// its own.
 pub(crate) struct Ways<'s> {
     pub(crate) chain: &'s Chain,
     pub(crate) arm: &'s ArmCapsules,
@@ -37,13 +33,10 @@ pub(crate) struct Ways<'s> {
     pub(crate) origins: &'s [Origin],
     pub(crate) radii: Vec<Vec<f64>>,
     pub(crate) caps: usize,
-    pub(crate) other: Option<Moving<'s>>,
+    pub(crate) other: Option<Result<ArmsApart<'s>, KinematicsError>>,
     pub(crate) poses: Vec<Pose>,
     pub(crate) buf: Vec<PlacedCapsule>,
-    pub(crate) other_poses: Vec<Pose>,
-    pub(crate) other_buf: Vec<PlacedCapsule>,
     pub(crate) path_q: Vec<f64>,
-    pub(crate) path_o: Vec<f64>,
 }
 
 impl Ways<'_> {
@@ -115,67 +108,20 @@ impl Ways<'_> {
                 return false;
             }
         }
-        // The two arms' joint way, from where this arm is measured (the
-        // servos start there) with the other on its way: the pairs between
-        // the arms, whose two ends are checked above.
-        let (Some((o, pairs, o_swept)), Some(origin)) = (&self.other, origins.last()) else {
+        // The two arms at once, from where this arm is measured (the
+        // servos start there) with the other on its way, each anywhere on
+        // its own line whatever their timing: the pairs between the arms,
+        // at every pair of fractions of the two lines.
+        let (Some(apart), Some(origin)) = (&self.other, origins.last()) else {
             return true;
         };
-        let (from, from_d, floors) = (&origin.q, &origin.pairs, &origin.floors);
-        // A pair of the two arms moves by both capsules' sweeps.
-        let swept = self.swept(from, cand);
-        let pair_swept = |i: usize, k: usize| -> f64 {
-            let mine = swept.get(monitored[i].0).copied();
-            mine.unwrap_or(f64::INFINITY) + o_swept.get(k).copied().unwrap_or(f64::INFINITY)
-        };
-        // The joint way's end keeps the floors it has at its start.
-        if !pairs.iter().all(|&(i, e, _)| end_d[e] >= floors[i]) {
-            return false;
-        }
-        let near: Vec<(usize, usize, usize)> = pairs
-            .iter()
-            .copied()
-            .filter(|&(i, e, k)| from_d[i] + end_d[e] - pair_swept(i, k) < 2.0 * floors[i])
-            .collect();
-        if near.is_empty() {
-            return true;
-        }
-        let da: Vec<f64> = near.iter().map(|p| from_d[p.0]).collect();
-        let db: Vec<f64> = near.iter().map(|p| end_d[p.1]).collect();
-        let near_floors: Vec<f64> = near.iter().map(|p| floors[p.0]).collect();
-        let near_swept: Vec<f64> = near.iter().map(|&(i, _, k)| pair_swept(i, k)).collect();
-        let o = *o;
-        let (poses, buf, path_q) = (&mut self.poses, &mut self.buf, &mut self.path_q);
-        let (other_poses, other_buf, path_o) =
-            (&mut self.other_poses, &mut self.other_buf, &mut self.path_o);
-        let mut way = Way::per_pair(
-            |a: f64| -> Result<Vec<f64>, Infallible> {
-                place_at(chain, arm, from, cand, a, path_q, poses, buf);
-                place_at(
-                    o.chain,
-                    o.arm,
-                    o.from,
-                    o.to,
-                    a,
-                    path_o,
-                    other_poses,
-                    other_buf,
-                );
-                Ok(near
-                    .iter()
-                    .map(|&(i, _, k)| {
-                        let (ci, _) = monitored[i];
-                        match (buf.get(ci), other_buf.get(k)) {
-                            (Some(a), Some(b)) => a.capsule.distance(&b.capsule).0,
-                            _ => f64::NEG_INFINITY,
-                        }
-                    })
-                    .collect())
-            },
-            &near_floors,
-            near_swept,
-        );
-        matches!(way.clear_between(0.0, &da, 1.0, &db), Ok(true))
+        // An arm that cannot be placed is not shown clear.
+        apart.as_ref().is_ok_and(|apart| {
+            matches!(
+                apart.check(cand, &self.swept(&origin.q, cand)),
+                Ok(Apart { clear: true, .. })
+            )
+        })
     }
 }
 

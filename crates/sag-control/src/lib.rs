@@ -23,7 +23,8 @@
 //! when the request gives the measured joints, from there too (the path a
 //! servo that has not arrived takes; a safety layer that checks that path,
 //! such as sag-hal's collision guard, then has nothing to cut), and with
-//! [`Request::other`], the two arms' joint way. If the last iterate's are
+//! [`Request::other`], the two arms each anywhere on its way, whatever
+//! their pace. If the last iterate's are
 //! not, the ones before it, last first, then shorter steps along the first.
 //! All along, not at a few points: the ways are certified as the guard
 //! certifies them ([`sag_kinematics::way`], with each capsule's sweep radii
@@ -123,7 +124,7 @@ pub struct Request<'a> {
     /// The robot's other arm, when it is on its way to a target it was
     /// sent: this arm's ways are then also checked against it at that
     /// target, and the way from the measured joints with both arms moving
-    /// at once (as sag-hal's collision guard checks them). `None`: the
+    /// at once, at any pace each (as sag-hal's collision guard checks them). `None`: the
     /// other arm stays where `Scene::robot` has it.
     pub other: Option<OtherArm<'a>>,
     /// Desired hand position `h`, if any.
@@ -137,13 +138,14 @@ pub struct Request<'a> {
 /// The robot's other arm on its way to a target, in the same frame as
 /// [`Request::chain`] (Baxter's two chains share the base frame).
 ///
-/// Two first-order servos given targets move in lockstep: each arm the same
-/// fraction of its own straight line in joint space. So while this arm goes
-/// from where it is measured to the command, the other goes from `from` to
-/// `to` by the same fraction, and the controller certifies the pairs of the
-/// two arms along that joint way; this arm's every way is also checked
-/// against the other parked at `to`, where it is about to be. `Scene::robot`
-/// is expected to hold the other arm's capsules at `from`.
+/// Each arm's servo keeps to its own straight line in joint space, but at
+/// its own pace (one slowed by its speed limit lags the other). So while
+/// this arm goes from where it is measured to the command, the other is
+/// anywhere on its line from `from` to `to`, and the controller certifies
+/// the pairs of the two arms at every pair of fractions of the two lines
+/// ([`sag_kinematics::area::ArmsApart`]); this arm's every way is also
+/// checked against the other parked at `to`, where it is about to be.
+/// `Scene::robot` is expected to hold the other arm's capsules at `from`.
 #[derive(Debug, Clone, Copy)]
 pub struct OtherArm<'a> {
     /// The other arm's chain.

@@ -6,6 +6,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 use sag_kinematics::Chain;
+use sag_kinematics::area::{ArmOnWay, ArmsApart};
 use sag_kinematics::collision::{PlacedCapsule, capsule_sweep_radii, sweep_along};
 use sag_kinematics::geometry::Capsule;
 
@@ -297,32 +298,32 @@ impl ArmSolver for ClarabelSqp {
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .collect();
-        // Both arms at once: the pairs of this arm and the other (where it
-        // is, in the scene), each with the monitored pair of the same
-        // capsules against the other arm at its target (the two ends of
-        // the joint way), and how far the other arm's points move on it.
-        let lockstep = other.as_ref().map(|(o, from, _)| {
-            let r = scene.robot.len();
-            let pairs: Vec<(usize, usize, usize)> = monitored
-                .iter()
-                .enumerate()
-                .filter_map(|(i, &(ci, oi))| {
-                    if oi >= r {
-                        return None;
-                    }
-                    let name = &obstacles.get(oi)?.name;
-                    let k = o.arm.names().position(|x| x == name)?;
-                    let end = monitored.iter().position(|&p| p == (ci, r + k))?;
-                    Some((i, end, k))
-                })
-                .collect();
-            // How far each of the other arm's capsules moves on its way.
-            let swept: Vec<f64> = capsule_sweep_radii(o.chain, o.from, from)
-                .iter()
-                .map(|r| sweep_along(r, o.from, o.to))
-                .collect();
-            (pairs, swept)
-        });
+        // Both arms at once: the pairs of this arm's capsules and the other
+        // arm's (where it is, in the scene), their floors where this arm is
+        // measured, and how far the other arm's capsules move on its way.
+        let (between, between_floors, other_swept) = match (&other, origins.last()) {
+            (Some((o, from, _)), Some(origin)) => {
+                let r = scene.robot.len();
+                let (pairs, floors): (Vec<(usize, usize)>, Vec<f64>) = monitored
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, &(ci, oi))| {
+                        if oi >= r {
+                            return None;
+                        }
+                        let name = &obstacles.get(oi)?.name;
+                        let k = o.arm.names().position(|x| x == name)?;
+                        Some(((ci, k), *origin.floors.get(i)?))
+                    })
+                    .unzip();
+                let swept: Vec<f64> = capsule_sweep_radii(o.chain, o.from, from)
+                    .iter()
+                    .map(|r| sweep_along(r, o.from, o.to))
+                    .collect();
+                (pairs, floors, swept)
+            }
+            _ => Default::default(),
+        };
         // Whether pair distances keep every origin's floors.
         let keeps_floors = |pairs: &[f64]| {
             origins.iter().all(|o| {
@@ -337,16 +338,24 @@ impl ArmSolver for ClarabelSqp {
             origins: &origins,
             radii: capsule_sweep_radii(req.chain, &q, &start_caps),
             caps: start_caps.len(),
-            other: other
-                .as_ref()
-                .zip(lockstep)
-                .map(|((o, _, _), (pairs, swept))| (*o, pairs, swept)),
+            other: match (&other, origins.last()) {
+                (Some((o, _, _)), Some(origin)) => Some(ArmsApart::new(
+                    (req.chain, req.arm, &origin.q),
+                    ArmOnWay {
+                        chain: o.chain,
+                        arm: o.arm,
+                        from: o.from,
+                        to: o.to,
+                        swept: &other_swept,
+                    },
+                    &between,
+                    &between_floors,
+                )),
+                _ => None,
+            },
             poses: Vec::new(),
             buf: start_caps.clone(),
-            other_poses: Vec::new(),
-            other_buf: Vec::new(),
             path_q: Vec::with_capacity(n),
-            path_o: Vec::new(),
         };
         // The accepted iterates after the start, each with its cost and
         // its pair distances.

@@ -1,7 +1,8 @@
-//! Eq. 13 with the robot's other arm on its way (`Request::other`): two
-//! first-order servos given targets move in lockstep, so the controller
-//! must keep the two arms apart along their joint way, not only against
-//! the other arm where it is and where it is going.
+//! Eq. 13 with the robot's other arm on its way (`Request::other`): the
+//! two arms move at once, each on its own line at its own pace, so the
+//! controller must keep them apart at every pair of fractions of their
+//! two ways (the lockstep way of two first-order servos among them), not
+//! only against the other arm where it is and where it is going.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -50,13 +51,49 @@ fn along(way: impl Fn(f64) -> (Vec<f64>, Vec<f64>), dist: impl Fn(&[f64], &[f64]
         .fold(f64::INFINITY, f64::min)
 }
 
-#[test]
-fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
+/// The smallest distance between the arms over a 31 by 31 grid of the
+/// fractions of two ways, each arm anywhere on its own.
+fn over_area(
+    l: (&[f64], &[f64]),
+    r: (&[f64], &[f64]),
+    dist: impl Fn(&[f64], &[f64]) -> f64,
+) -> f64 {
+    let mut min = f64::INFINITY;
+    for a in 0..=30 {
+        let la = lerp(l.0, l.1, a as f64 / 30.0);
+        for c in 0..=30 {
+            min = min.min(dist(&la, &lerp(r.0, r.1, c as f64 / 30.0)));
+        }
+    }
+    min
+}
+
+/// A case: the left arm at `l0` (asked for a target within a step), the
+/// right arm going from `r0` to `r1`; the left arm's way is clear of the
+/// right where it is and where it goes, the right's way of the left where
+/// it is; the command of a controller unaware of the right arm's way
+/// (`blind`).
+struct Case {
+    l0: Vec<f64>,
+    r0: Vec<f64>,
+    r1: Vec<f64>,
+    blind: Vec<f64>,
+}
+
+/// Searches (a fixed generator) for `want` cases that `keep` accepts, and
+/// checks each with `check`, given the command of a controller aware of the
+/// right arm's way.
+fn search(
+    seed: u64,
+    want: usize,
+    keep: impl Fn(&Case, &dyn Fn(&[f64], &[f64]) -> f64) -> bool,
+    check: impl Fn(usize, &Case, &[f64], &dyn Fn(&[f64], &[f64]) -> f64),
+) {
     let b = Baxter::load().unwrap();
     let disabled = DisabledPairs::baxter().unwrap();
     let d_safe = Settings::default().d_safe;
     let dist = |l: &[f64], r: &[f64]| between_arms(&b, &disabled, l, r);
-    let mut next = sag_testkit::uniform_stream(0x13);
+    let mut next = sag_testkit::uniform_stream(seed);
     let pick = |chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64| -> Vec<f64> {
         chain
             .limits()
@@ -66,12 +103,9 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
     };
     let mut cases = 0;
     let mut tries = 0;
-    while cases < 3 {
+    while cases < want {
         tries += 1;
-        assert!(
-            tries < 200_000,
-            "only {cases} ways that only the lockstep check catches"
-        );
+        assert!(tries < 200_000, "only {cases} cases of {want}");
         let (l0, r0, r1) = (
             pick(&b.left, &mut next),
             pick(&b.right, &mut next),
@@ -90,7 +124,7 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
             continue;
         }
         // Cheapest filters first, each at 50 points of the way (the
-        // assertions below measure at 200).
+        // assertions measure finer).
         let coarse = |way: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>)| {
             (0..=50)
                 .map(|k| {
@@ -99,8 +133,19 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
                 })
                 .fold(f64::INFINITY, f64::min)
         };
+        // Some timing of the two ways comes too close (the lockstep one,
+        // or one arm ahead at a coarse grid).
         if coarse(&|s| (lerp(&l0, &l1, s), lerp(&r0, &r1, s))) > d_safe - 0.01 {
-            continue;
+            let mut min = f64::INFINITY;
+            for a in 0..=6 {
+                let la = lerp(&l0, &l1, a as f64 / 6.0);
+                for c in 0..=6 {
+                    min = min.min(dist(&la, &lerp(&r0, &r1, c as f64 / 6.0)));
+                }
+            }
+            if min > d_safe - 0.01 {
+                continue;
+            }
         }
         // The left arm's way is clear of the right where it is and where it
         // is going, and the right arm's way of the left where it is (the
@@ -111,7 +156,6 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
         {
             continue;
         }
-        let lockstep = |l: &[f64]| along(|s| (lerp(&l0, l, s), lerp(&r0, &r1, s)), dist);
         let scene = Scene::for_arm(
             &b.capsules(&l0, &r0).unwrap(),
             &b.left_capsules,
@@ -134,10 +178,14 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
             dt: DT,
         };
         let mut solver = ClarabelSqp::default();
-        // Unaware of the right arm's way, the controller drives into it
-        // (else the case shows nothing: try another).
-        let blind = solver.solve(&blind_request, &scene);
-        if lockstep(&blind.q) > d_safe - 0.005 {
+        let blind = solver.solve(&blind_request, &scene).q;
+        let case = Case {
+            l0: l0.clone(),
+            r0: r0.clone(),
+            r1: r1.clone(),
+            blind,
+        };
+        if !keep(&case, &dist) {
             continue;
         }
         let other = OtherArm {
@@ -151,17 +199,64 @@ fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
             ..blind_request.clone()
         };
         let cmd = solver.solve(&aware, &scene);
-        let way = lockstep(&cmd.q);
-        assert!(
-            way >= d_safe - 1e-6,
-            "case {cases}: the arms' joint way to the command comes {way} m close \
-             (blind: {} m)",
-            lockstep(&blind.q)
-        );
+        check(cases, &case, &cmd.q, &dist);
         assert!(
             along(|s| (lerp(&l0, &cmd.q, s), r1.clone()), dist) >= d_safe - 1e-6,
             "case {cases}: the way to the command passes the right arm at its target"
         );
         cases += 1;
     }
+}
+
+#[test]
+fn the_left_arm_keeps_clear_of_the_right_arm_moving_at_once() {
+    let d_safe = Settings::default().d_safe;
+    let lockstep = |c: &Case, l: &[f64], dist: &dyn Fn(&[f64], &[f64]) -> f64| {
+        along(|s| (lerp(&c.l0, l, s), lerp(&c.r0, &c.r1, s)), dist)
+    };
+    search(
+        0x13,
+        3,
+        // Unaware of the right arm's way, the controller drives into it
+        // in lockstep (else the case shows nothing: try another).
+        |c, dist| lockstep(c, &c.blind, dist) <= d_safe - 0.005,
+        |k, c, q, dist| {
+            let way = lockstep(c, q, dist);
+            assert!(
+                way >= d_safe - 1e-6,
+                "case {k}: the arms' joint way to the command comes {way} m close \
+                 (blind: {} m)",
+                lockstep(c, &c.blind, dist)
+            );
+        },
+    );
+}
+
+/// An arm slowed by its speed limit lags the other: the controller keeps
+/// the arms apart at every pair of fractions of their two ways, in cases
+/// where the blind command's lockstep way is clear and only one arm ahead
+/// of the other meets.
+#[test]
+fn the_left_arm_keeps_clear_of_the_right_arm_at_any_pace() {
+    let d_safe = Settings::default().d_safe;
+    let area = |c: &Case, l: &[f64], dist: &dyn Fn(&[f64], &[f64]) -> f64| {
+        over_area((&c.l0, l), (&c.r0, &c.r1), dist)
+    };
+    search(
+        0x14,
+        2,
+        |c, dist| {
+            along(|s| (lerp(&c.l0, &c.blind, s), lerp(&c.r0, &c.r1, s)), dist) >= d_safe + 0.005
+                && area(c, &c.blind, dist) <= d_safe - 0.005
+        },
+        |k, c, q, dist| {
+            let clear = area(c, q, dist);
+            assert!(
+                clear >= d_safe - 1e-6,
+                "case {k}: with one arm ahead of the other, the ways to the command come \
+                 {clear} m close (blind: {} m)",
+                area(c, &c.blind, dist)
+            );
+        },
+    );
 }

@@ -455,6 +455,60 @@ fn a_base_goal_that_brushes_past_the_person_between_checked_points_is_cut() {
     );
 }
 
+/// A configuration of `chain` drawn from the middle 60 % of each joint's
+/// range.
+fn pick(chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64) -> Vec<f64> {
+    chain
+        .limits()
+        .iter()
+        .map(|l| at(l, 0.2 + 0.6 * next()))
+        .collect()
+}
+
+/// The point `s` of the straight line from `a` to `c` in joint space.
+fn lerp(a: &[f64], c: &[f64], s: f64) -> Vec<f64> {
+    a.iter().zip(c).map(|(x, y)| x + s * (y - x)).collect()
+}
+
+/// A guard over a dummy with the arms at `l[0]` and `r[0]`: the right arm
+/// is sent to `r[1]` (its way alone is clear, so it goes), then, with the
+/// right arm not moved yet, the left to `l[1]`, which the guard must cut.
+/// The guard and what it sent the left arm.
+fn right_then_left(
+    b: &Baxter,
+    geometry: &RobotGeometry,
+    d_safe: f64,
+    l: [&[f64]; 2],
+    r: [&[f64]; 2],
+) -> (CollisionGuard<DummyDriver>, Vec<f64>) {
+    let mut driver = dummy(b);
+    driver.state.arms[0].position = l[0].to_vec();
+    driver.state.arms[1].position = r[0].to_vec();
+    let mut d = CollisionGuard::new(driver, geometry.clone(), SharedHuman::new(), d_safe, 0.05);
+    d.command_joints(&JointCommand::new(
+        ArmSide::Right,
+        b.right.joint_names(),
+        r[1],
+    ))
+    .unwrap();
+    assert_eq!(
+        d.sent(ArmSide::Right).unwrap(),
+        r[1],
+        "the right arm's way alone is clear"
+    );
+    // The dummy arrives at once; a servo has not moved yet.
+    d.inner.state.arms[1].position = r[0].to_vec();
+    d.command_joints(&JointCommand::new(
+        ArmSide::Left,
+        b.left.joint_names(),
+        l[1],
+    ))
+    .unwrap();
+    let sent = d.sent(ArmSide::Left).unwrap().to_vec();
+    assert_ne!(sent, l[1], "the left arm was sent into the right one");
+    (d, sent)
+}
+
 /// Both arms moving at once: the right arm is sent on its way, then the
 /// left; each way is clear with the other arm at either end of its own,
 /// but the two in lockstep (as two first-order servos given targets move)
@@ -467,9 +521,6 @@ fn two_arms_closing_on_each_other_at_once_are_cut() {
     let geometry = RobotGeometry::baxter(&b).unwrap();
     let d_safe = 0.05;
     let mut next = sag_testkit::uniform_stream(0x2a);
-    let lerp = |a: &[f64], c: &[f64], s: f64| -> Vec<f64> {
-        a.iter().zip(c).map(|(x, y)| x + s * (y - x)).collect()
-    };
     // The smallest clearance of the left arm to the right arm and the body
     // over 200 points of a way.
     let fine = |way: &dyn Fn(f64) -> [Vec<f64>; 2]| {
@@ -482,13 +533,6 @@ fn two_arms_closing_on_each_other_at_once_are_cut() {
     };
     let mut found = None;
     for _ in 0..20_000 {
-        let pick = |chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64| -> Vec<f64> {
-            chain
-                .limits()
-                .iter()
-                .map(|l| at(l, 0.2 + 0.6 * next()))
-                .collect()
-        };
         let (l0, r0) = (pick(&b.left, &mut next), pick(&b.right, &mut next));
         let (l1, r1) = (pick(&b.left, &mut next), pick(&b.right, &mut next));
         if geometry
@@ -518,27 +562,7 @@ fn two_arms_closing_on_each_other_at_once_are_cut() {
         }
     }
     let (l0, r0, l1, r1) = found.expect("two ways that only the lockstep check catches");
-    let mut driver = dummy(&b);
-    driver.state.arms[0].position = l0.clone();
-    driver.state.arms[1].position = r0.clone();
-    let mut d = CollisionGuard::new(driver, geometry.clone(), SharedHuman::new(), d_safe, 0.05);
-    d.command_joints(&JointCommand::new(
-        ArmSide::Right,
-        b.right.joint_names(),
-        &r1,
-    ))
-    .unwrap();
-    assert_eq!(
-        d.sent(ArmSide::Right).unwrap(),
-        r1.as_slice(),
-        "the right arm's way alone is clear"
-    );
-    // The dummy arrives at once; a servo has not moved yet.
-    d.inner.state.arms[1].position = r0.clone();
-    d.command_joints(&JointCommand::new(ArmSide::Left, b.left.joint_names(), &l1))
-        .unwrap();
-    let sent = d.sent(ArmSide::Left).unwrap().to_vec();
-    assert_ne!(sent, l1, "the left arm was sent into the right one");
+    let (mut d, sent) = right_then_left(&b, &geometry, d_safe, [&l0, &l1], [&r0, &r1]);
     let way = fine(&|s| [lerp(&l0, &sent, s), lerp(&r0, &r1, s)]);
     assert!(
         way >= d_safe - 1e-6,
@@ -550,6 +574,155 @@ fn two_arms_closing_on_each_other_at_once_are_cut() {
         log.iter()
             .any(|i| i.reason.contains("other arm moving at once")),
         "{log:?}"
+    );
+}
+
+/// Both arms moving, at whatever pace: the right arm is sent on its way,
+/// then the left; each way is clear with the other arm at either end of
+/// its own, and so is the joint way in lockstep, but with one arm ahead of
+/// the other (as an arm slowed by its speed limit lags) they come closer
+/// than `d_safe`. The guard cuts the left arm, names a pair of the two
+/// arms, and with what it sends every pair of fractions of the two ways is
+/// clear. Found by search (a fixed generator), so that it is a case the
+/// lockstep check misses.
+#[test]
+fn two_arms_meeting_when_one_lags_the_other_are_cut() {
+    let b = baxter();
+    let geometry = RobotGeometry::baxter(&b).unwrap();
+    let d_safe = 0.05;
+    let mut next = sag_testkit::uniform_stream(0x2b);
+    let clearance =
+        |l: &[f64], r: &[f64]| geometry.clearance([l, r], &[ArmSide::Left], &[]).unwrap();
+    // The smallest clearance of the left arm over `n + 1` points of a way.
+    let line = |n: usize, way: &dyn Fn(f64) -> [Vec<f64>; 2]| {
+        (0..=n)
+            .map(|k| {
+                let [l, r] = way(k as f64 / n as f64);
+                clearance(&l, &r)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    // ... over an `n + 1` by `n + 1` grid of the two ways' fractions.
+    let area = |n: usize, l0: &[f64], l1: &[f64], r0: &[f64], r1: &[f64]| {
+        let mut min = f64::INFINITY;
+        for a in 0..=n {
+            let l = lerp(l0, l1, a as f64 / n as f64);
+            for c in 0..=n {
+                min = min.min(clearance(&l, &lerp(r0, r1, c as f64 / n as f64)));
+            }
+        }
+        min
+    };
+    let mut found = None;
+    for _ in 0..400_000 {
+        // Each arm's target within 0.2 s at its speed limits of where it
+        // is (one period of a 5 Hz loop, the paper's rate).
+        let step = |q: &[f64], chain: &sag_kinematics::Chain, next: &mut dyn FnMut() -> f64| {
+            q.iter()
+                .zip(chain.limits())
+                .map(|(x, l)| (x + 0.2 * l.velocity * (2.0 * next() - 1.0)).clamp(l.lower, l.upper))
+                .collect::<Vec<f64>>()
+        };
+        let (l0, r0) = (pick(&b.left, &mut next), pick(&b.right, &mut next));
+        // Arms near each other, else no short way can meet.
+        let start = clearance(&l0, &r0);
+        if !(d_safe + 0.02..d_safe + 0.15).contains(&start) {
+            continue;
+        }
+        let (l1, r1) = (
+            step(&l0, &b.left, &mut next),
+            step(&r0, &b.right, &mut next),
+        );
+        if clearance(&l0, &r0) < d_safe
+            || geometry
+                .clearance([&l0, &r0], &[ArmSide::Right], &[])
+                .unwrap()
+                < d_safe
+        {
+            continue;
+        }
+        // Cheap filters first: the two ways at once come too close at some
+        // point of a coarse grid...
+        if area(6, &l0, &l1, &r0, &r1) >= d_safe - 0.01 {
+            continue;
+        }
+        // ... but not with one arm still, nor in lockstep, nor the right
+        // arm's way alone against the body.
+        let ways: [&dyn Fn(f64) -> [Vec<f64>; 2]; 4] = [
+            &|s| [l0.clone(), lerp(&r0, &r1, s)],
+            &|s| [lerp(&l0, &l1, s), r0.clone()],
+            &|s| [lerp(&l0, &l1, s), r1.clone()],
+            &|s| [lerp(&l0, &l1, s), lerp(&r0, &r1, s)],
+        ];
+        if ways.iter().any(|w| line(40, *w) < d_safe + 0.01) {
+            continue;
+        }
+        let right_way = (0..=40)
+            .map(|k| {
+                let r = lerp(&r0, &r1, k as f64 / 40.0);
+                geometry
+                    .clearance([&l0, &r], &[ArmSide::Right], &[])
+                    .unwrap()
+            })
+            .fold(f64::INFINITY, f64::min);
+        if right_way >= d_safe + 0.01 && ways.iter().all(|w| line(200, *w) >= d_safe + 0.005) {
+            found = Some((l0, r0, l1, r1));
+            break;
+        }
+    }
+    let (l0, r0, l1, r1) = found.expect("two ways that only the area check catches");
+    let (mut d, sent) = right_then_left(&b, &geometry, d_safe, [&l0, &l1], [&r0, &r1]);
+    let clear = area(60, &l0, &sent, &r0, &r1);
+    assert!(
+        clear >= d_safe - 1e-6,
+        "with one arm ahead of the other, the ways to what was sent come {clear} m close"
+    );
+    let mut log = Vec::new();
+    d.drain_interventions(&mut log);
+    let reason = &log.first().expect("a cut is logged").reason;
+    assert!(reason.contains("other arm moving at once"), "{reason}");
+    // The pair named is the pair of the two arms that comes closest over
+    // the area last refused (twice the part of the way sent, against the
+    // right arm's whole way), at the guard's nine by nine points, by
+    // parry3d: not one of the one-arm checks' pairs.
+    let k = (0..l0.len())
+        .max_by(|&i, &j| (l1[i] - l0[i]).abs().total_cmp(&(l1[j] - l0[j]).abs()))
+        .unwrap();
+    let sent_part = (sent[k] - l0[k]) / (l1[k] - l0[k]);
+    assert!(sent_part > 0.0, "some of the way is clear");
+    let refused = lerp(&l0, &l1, 2.0 * sent_part);
+    let disabled = DisabledPairs::baxter().unwrap();
+    let mut worst = (f64::INFINITY, String::new());
+    for a in 0..=8 {
+        let l = lerp(&l0, &refused, a as f64 / 8.0);
+        for c in 0..=8 {
+            let caps = b.capsules(&l, &lerp(&r0, &r1, c as f64 / 8.0)).unwrap();
+            let on = |x: &Capsule, arm: &sag_kinematics::ArmCapsules| arm.contains(&x.name);
+            for x in caps.iter().filter(|x| on(x, &b.left_capsules)) {
+                for y in caps.iter().filter(|y| on(y, &b.right_capsules)) {
+                    if let (Some(lx), Some(ly)) = (&x.link, &y.link)
+                        && disabled.contains(lx, ly)
+                    {
+                        continue;
+                    }
+                    let dist = parry_distance(x, y);
+                    if dist < worst.0 {
+                        worst = (dist, format!("({} - {})", x.name, y.name));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        worst.0 < d_safe,
+        "the refused area comes {} m close ({sent_part}: {reason})",
+        worst.0
+    );
+    assert!(
+        reason.contains(&worst.1),
+        "the cut should name {} ({} m): {reason}",
+        worst.1,
+        worst.0
     );
 }
 

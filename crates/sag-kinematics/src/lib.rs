@@ -25,6 +25,7 @@
 //! grammar crates or skeleton datasets; a human body enters the robot side
 //! only as geometry.
 
+pub mod area;
 pub mod collision;
 pub mod geometry;
 pub mod way;

@@ -15,6 +15,10 @@
 //! points; what it cannot show clear within the budget counts as not
 //! clear. sag-control's line search and sag-hal's collision guard use it,
 //! so that a step eq. 13 accepts is one the guard passes.
+//!
+//! Two arms each on its own way, whatever their timing, make an area, not a
+//! way: [`crate::area`] certifies the pairs between them over every pair
+//! of fractions of the two ways, by the same bound on rectangles.
 
 /// Metres: a stretch of the way along which no point moves further than
 /// this is judged by the distances at its two ends. Capsule distances are
@@ -31,7 +35,7 @@ pub const POINT_BUDGET: usize = 256;
 
 /// The smallest stretch of the parameter that is halved (when `sweep` is
 /// not finite, the halving stops here).
-const MIN_STEP: f64 = 1.0 / 32768.0;
+pub(crate) const MIN_STEP: f64 = 1.0 / 32768.0;
 
 /// A way being checked: the pair distances at each point of it (`dists`,
 /// in a fixed order of pairs), each pair's floor, and per pair the most

@@ -1,12 +1,14 @@
-//! `sag_kinematics::way`: a way the certification calls clear is clear
-//! everywhere (to what a smooth distance can dip within the resolution),
-//! and a way clear by a margin the budget can resolve is called clear.
+//! `sag_kinematics::way` and `area`: a way (an area) the certification
+//! calls clear is clear everywhere (to what a smooth distance can dip
+//! within the resolution), and one clear by a margin the budget can
+//! resolve is called clear.
 //! Against distances with a known Lipschitz constant: sinusoids.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::convert::Infallible;
 
 use proptest::prelude::*;
+use sag_kinematics::area::Area;
 use sag_kinematics::way::{POINT_BUDGET, RESOLUTION, Way};
 
 /// `c + A sin(w a + p)` per pair.
@@ -122,4 +124,104 @@ fn a_slow_pair_costs_no_points_of_a_fast_one() {
     let own = count(vec![0.0, 0.5]);
     let shared = count(vec![0.5, 0.5]);
     assert!(own < shared, "own sweeps {own} points, shared {shared}");
+}
+
+/// `c + A sin(w_s s + p) + B sin(w_u u + q)` per pair: along `s` it moves
+/// at most `A w_s` per unit, along `u` at most `B w_u`.
+type Ripple = (f64, Wave, Wave);
+
+fn at2(ripples: &[Ripple], s: f64, u: f64) -> Vec<f64> {
+    ripples
+        .iter()
+        .map(|(c, (_, a, ws, p), (_, b, wu, q))| {
+            c + a * (ws * s + p).sin() + b * (wu * u + q).sin()
+        })
+        .collect()
+}
+
+fn ripple() -> impl Strategy<Value = Ripple> {
+    (0.0f64..0.2, wave(), wave())
+}
+
+proptest! {
+    #![proptest_config(sag_testkit::config(256, 0x5741_5903))]
+
+    /// Two ways at once (`Area`): an area called clear is clear at every
+    /// point of a fine grid (to what a sinusoid can dip within the
+    /// resolution), and one clear by a margin the budget resolves is
+    /// called clear: with the halving balancing the two sides, a margin
+    /// `m` is settled by rectangles moving `2 m`, of which the budget
+    /// affords `B / 2` (two points a rectangle).
+    #[test]
+    fn an_area_called_clear_is_clear_and_a_clear_area_is_called_clear(
+        ripples in prop::collection::vec(ripple(), 1..4),
+    ) {
+        let d00 = at2(&ripples, 0.0, 0.0);
+        let floors: Vec<f64> = d00.iter().map(|d| d.min(0.05)).collect();
+        let along_s: Vec<f64> = ripples.iter().map(|(_, (_, a, w, _), _)| (a * w).max(1e-9)).collect();
+        let along_u: Vec<f64> = ripples.iter().map(|(_, _, (_, b, w, _))| (b * w).max(1e-9)).collect();
+        let mut area = Area::per_pair(
+            |s: f64, u: f64| -> Result<Vec<f64>, Infallible> { Ok(at2(&ripples, s, u)) },
+            &floors,
+            along_s.clone(),
+            along_u.clone(),
+        );
+        let clear = area.clear().unwrap();
+        let n = 300;
+        let mut margin = f64::INFINITY;
+        let mut worst_dip = 0.0_f64;
+        for (k, (_, (_, a, ws, _), (_, b, wu, _))) in ripples.iter().enumerate() {
+            // What pair k can dip between corners of a rectangle moving
+            // the resolution (its curvature along each side).
+            let (hs, hu) = (RESOLUTION / along_s[k], RESOLUTION / along_u[k]);
+            let dip = (a * ws * ws * hs.min(1.0).powi(2) + b * wu * wu * hu.min(1.0).powi(2)) / 8.0;
+            worst_dip = worst_dip.max(dip);
+            for i in 0..=n {
+                for j in 0..=n {
+                    let d = at2(&ripples[k..=k], i as f64 / n as f64, j as f64 / n as f64)[0];
+                    margin = margin.min(d - floors[k]);
+                    if clear {
+                        prop_assert!(d >= floors[k] - dip - 1e-9,
+                            "called clear, but pair {k} dips {} below its floor at ({i}, {j}) (allowed {dip})",
+                            floors[k] - d);
+                    }
+                }
+            }
+        }
+        let (ss, su) = (
+            along_s.iter().fold(0.0, |x: f64, y| x.max(*y)),
+            along_u.iter().fold(0.0, |x: f64, y| x.max(*y)),
+        );
+        let b = POINT_BUDGET as f64;
+        let resolvable = 2.0 * ((2.0 * ss * su / b).sqrt() + 2.0 * (ss + su) / b);
+        if margin > resolvable + worst_dip + 1e-9 {
+            prop_assert!(clear, "clear by {margin} (sweeps {ss}, {su}), called not clear");
+        }
+    }
+}
+
+/// A notch far below the floor, narrower than the rectangles around it,
+/// found in either direction: the halving lands on it and refuses the
+/// area (not for want of points).
+#[test]
+fn a_notch_between_the_corners_is_found_along_either_side() {
+    let notch = |t: f64| 0.1 - 0.2 * (1.0 - (t - 0.5).abs() / 0.01).max(0.0);
+    let floors = [0.05];
+    for along_s in [true, false] {
+        let mut area = Area::new(
+            |s: f64, u: f64| -> Result<Vec<f64>, Infallible> {
+                Ok(vec![notch(if along_s { s } else { u })])
+            },
+            &floors,
+            if along_s { 20.0 } else { 0.0 },
+            if along_s { 0.0 } else { 20.0 },
+        );
+        assert!(
+            !area.clear().unwrap(),
+            "the notch along {}",
+            if along_s { "s" } else { "u" }
+        );
+        // Found, not given up on: the budget is not what refused it.
+        assert!(!area.exhausted());
+    }
 }

@@ -1,7 +1,8 @@
 //! The collision guard.
 
 use glam::DVec3;
-use sag_kinematics::collision::{sweep_along, sweep_radii};
+use sag_kinematics::area::{ArmOnWay, ArmsApart};
+use sag_kinematics::collision::{capsule_sweep_radii, sweep_along};
 use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
 use sag_kinematics::way::Way;
 use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel};
@@ -246,12 +247,11 @@ const PATH_SAMPLES: usize = 8;
 /// point more than 3 mm (judged then by its ends), within a budget of 256
 /// points a command (what it cannot show clear within it counts as not
 /// clear, and the log says so). When the other arm is still on its way to
-/// the target it was last sent, the two arms' joint way is checked too
-/// (the pairs between the arms: this arm's part of it is a prefix of its
-/// own way, already checked against the body and the human), in
-/// lockstep (each the same fraction of its own line, as two first-order
-/// servos given targets move; an arm slowed by its speed limit lags and is
-/// not covered), and this arm's part halved until it is clear (the log
+/// the target it was last sent, the two arms are checked at every pair of
+/// fractions of their two lines, whatever their timing (an arm slowed by
+/// its speed limit lags the other; the pairs between the arms: this arm's
+/// part is a prefix of its own way, already checked against the body and
+/// the human), and this arm's part halved until it is clear (the log
 /// says "with the other arm moving at once"). If the way comes closer than `d_safe`, the
 /// guard sends the furthest point of the line up to which it is clear
 /// (found by bisection); a pair that is closer than `d_safe` already may
@@ -286,6 +286,10 @@ pub struct CollisionGuard<D> {
     /// cannot be placed (its ways are then never certified between points
     /// closer than the guard's smallest step).
     radii: [Vec<f64>; 2],
+    /// The same per capsule of each arm
+    /// (`sag_kinematics::collision::capsule_sweep_radii`, in its
+    /// `ArmCapsules` order), for the pairs between the two arms.
+    rows: [Vec<Vec<f64>>; 2],
 }
 
 impl<D: RobotDriver> CollisionGuard<D> {
@@ -298,7 +302,7 @@ impl<D: RobotDriver> CollisionGuard<D> {
         d_safe: f64,
         period: f64,
     ) -> Self {
-        let radii = [0, 1].map(|i| {
+        let rows = [0, 1].map(|i| {
             let chain = &geometry.chains[i];
             let mid: Vec<f64> = chain
                 .limits()
@@ -307,8 +311,17 @@ impl<D: RobotDriver> CollisionGuard<D> {
                 .collect();
             geometry.arms[i]
                 .place(chain, &mid, &mut Vec::new())
-                .map(|caps| sweep_radii(chain, &mid, &caps))
+                .map(|caps| capsule_sweep_radii(chain, &mid, &caps))
                 .unwrap_or_default()
+        });
+        let radii = rows.clone().map(|r| {
+            let mut out = vec![0.0_f64; r.first().map_or(0, Vec::len)];
+            for row in &r {
+                for (x, y) in out.iter_mut().zip(row) {
+                    *x = x.max(*y);
+                }
+            }
+            out
         });
         CollisionGuard {
             inner,
@@ -320,6 +333,7 @@ impl<D: RobotDriver> CollisionGuard<D> {
             now: 0.0,
             targets: [None, None],
             radii,
+            rows,
         }
     }
 
@@ -393,6 +407,53 @@ impl<D: RobotDriver> CollisionGuard<D> {
             alpha: 1.0,
             unproven: false,
         })
+    }
+    /// The pair of the two arms furthest below its floor (where it was
+    /// with both arms at the start, at most `d_safe`) over a grid of the
+    /// area of `side`'s way `mine` and the other arm's `theirs` (each
+    /// `[from, to]`), named for the log.
+    fn worst_arm_pair(
+        &self,
+        side: ArmSide,
+        mine: [&[f64]; 2],
+        theirs: [&[f64]; 2],
+    ) -> Result<String, HalError> {
+        let lerp = |w: [&[f64]; 2], s: f64| -> Vec<f64> {
+            w[0].iter()
+                .zip(w[1])
+                .map(|(a, b)| a + s * (b - a))
+                .collect()
+        };
+        let other = &self.geometry.arms[side.other().index()];
+        let arm_pairs = |q: &[f64], o: &[f64]| -> Result<_, HalError> {
+            let (caps, pairs) = self.geometry.pairs(arms(side, q, o), &[side], &[], &[])?;
+            let between: Vec<(f64, usize, usize)> = pairs
+                .into_iter()
+                .filter(|&(_, _, j)| caps.get(j).is_some_and(|c| other.contains(&c.name)))
+                .collect();
+            Ok((caps, between))
+        };
+        let (_, start) = arm_pairs(mine[0], theirs[0])?;
+        let mut worst: Option<(f64, String)> = None;
+        for a in 0..=PATH_SAMPLES {
+            for b in 0..=PATH_SAMPLES {
+                let n = PATH_SAMPLES as f64;
+                let (caps, pairs) =
+                    arm_pairs(&lerp(mine, a as f64 / n), &lerp(theirs, b as f64 / n))?;
+                for (&(d, i, j), &(floor, ..)) in pairs.iter().zip(&start) {
+                    let short = floor.min(self.d_safe) - d;
+                    if worst.as_ref().is_none_or(|w| short >= w.0) {
+                        let name = format!(
+                            " ({} - {})",
+                            pair_name(&caps, &[], i),
+                            pair_name(&caps, &[], j)
+                        );
+                        worst = Some((short, name));
+                    }
+                }
+            }
+        }
+        Ok(worst.map(|w| w.1).unwrap_or_default())
     }
 }
 
@@ -471,39 +532,72 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
             Ok(out)
         };
         let sweep = sweep_along(&self.radii[side.index()], &cur, &cand);
-        let reach = self.furthest_safe(point, sweep)?;
+        let mut reach = self.furthest_safe(point, sweep)?;
         let mut alpha = reach.alpha;
         // Both arms at once: the other arm is on its way to its last target
-        // while this one moves, and two first-order servos given targets
-        // move in lockstep (each the same fraction of its own line; one
-        // slowed by its speed limit lags and is not covered). The joint way
-        // to what is about to be sent is checked, and this arm's part of it
-        // halved until it is clear; at none of it, this arm stays, and the
-        // other's own command was checked against it where it is.
-        let mut together = false;
+        // while this one moves, each on its own line but at whatever pace
+        // its servo and speed limit give it. So every pair of fractions
+        // of the two lines is checked (`sag_kinematics::area::ArmsApart`),
+        // and this arm's part halved until it is clear; at none of it, this
+        // arm stays, and the other's own command was checked against it
+        // where it is. Only the pairs of the two arms: this arm's part of
+        // the area is the prefix of its way already certified against the
+        // body and the human, which do not move.
+        let mut together = None;
         if let Some(going) = &other_going
             && alpha > 0.0
         {
-            let o_sweep = sweep_along(&self.radii[side.other().index()], &other, going);
+            let (me, them) = (side.index(), side.other().index());
+            let kin = |e: sag_kinematics::KinematicsError| HalError::Kinematics(e.to_string());
+            let (chains, caps) = (&self.geometry.chains, &self.geometry.arms);
+            let mine = caps[me]
+                .place(&chains[me], &cur, &mut Vec::new())
+                .map_err(kin)?;
+            let theirs = caps[them]
+                .place(&chains[them], &other, &mut Vec::new())
+                .map_err(kin)?;
+            let mut pairs = Vec::new();
+            let mut floors = Vec::new();
+            for (i, x) in mine.iter().enumerate() {
+                for (j, y) in theirs.iter().enumerate() {
+                    if let (Some(lx), Some(ly)) = (&x.capsule.link, &y.capsule.link)
+                        && self.geometry.disabled.contains(lx, ly)
+                    {
+                        continue;
+                    }
+                    pairs.push((i, j));
+                    floors.push(x.capsule.distance(&y.capsule).0.min(self.d_safe));
+                }
+            }
+            let swept = |rows: &[Vec<f64>], from: &[f64], to: &[f64]| -> Vec<f64> {
+                rows.iter().map(|r| sweep_along(r, from, to)).collect()
+            };
+            let their_swept = swept(&self.rows[them], &other, going);
+            let apart = ArmsApart::new(
+                (&chains[me], &caps[me], &cur),
+                ArmOnWay {
+                    chain: &chains[them],
+                    arm: &caps[them],
+                    from: &other,
+                    to: going,
+                    swept: &their_swept,
+                },
+                &pairs,
+                &floors,
+            )
+            .map_err(kin)?;
             let mut clear = false;
             for _ in 0..12 {
-                // Only the pairs of the two arms: this arm's part of the
-                // joint way is the prefix of its way already certified
-                // against the body and the human, which do not move.
-                let lockstep = |s: f64| -> Result<Vec<f64>, HalError> {
-                    let q = at(s * alpha);
-                    let og: Vec<f64> = other
-                        .iter()
-                        .zip(going)
-                        .map(|(a, b)| a + s * (b - a))
-                        .collect();
-                    self.geometry.arm_pair_distances(arms(side, &q, &og), side)
-                };
-                if self.furthest_safe(lockstep, alpha * sweep + o_sweep)?.alpha >= 1.0 {
+                let to = at(alpha);
+                let apart = apart
+                    .check(&to, &swept(&self.rows[me], &cur, &to))
+                    .map_err(kin)?;
+                if apart.clear {
                     clear = true;
                     break;
                 }
-                together = true;
+                reach.unproven = apart.exhausted;
+                together = Some(alpha);
                 alpha *= 0.5;
             }
             if !clear {
@@ -516,40 +610,46 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
         }
         // The pair that stopped it, for the log: the one furthest below its
         // floor (where it was at the start, at most d_safe) at one of the
-        // path's points just past the part of the way sent. Runs only when
-        // a command is cut.
-        let pair = {
-            let beyond = (alpha + 1.0 / 4096.0).min(1.0);
-            let others: Vec<&[f64]> = std::iter::once(other.as_slice())
-                .chain(other_going.as_deref())
-                .collect();
-            let named = |q: &[f64], o: &[f64]| {
-                self.geometry
-                    .pairs(arms(side, q, o), &[side], &human, &allowed)
-            };
-            let starts = others
-                .iter()
-                .map(|o| named(&cur, o).map(|(_, p)| p))
-                .collect::<Result<Vec<_>, _>>()?;
-            let mut worst: Option<(f64, String)> = None;
-            for k in 1..=PATH_SAMPLES {
-                let q = at(beyond * k as f64 / PATH_SAMPLES as f64);
-                for (o, start) in others.iter().zip(&starts) {
-                    let (caps, pairs) = named(&q, o)?;
-                    for (&(d, i, j), &(floor, ..)) in pairs.iter().zip(start) {
-                        let short = floor.min(self.d_safe) - d;
-                        if worst.as_ref().is_none_or(|w| short >= w.0) {
-                            let name = format!(
-                                " ({} - {})",
-                                pair_name(&caps, &human, i),
-                                pair_name(&caps, &human, j)
-                            );
-                            worst = Some((short, name));
+        // path's points just past the part of the way sent, or with the
+        // other arm moving, over the area last refused. Runs only when a
+        // command is cut.
+        let pair = match (together, &other_going) {
+            (Some(refused), Some(going)) => {
+                self.worst_arm_pair(side, [&cur, &at(refused)], [&other, going])?
+            }
+            _ => {
+                let beyond = (alpha + 1.0 / 4096.0).min(1.0);
+                let others: Vec<&[f64]> = std::iter::once(other.as_slice())
+                    .chain(other_going.as_deref())
+                    .collect();
+                let named = |q: &[f64], o: &[f64]| {
+                    self.geometry
+                        .pairs(arms(side, q, o), &[side], &human, &allowed)
+                };
+                let starts = others
+                    .iter()
+                    .map(|o| named(&cur, o).map(|(_, p)| p))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut worst: Option<(f64, String)> = None;
+                for k in 1..=PATH_SAMPLES {
+                    let q = at(beyond * k as f64 / PATH_SAMPLES as f64);
+                    for (o, start) in others.iter().zip(&starts) {
+                        let (caps, pairs) = named(&q, o)?;
+                        for (&(d, i, j), &(floor, ..)) in pairs.iter().zip(start) {
+                            let short = floor.min(self.d_safe) - d;
+                            if worst.as_ref().is_none_or(|w| short >= w.0) {
+                                let name = format!(
+                                    " ({} - {})",
+                                    pair_name(&caps, &human, i),
+                                    pair_name(&caps, &human, j)
+                                );
+                                worst = Some((short, name));
+                            }
                         }
                     }
                 }
+                worst.map(|w| w.1).unwrap_or_default()
             }
-            worst.map(|w| w.1).unwrap_or_default()
         };
         let q = at(alpha);
         self.targets[side.index()] = Some(q.clone());
@@ -565,7 +665,7 @@ impl<D: RobotDriver> RobotDriver for CollisionGuard<D> {
                     "the target comes closer than {:.3} m{pair}{}{}; {:.0} % of the way sent",
                     self.d_safe,
                     reach.note(),
-                    if together {
+                    if together.is_some() {
                         " (with the other arm moving at once)"
                     } else {
                         ""
