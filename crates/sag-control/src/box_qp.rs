@@ -120,14 +120,10 @@ fn cholesky_solve(a: &mut [Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+    use crate::qp_reference::{clarabel_qp, objective, positive_definite};
 
     fn clarabel_box(p: &[Vec<f64>], g: &[f64], lo: &[f64], hi: &[f64]) -> Vec<f64> {
         let n = g.len();
-        let upper: Vec<Vec<f64>> = (0..n)
-            .map(|i| (0..n).map(|j| if j >= i { p[i][j] } else { 0.0 }).collect())
-            .collect();
         let mut a = Vec::new();
         let mut b = Vec::new();
         for i in 0..n {
@@ -139,24 +135,7 @@ mod tests {
             a.push(e);
             b.push(-lo[i]);
         }
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .tol_gap_abs(1e-12)
-            .tol_gap_rel(1e-12)
-            .tol_feas(1e-12)
-            .build()
-            .unwrap();
-        let mut s = DefaultSolver::new(
-            &CscMatrix::from(&upper),
-            g,
-            &CscMatrix::from(&a),
-            &b,
-            &[NonnegativeConeT(2 * n)],
-            settings,
-        )
-        .unwrap();
-        s.solve();
-        s.solution.x.clone()
+        clarabel_qp(p, g, &a, &b).expect("clarabel solves a box QP")
     }
 
     #[test]
@@ -171,25 +150,13 @@ mod tests {
         };
         for _ in 0..300 {
             let n = 7;
-            let m: Vec<Vec<f64>> = (0..n).map(|_| (0..n).map(|_| next()).collect()).collect();
-            let mut p = vec![vec![0.0; n]; n];
-            for i in 0..n {
-                for j in 0..n {
-                    p[i][j] = (0..n).map(|k| m[k][i] * m[k][j]).sum::<f64>()
-                        + if i == j { 1e-3 } else { 0.0 };
-                }
-            }
+            let p = positive_definite(n, &mut next);
             let g: Vec<f64> = (0..n).map(|_| 2.0 * next()).collect();
             let lo: Vec<f64> = (0..n).map(|_| -0.1 - 0.2 * next().abs()).collect();
             let hi: Vec<f64> = (0..n).map(|_| 0.1 + 0.2 * next().abs()).collect();
             let mine = box_qp(&p, &g, &lo, &hi).expect("active set settles");
             let theirs = clarabel_box(&p, &g, &lo, &hi);
-            let f = |d: &[f64]| {
-                0.5 * (0..n)
-                    .map(|i| d[i] * (0..n).map(|j| p[i][j] * d[j]).sum::<f64>())
-                    .sum::<f64>()
-                    + (0..n).map(|i| g[i] * d[i]).sum::<f64>()
-            };
+            let f = |d: &[f64]| objective(&p, &g, d);
             assert!(
                 f(&mine) <= f(&theirs) + 1e-8,
                 "{} vs {}",

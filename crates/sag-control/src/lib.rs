@@ -12,9 +12,9 @@
 //!
 //! [`ClarabelSqp`] solves it by sequential quadratic programming: from
 //! `theta_prev`, each iteration solves a QP in the step `delta` (the
-//! Gauss-Newton model of the hand term, exact for the others) with clarabel,
-//! subject to the box of limits and one linearised row `d + grad d . delta >=
-//! d_safe` per monitored pair (`d` and its gradient from the exact f64
+//! Gauss-Newton model of the hand term, exact for the others), subject to
+//! the box of limits and one linearised row `d + grad d . delta >= d_safe`
+//! per monitored pair (`d` and its gradient from the exact f64
 //! closest points of two capsules); a backtracking line search accepts a
 //! step only if the true cost decreases and the exact distances stay at least
 //! `d_safe` (or do not get worse, if the start was already closer) at the
@@ -29,11 +29,13 @@
 //! All along, not at a few points: the ways are certified as the guard
 //! certifies them ([`sag_kinematics::way`], with each capsule's sweep radii
 //! from `sag_kinematics::collision`), once per solve rather than at every
-//! step the line search tries. A QP
-//! with no clearance row (nothing near) is box-constrained and is solved
-//! exactly by a small active-set method instead, ten times faster. So the
-//! cost never rises above its value at `theta_prev`, and the command never
-//! leaves the limits.
+//! step the line search tries. The QPs are small and dense, and are solved
+//! exactly by active-set methods: one with no clearance row (nothing near)
+//! is box-constrained (a primal active set), the others by Goldfarb and
+//! Idnani's dual active set, with clarabel's interior point only for a QP
+//! that neither settles (rows that admit no point). So the cost never rises
+//! above its value at `theta_prev`, and the command never leaves the
+//! limits.
 //!
 //! Solvers implement [`ArmSolver`], so another backend can be dropped in and
 //! compared. [`Mode`] gives the three control modes of Sec. VII-A.
@@ -343,6 +345,9 @@ pub trait ArmSolver {
 mod box_qp;
 mod certify;
 mod clearance;
+mod dense_qp;
+#[cfg(test)]
+mod qp_reference;
 mod sqp;
 
 pub use sqp::ClarabelSqp;

@@ -13,6 +13,7 @@ use sag_kinematics::geometry::Capsule;
 use crate::box_qp::box_qp;
 use crate::certify::{Origin, Ways};
 use crate::clearance::clearances;
+use crate::dense_qp::dense_qp;
 use crate::{ArmSolver, Command, ControlError, Request, Scene, Settings, Status};
 
 /// Sequential QP with clarabel.
@@ -413,13 +414,14 @@ impl ArmSolver for ClarabelSqp {
             let box_lo: Vec<f64> = (0..n).map(|i| lo[i] - q[i]).collect();
             let box_hi: Vec<f64> = (0..n).map(|i| hi[i] - q[i]).collect();
             // No clearance row: a box-constrained QP, solved exactly by an
-            // active-set method; otherwise (or if that fails) clarabel.
-            let exact_box = if cl.rows.is_empty() {
+            // active-set method; otherwise the dual active-set method; if
+            // either fails, clarabel.
+            let exact = if cl.rows.is_empty() {
                 box_qp(&p_mat, &g, &box_lo, &box_hi)
             } else {
-                None
+                dense_qp(&p_mat, &g, &a_rows, &b)
             };
-            let delta = if let Some(d) = exact_box {
+            let delta = if let Some(d) = exact {
                 d
             } else {
                 let upper: Vec<Vec<f64>> = (0..n)
