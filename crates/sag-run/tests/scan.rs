@@ -17,6 +17,8 @@
 //! - `SAG_ROBOT_MOTION=likelihood`: the robot's candidate actions scored
 //!   by their likelihood, the paper's posterior
 //!   (`InferenceConfig::robot_motion`; default typicality).
+//! - `SAG_RESTARTS=K`: the learner's independent restarts per stage
+//!   (`LearnConfig::restarts`; default 3).
 //! - `SAG_SAMPLES=K`: statuses sampled per (joint sub-task, robot action)
 //!   pair (`InferenceConfig::samples`; default 2).
 //! - `SAG_FROM_START=K`: a new robot action's final state drawn given
@@ -100,6 +102,12 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let (_, test) = protocol_split(c);
     let mut cfg = LearnConfig::default();
     cfg.merge_still = [merge.contains(&1), merge.contains(&2)];
+    if let Some(k) = std::env::var("SAG_RESTARTS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        cfg.restarts = k;
+    }
     let fixed = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
     let corpus = fixed("SAG_CORPUS_SEED").unwrap_or(seed);
     let learner = fixed("SAG_LEARNER_SEED").unwrap_or(seed);
