@@ -11,6 +11,8 @@
 //! eq. 13 and sag-hal's collision guard use it for the pairs between the
 //! robot's two arms, so that they judge both arms moving alike.
 
+use std::borrow::Cow;
+
 use crate::collision::ArmCapsules;
 use crate::geometry::Capsule;
 use crate::way::{MIN_STEP, POINT_BUDGET, RESOLUTION};
@@ -335,10 +337,14 @@ impl<'a> ArmsApart<'a> {
         let (along_s, along_u): (Vec<f64>, Vec<f64>) = near.iter().map(|&k| sweeps(k)).unzip();
         let near_pairs: Vec<(usize, usize)> = near.iter().map(|&k| pairs[k]).collect();
         // Each arm placed once per fraction (the halving's fractions are
-        // dyadic, so equal ones are equal bits).
-        let mut placed: [Vec<(f64, Vec<Capsule>)>; 2] = [
-            vec![(0.0, self.a0.clone()), (1.0, a1)],
-            vec![(0.0, self.b0.clone()), (1.0, self.b1.clone())],
+        // dyadic, so equal ones are equal bits); the ends placed already
+        // are borrowed, not copied.
+        let mut placed: [Vec<(f64, Cow<'_, [Capsule]>)>; 2] = [
+            vec![(0.0, Cow::Borrowed(&self.a0)), (1.0, Cow::Owned(a1))],
+            vec![
+                (0.0, Cow::Borrowed(&self.b0)),
+                (1.0, Cow::Borrowed(&self.b1)),
+            ],
         ];
         let b = &self.b;
         let mut area = Area::per_pair(
@@ -350,14 +356,14 @@ impl<'a> ArmsApart<'a> {
                         } else {
                             place(b.chain, b.arm, &lerp(b.from, b.to, t), &mut poses)?
                         };
-                        placed[side].push((t, caps));
+                        placed[side].push((t, Cow::Owned(caps)));
                     }
                 }
                 let find = |side: usize, t: f64| -> &[Capsule] {
                     placed[side]
                         .iter()
                         .find(|(x, _)| *x == t)
-                        .map_or(&[], |(_, c)| c.as_slice())
+                        .map_or(&[], |(_, c)| &**c)
                 };
                 Ok(distances(find(0, s), find(1, u), &near_pairs))
             },

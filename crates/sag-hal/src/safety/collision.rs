@@ -148,19 +148,6 @@ impl RobotGeometry {
             .collect())
     }
 
-    /// The distances of the pairs of [`RobotGeometry::pair_distances`]
-    /// between `side`'s capsules and the other arm's (what both arms
-    /// moving at once changes), in the same fixed order.
-    pub fn arm_pair_distances(&self, q: [&[f64]; 2], side: ArmSide) -> Result<Vec<f64>, HalError> {
-        let (caps, pairs) = self.pairs(q, &[side], &[], &[])?;
-        let other = &self.arms[side.other().index()];
-        Ok(pairs
-            .into_iter()
-            .filter(|&(_, _, j)| caps.get(j).is_some_and(|c| other.contains(&c.name)))
-            .map(|p| p.0)
-            .collect())
-    }
-
     /// The robot's capsules at `q` and the checked pairs `(distance, i,
     /// j)`: `j` past the robot's capsules indexes `human`.
     #[allow(clippy::type_complexity)]
