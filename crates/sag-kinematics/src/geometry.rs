@@ -58,7 +58,13 @@ impl Capsule {
 /// The link pairs an SRDF disables for self-collision checking.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DisabledPairs {
+    /// As the SRDF lists them.
     pairs: Vec<(String, String)>,
+    /// Each pair with its lesser name first, sorted, for
+    /// [`DisabledPairs::contains`]: a controller's scene and the collision
+    /// guard ask about every pair of an arm's capsules and the robot's
+    /// others on every solve and command, and Baxter's SRDF lists 398.
+    sorted: Vec<(String, String)>,
 }
 
 /// The embedded Baxter SRDF.
@@ -111,7 +117,24 @@ impl DisabledPairs {
                 }
             }
         }
-        Ok(DisabledPairs { pairs })
+        Ok(DisabledPairs::new(pairs))
+    }
+
+    /// The pairs `pairs` (link names), in either order.
+    pub fn new(pairs: Vec<(String, String)>) -> DisabledPairs {
+        let mut sorted: Vec<(String, String)> = pairs
+            .iter()
+            .map(|(a, b)| {
+                if a <= b {
+                    (a.clone(), b.clone())
+                } else {
+                    (b.clone(), a.clone())
+                }
+            })
+            .collect();
+        sorted.sort_unstable();
+        sorted.dedup();
+        DisabledPairs { pairs, sorted }
     }
 
     /// The pairs of Baxter's embedded SRDF ([`BAXTER_SRDF`]).
@@ -131,9 +154,10 @@ impl DisabledPairs {
 
     /// Whether the pair is disabled, in either order.
     pub fn contains(&self, a: &str, b: &str) -> bool {
-        self.pairs
-            .iter()
-            .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+        let key = if a <= b { (a, b) } else { (b, a) };
+        self.sorted
+            .binary_search_by(|(x, y)| (x.as_str(), y.as_str()).cmp(&key))
+            .is_ok()
     }
 }
 

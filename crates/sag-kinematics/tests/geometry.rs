@@ -132,6 +132,31 @@ fn human_capsules_follow_the_joints() {
     assert!(caps.iter().all(|c| c.distance(torso).0 > 0.2));
 }
 
+proptest! {
+    /// `contains` (a binary search over the pairs in a canonical order)
+    /// says what a scan of the listed pairs in either order says, for
+    /// names drawn from a few so that listed, reversed, repeated and
+    /// unlisted pairs all occur, some names prefixes of others.
+    #[test]
+    fn a_disabled_pair_is_found_in_either_order_and_no_other(
+        listed in prop::collection::vec((0usize..6, 0usize..6), 0..24),
+        asked in prop::collection::vec((0usize..6, 0usize..6), 1..24),
+    ) {
+        let names = ["a", "ab", "b", "torso", "left_hand", "left_hand_camera"];
+        let pairs: Vec<(String, String)> = listed
+            .iter()
+            .map(|&(x, y)| (names[x].to_owned(), names[y].to_owned()))
+            .collect();
+        let d = DisabledPairs::new(pairs.clone());
+        prop_assert_eq!(d.len(), pairs.len());
+        for &(x, y) in &asked {
+            let (a, b) = (names[x], names[y]);
+            let scan = pairs.iter().any(|(p, q)| (p == a && q == b) || (p == b && q == a));
+            prop_assert_eq!(d.contains(a, b), scan, "({}, {}) in {:?}", a, b, pairs);
+        }
+    }
+}
+
 #[test]
 fn srdf_is_read_as_xml_with_errors_that_name_the_line() {
     // A commented-out pair is not a pair (string splitting counted it).
