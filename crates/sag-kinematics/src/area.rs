@@ -12,6 +12,8 @@
 //! robot's two arms, so that they judge both arms moving alike.
 
 use std::borrow::Cow;
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 
 use crate::collision::ArmCapsules;
 use crate::geometry::Capsule;
@@ -339,31 +341,35 @@ impl<'a> ArmsApart<'a> {
         // Each arm placed once per fraction (the halving's fractions are
         // dyadic, so equal ones are equal bits); the ends placed already
         // are borrowed, not copied.
-        let mut placed: [Vec<(f64, Cow<'_, [Capsule]>)>; 2] = [
-            vec![(0.0, Cow::Borrowed(&self.a0)), (1.0, Cow::Owned(a1))],
-            vec![
-                (0.0, Cow::Borrowed(&self.b0)),
-                (1.0, Cow::Borrowed(&self.b1)),
-            ],
+        // Keyed by the fraction's bits: a check that spends its budget
+        // places each arm at hundreds of fractions, and a scan of them per
+        // point made the check quadratic in its points.
+        let key = |t: f64| (t + 0.0).to_bits();
+        let mut placed: [HashMap<u64, Cow<'_, [Capsule]>>; 2] = [
+            HashMap::from([
+                (key(0.0), Cow::Borrowed(&self.a0[..])),
+                (key(1.0), Cow::Owned(a1)),
+            ]),
+            HashMap::from([
+                (key(0.0), Cow::Borrowed(&self.b0[..])),
+                (key(1.0), Cow::Borrowed(&self.b1[..])),
+            ]),
         ];
         let b = &self.b;
         let mut area = Area::per_pair(
             |s: f64, u: f64| -> Result<Vec<f64>, KinematicsError> {
                 for (side, t) in [(0, s), (1, u)] {
-                    if !placed[side].iter().any(|(x, _)| *x == t) {
+                    if let Entry::Vacant(slot) = placed[side].entry(key(t)) {
                         let caps = if side == 0 {
                             place(chain, arm, &lerp(from, to, t), &mut poses)?
                         } else {
                             place(b.chain, b.arm, &lerp(b.from, b.to, t), &mut poses)?
                         };
-                        placed[side].push((t, Cow::Owned(caps)));
+                        slot.insert(Cow::Owned(caps));
                     }
                 }
                 let find = |side: usize, t: f64| -> &[Capsule] {
-                    placed[side]
-                        .iter()
-                        .find(|(x, _)| *x == t)
-                        .map_or(&[], |(_, c)| &**c)
+                    placed[side].get(&key(t)).map_or(&[], |c| &**c)
                 };
                 Ok(distances(find(0, s), find(1, u), &near_pairs))
             },
