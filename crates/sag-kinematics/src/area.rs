@@ -361,9 +361,10 @@ impl<'a> ArmsApart<'a> {
                 for (side, t) in [(0, s), (1, u)] {
                     if let Entry::Vacant(slot) = placed[side].entry(key(t)) {
                         let caps = if side == 0 {
-                            place(chain, arm, &lerp(from, to, t), &mut poses)?
+                            arm.place_shapes(chain, &lerp(from, to, t), &mut poses)?
                         } else {
-                            place(b.chain, b.arm, &lerp(b.from, b.to, t), &mut poses)?
+                            b.arm
+                                .place_shapes(b.chain, &lerp(b.from, b.to, t), &mut poses)?
                         };
                         slot.insert(Cow::Owned(caps));
                     }

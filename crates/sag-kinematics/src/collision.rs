@@ -280,6 +280,36 @@ impl ArmCapsules {
         self.names().any(|n| n == name)
     }
 
+    /// The capsules' shapes at `q` without their names and links (empty
+    /// and `None`, so nothing but the vector is allocated), in the order of
+    /// [`ArmCapsules::place`]: for checks that place an arm at many
+    /// configurations and only measure distances.
+    pub fn place_shapes(
+        &self,
+        chain: &Chain,
+        q: &[f64],
+        poses: &mut Vec<Pose>,
+    ) -> Result<Vec<Capsule>, KinematicsError> {
+        self.pose_links(chain, q, poses)?;
+        Ok(self
+            .ends(poses)
+            .map(|(e, a, b)| Capsule {
+                name: String::new(),
+                link: None,
+                a,
+                b,
+                radius: e.capsule.radius,
+            })
+            .collect())
+    }
+
+    /// Each capsule's ends where `poses` (posed by `pose_links`) put them.
+    fn ends<'s>(&'s self, poses: &'s [Pose]) -> impl Iterator<Item = (&'s Resolved, DVec3, DVec3)> {
+        self.entries
+            .iter()
+            .map(move |e| (e, end(poses, &e.a), end(poses, &e.b)))
+    }
+
     /// [`ArmCapsules::place`] into `out`, reusing its capsules (names and
     /// all) when it already holds this arm's: nothing is allocated once a
     /// control loop has placed the arm once.
@@ -341,14 +371,13 @@ impl ArmCapsules {
     ) -> Result<Vec<PlacedCapsule>, KinematicsError> {
         self.pose_links(chain, q, poses)?;
         Ok(self
-            .entries
-            .iter()
-            .map(|e| PlacedCapsule {
+            .ends(poses)
+            .map(|(e, a, b)| PlacedCapsule {
                 capsule: Capsule {
                     name: e.capsule.name.clone(),
                     link: Some(e.capsule.srdf_link().to_owned()),
-                    a: end(poses, &e.a),
-                    b: end(poses, &e.b),
+                    a,
+                    b,
                     radius: e.capsule.radius,
                 },
                 moved_by: [e.a.2, e.b.2],

@@ -207,6 +207,22 @@ fn the_collision_file_describes_baxter_and_refuses_what_does_not_fit() {
     assert_eq!(all.len(), 11);
     let same = all.iter().find(|c| c.name == "right_hand").unwrap();
     assert_eq!(same, &tip.capsule);
+    // The shapes alone, for checks that only measure: the same ends and
+    // radii in the same order, at another configuration too.
+    for q in [q, [-0.2, 0.6, -1.0, 0.4, 0.9, -0.5, 0.0]] {
+        let named = b.right_capsules.place(&b.right, &q, &mut poses).unwrap();
+        let shapes = b
+            .right_capsules
+            .place_shapes(&b.right, &q, &mut poses)
+            .unwrap();
+        assert_eq!(shapes.len(), named.len());
+        for (s, n) in shapes.iter().zip(&named) {
+            assert_eq!(
+                (s.a, s.b, s.radius),
+                (n.capsule.a, n.capsule.b, n.capsule.radius)
+            );
+        }
+    }
     // Broken files name themselves and what is wrong.
     let e = CollisionModel::from_json("{", "x.json")
         .unwrap_err()
