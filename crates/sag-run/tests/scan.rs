@@ -19,6 +19,8 @@
 //!   (`InferenceConfig::robot_motion`; default typicality).
 //! - `SAG_RESTARTS=K`: the learner's independent restarts per stage
 //!   (`LearnConfig::restarts`; default 3).
+//! - `SAG_ACTIONS=A,B`: the sizes of agent 1's and agent 2's atomic-action
+//!   dictionaries (`LearnConfig::actions`; default 5,5).
 //! - `SAG_SAMPLES=K`: statuses sampled per (joint sub-task, robot action)
 //!   pair (`InferenceConfig::samples`; default 2).
 //! - `SAG_FROM_START=K`: a new robot action's final state drawn given
@@ -107,6 +109,9 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
         .and_then(|v| v.parse().ok())
     {
         cfg.restarts = k;
+    }
+    if let Some([a, b]) = env_list("SAG_ACTIONS").and_then(|v| <[u64; 2]>::try_from(v).ok()) {
+        cfg.actions = [a as usize, b as usize];
     }
     let fixed = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
     let corpus = fixed("SAG_CORPUS_SEED").unwrap_or(seed);
