@@ -350,3 +350,113 @@ fn new_actions_drawn_from_the_start_begin_where_the_arm_is() {
         "mean angle change {given:.3} rad given the start, {alone:.3} from the final terms"
     );
 }
+
+/// The robot's side of the parse over several steps, its terms recomputed
+/// from the grammar's models: an interval opened by a switch at one step
+/// begins at the step before (its first frame that step's, so that its
+/// change terms see the motion), lasts from there, and is closed at the
+/// last step when the label changes again; a continued one keeps its first
+/// frame and its start. The one-step brute force above cannot see where
+/// an interval opened by `advance` begins.
+#[test]
+fn the_parse_opens_closes_and_times_its_intervals_as_eq_1_reads() {
+    let g = common::shake().clone();
+    let fps = g.provenance.frame_rate_or_default();
+    let mut seq = generate(Category::ShakeHands, 1, 2, 2017, &SynthConfig::default()).unwrap();
+    clean(&mut seq, &CleanConfig::default()).unwrap();
+    let batch = ground(&seq, &GroundingConfig::default()).unwrap();
+    // Steps five frames apart, the recorded agent 2 standing in for the
+    // robot.
+    let at = |k: usize| {
+        let f = 10 + 5 * k;
+        let rel = relation_frame(&batch.agent1[f], &batch.agent2[f], None);
+        (seq.timestamps[f], rel, batch.agent2[f])
+    };
+    let frames = |a: f64, b: f64| ((b - a) * fps).max(0.0) + 1.0;
+    let (nj, ns) = (g.subtasks.len(), g.actions[1].len());
+    assert!(nj >= 2 && ns >= 2);
+    let sub = |k: usize| &g.subtasks[k];
+    let act = |k: usize| &g.actions[1][k];
+    let rel_ll = |k: usize, a: &sag_skeleton::grounding::RelationFrame, b, d: f64| {
+        sub(k).ln_likelihood(&SubtaskFeatures::between(a, b, None, d.round() as usize))
+    };
+    let act_ll = |k: usize, a: &AgentFrame, b: &AgentFrame, d: f64| {
+        act(k).ln_likelihood(&ActionFeatures::between(a, b, d.round() as usize))
+    };
+    let close = |v: f64, want: f64, what: &str| {
+        assert!(
+            (v - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{what}: parse {v}, recomputed {want}"
+        );
+    };
+    let s1 = 0;
+    let (t0, r0, a0) = at(0);
+    let (t1, r1, a1) = at(1);
+    let (t2, r2, a2) = at(2);
+    let (t3, r3, a3) = at(3);
+    let (j0, j1, s0, s1_) = (0, 1 % nj, 0, 1 % ns);
+    // 1. Start at t0; at t1 both labels switch.
+    let mut parse = sag_infer::RobotParse::start(j0, s0, t0, r0, a0, fps);
+    parse.advance(j1, s1_, t1, r1, a1);
+    assert_eq!((parse.j(), parse.s2()), (j1, s1_));
+    assert_eq!(parse.last_robot(), &a1);
+    // 2. At t2, continuing both: the intervals opened by the switch began
+    // at t0 with the frames of t0.
+    let c = parse.terms(&g, &[], j1, s1, s1_, t2, &r2, &a2).unwrap();
+    let d = frames(t0, t2);
+    close(c.relation, rel_ll(j1, &r0, &r2, d), "relation, continued");
+    close(c.motion, act_ll(s1_, &a0, &a2, d), "motion, continued");
+    close(
+        c.durations,
+        sub(j1).duration.ln_survival(d) + act(s1_).duration.ln_survival(d),
+        "durations, continued",
+    );
+    close(c.transitions, 0.0, "transitions, continued");
+    close(
+        c.concurrency,
+        ln(g.concurrency[j1][0][s1]) + ln(g.concurrency[j1][1][s1_]),
+        "concurrency",
+    );
+    // 3. At t2, switching both back: the open intervals close at t1 (from
+    // t0), the new ones run from t1.
+    let s = parse.terms(&g, &[], j0, s1, s0, t2, &r2, &a2).unwrap();
+    let (dp, dn, dnew) = (frames(t0, t1), frames(t0, t2), frames(t1, t2));
+    close(
+        s.relation,
+        rel_ll(j1, &r0, &r1, dp) + rel_ll(j0, &r1, &r2, dnew),
+        "relation, switched",
+    );
+    close(
+        s.motion,
+        act_ll(s1_, &a0, &a1, dp) + act_ll(s0, &a1, &a2, dnew),
+        "motion, switched",
+    );
+    close(
+        s.durations,
+        ln_ended(&sub(j1).duration, dp, dn)
+            + sub(j0).duration.ln_survival(dnew)
+            + ln_ended(&act(s1_).duration, dp, dn)
+            + act(s0).duration.ln_survival(dnew),
+        "durations, switched",
+    );
+    close(
+        s.transitions,
+        ln(g.subtask_transitions[j1][j0]) + ln(g.action_transitions[1][s1_][s0]),
+        "transitions, switched",
+    );
+    // 4. Continued at t2, then at t3 still continuing: the first frames
+    // and the start stay those of t0.
+    parse.advance(j1, s1_, t2, r2, a2);
+    let c = parse.terms(&g, &[], j1, s1, s1_, t3, &r3, &a3).unwrap();
+    let d = frames(t0, t3);
+    close(
+        c.relation,
+        rel_ll(j1, &r0, &r3, d),
+        "relation, continued twice",
+    );
+    close(
+        c.motion,
+        act_ll(s1_, &a0, &a3, d),
+        "motion, continued twice",
+    );
+}
