@@ -8,7 +8,7 @@ mod common;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sag_control::ClarabelSqp;
-use sag_hal::{ArmSide, DummyDriver, Pace, RobotDriver, RobotGeometry, SequenceSource};
+use sag_hal::{ArmSide, DummyDriver, Pace, RobotGeometry, SequenceSource};
 use sag_infer::{Inference, InferenceConfig, Runner, RunnerConfig};
 use sag_kinematics::Baxter;
 use sag_synth::{Category, SynthConfig, generate};

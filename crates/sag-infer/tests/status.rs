@@ -55,6 +55,48 @@ fn a_holding_hand_targets_agent_1s_hand_in_hand_moving_mode() {
     }
 }
 
+/// Of several qualifying relations for one hand, the one of shortest mean
+/// distance gives the target (Sec. VI-C), whichever is listed first.
+#[test]
+fn of_two_relations_for_a_hand_the_nearer_gives_the_target() {
+    let mut g = shake().clone();
+    let (j, attr) = g
+        .subtasks
+        .iter()
+        .enumerate()
+        .find_map(|(j, m)| {
+            m.relations
+                .iter()
+                .find(|r| r.relation == Relation::Holding)
+                .map(|r| (j, *r))
+        })
+        .expect("the grammar holds hands");
+    let Target::Hand(h) = attr.target else {
+        panic!("a hand-hand relation")
+    };
+    let mut farther = attr;
+    farther.target = Target::Hand(1 - h.min(1));
+    farther.relation = Relation::Approaching;
+    farther.mean_distance = attr.mean_distance + 0.1;
+    let a = agent1();
+    for before in [false, true] {
+        let rel = &mut g.subtasks[j].relations;
+        rel.retain(|r| r.hand != attr.hand);
+        if before {
+            rel.insert(0, farther);
+            rel.push(attr);
+        } else {
+            rel.push(attr);
+            rel.push(farther);
+        }
+        let st = sample_status(&g, j, 0, &a, None, &StatusConfig::default(), &mut rng(1)).unwrap();
+        assert_eq!(
+            st.arms[attr.hand].hand, a.hands[h],
+            "farther listed first: {before}"
+        );
+    }
+}
+
 #[test]
 fn limbs_without_a_relation_follow_the_actions_motion_attribute() {
     let g = shake();
@@ -125,6 +167,63 @@ fn the_base_meets_the_thresholds_and_is_kept_while_it_does() {
             assert_ne!(moved.relative_facing, far.relative_facing);
         }
     }
+}
+
+/// Each threshold is its own term's: a previous facing whose density is
+/// between the position's threshold (0.05) and the facing's (0.3) is
+/// drawn again, and a previous position whose density is between them is
+/// kept (both found by bisection along the terms, where the sub-task's
+/// terms reach past both thresholds).
+#[test]
+fn each_threshold_is_its_own_terms() {
+    let g = shake();
+    let cfg = StatusConfig::default();
+    let a = agent1();
+    let between = 0.5 * (cfg.position_threshold + cfg.facing_threshold);
+    // The x in [0, hi] where `f` (falling from above `between` at 0 to
+    // below it at hi) crosses it.
+    let cross = |f: &dyn Fn(f64) -> f64, hi: f64| {
+        let (mut lo, mut hi) = (0.0, hi);
+        for _ in 0..60 {
+            let m = 0.5 * (lo + hi);
+            if f(m) > between.ln() { lo = m } else { hi = m }
+        }
+        0.5 * (lo + hi)
+    };
+    let (mut facings, mut positions) = (0, 0);
+    for (j, m) in g.subtasks.iter().enumerate() {
+        let mean = DVec2::from_array(m.base.mean());
+        let mu = m.facing.mu();
+        let first = sample_status(g, j, 0, &a, None, &cfg, &mut rng(6)).unwrap();
+        let facing_at = |d: f64| m.facing.ln_pdf(mu + d);
+        if facing_at(0.0) > between.ln() && facing_at(std::f64::consts::PI) < between.ln() {
+            let mut prev = first;
+            prev.relative_position = mean;
+            prev.relative_facing = mu + cross(&facing_at, std::f64::consts::PI);
+            let next = sample_status(g, j, 1, &a, Some(&prev), &cfg, &mut rng(7)).unwrap();
+            assert_ne!(
+                next.relative_facing, prev.relative_facing,
+                "j {j}: facing kept"
+            );
+            facings += 1;
+        }
+        let position_at = |r: f64| m.base.ln_pdf((mean + DVec2::new(r, 0.0)).to_array());
+        if position_at(0.0) > between.ln() && m.facing.ln_pdf(mu) >= cfg.facing_threshold.ln() {
+            let mut prev = first;
+            prev.relative_position = mean + DVec2::new(cross(&position_at, 50.0), 0.0);
+            prev.relative_facing = mu;
+            let next = sample_status(g, j, 1, &a, Some(&prev), &cfg, &mut rng(7)).unwrap();
+            assert_eq!(
+                next.relative_position, prev.relative_position,
+                "j {j}: position redrawn"
+            );
+            positions += 1;
+        }
+    }
+    assert!(
+        facings >= 2 && positions >= 2,
+        "checked {facings} facings, {positions} positions"
+    );
 }
 
 /// Without a previous status, the facing is the relation term's von Mises
