@@ -24,13 +24,9 @@ fn agent1() -> Agent1 {
     }
 }
 
-fn rng(seed: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(seed)
-}
-
-#[test]
-fn a_holding_hand_targets_agent_1s_hand_in_hand_moving_mode() {
-    let g = shake();
+/// The first sub-task with a holding relation, the relation, and the hand
+/// of agent 1 it holds.
+fn holding(g: &sag_aog::Grammar) -> (usize, sag_aog::RelationAttr, usize) {
     let (j, attr) = g
         .subtasks
         .iter()
@@ -45,6 +41,17 @@ fn a_holding_hand_targets_agent_1s_hand_in_hand_moving_mode() {
     let Target::Hand(h) = attr.target else {
         panic!("a hand-hand relation")
     };
+    (j, attr, h)
+}
+
+fn rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+#[test]
+fn a_holding_hand_targets_agent_1s_hand_in_hand_moving_mode() {
+    let g = shake();
+    let (j, attr, h) = holding(g);
     let a = agent1();
     for s2 in 0..g.actions[1].len() {
         let st = sample_status(g, j, s2, &a, None, &StatusConfig::default(), &mut rng(1)).unwrap();
@@ -60,20 +67,7 @@ fn a_holding_hand_targets_agent_1s_hand_in_hand_moving_mode() {
 #[test]
 fn of_two_relations_for_a_hand_the_nearer_gives_the_target() {
     let mut g = shake().clone();
-    let (j, attr) = g
-        .subtasks
-        .iter()
-        .enumerate()
-        .find_map(|(j, m)| {
-            m.relations
-                .iter()
-                .find(|r| r.relation == Relation::Holding)
-                .map(|r| (j, *r))
-        })
-        .expect("the grammar holds hands");
-    let Target::Hand(h) = attr.target else {
-        panic!("a hand-hand relation")
-    };
+    let (j, attr, h) = holding(&g);
     let mut farther = attr;
     farther.target = Target::Hand(1 - h.min(1));
     farther.relation = Relation::Approaching;
