@@ -232,9 +232,19 @@ fn log_normal_survival_is_one_minus_its_integrated_density() {
         .unwrap();
     let d = LogNormal::new(0.0, 1.0).unwrap();
     assert_eq!(d.ln_survival(0.0), 0.0);
-    // Far in the tail (z = 40) the value is finite and falls like -z^2/2.
-    let far = d.ln_survival(40f64.exp());
-    assert!(far.is_finite() && (far + 800.0).abs() < 10.0, "{far}");
+    // Far in the tail, where erfc underflows (z above about 37.5), Mills'
+    // ratio: against the asymptotic series ln S = ln phi(z) - ln z +
+    // ln(1 - 1/z^2 + 3/z^4 - 15/z^6), whose error is below 105/z^8, the
+    // leading term is within 1/z^2 (and erfc, below, exact).
+    for z in [30.0, 37.0, 40.0, 60.0, 200.0f64] {
+        let series = -0.5 * z * z - (2.0 * std::f64::consts::PI).sqrt().ln() - z.ln()
+            + (1.0 - 1.0 / z.powi(2) + 3.0 / z.powi(4) - 15.0 / z.powi(6)).ln();
+        let got = d.ln_survival(z.exp());
+        assert!(
+            (got - series).abs() < 1.5 / (z * z),
+            "z = {z}: {got} against {series}"
+        );
+    }
     assert!(d.ln_survival(2.0) > d.ln_survival(3.0));
 }
 
