@@ -120,6 +120,17 @@ fn each_hand_takes_its_nearest_qualifying_target() {
         (0, Target::Hand(0), Relation::Holding)
     );
     assert_eq!(r[1].target, Target::Object);
+    // The cup near but its distance changing by more than 0.1 m: the hand
+    // approaches it, by the object's own change term.
+    if let Some((_, chg)) = &mut m.object {
+        chg[1] = with_mean(0.15);
+    }
+    let r = relation_attributes(&m, &cfg);
+    assert_eq!(
+        (r[1].hand, r[1].target, r[1].relation),
+        (1, Target::Object, Relation::Approaching)
+    );
+    assert!((r[1].mean_change - 0.15).abs() < 1e-9);
 }
 
 fn action_with_moves(left: f64, right: f64) -> ActionModel {
