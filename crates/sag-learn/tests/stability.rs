@@ -145,16 +145,24 @@ fn nodes_that_no_interval_carries_keep_no_edges() {
     let cfg = LearnConfig::default();
     assert_eq!(cfg.min_node_intervals, 1);
     let mut empty = 0;
-    for seed in [1u64, 2, 3] {
+    // The last with a robot dictionary larger than two recordings need,
+    // so that some node of agent 2 is empty where agent 1's of the same
+    // index is not.
+    let mut one_sided = false;
+    for (seed, actions) in [(1u64, [5, 5]), (2, [5, 5]), (3, [5, 5]), (1, [3, 40])] {
         // Sec. VIII's training split, corpus and learner at the seed.
         let (train, _) = sag_synth::protocol_split(Category::ShakeHands);
-        let seqs: Vec<Sequence> = train
+        let few = if actions[1] > 5 { 2 } else { train.len() };
+        let seqs: Vec<Sequence> = train[..few]
             .iter()
             .map(|&(c, s, i)| generate(c, s, i, seed, &SynthConfig::default()).unwrap())
             .collect();
         let mut c = cfg.clone();
         c.seed = seed;
+        c.actions = actions;
         let g = learn("shake-hands", &seqs, &c, &Silent).unwrap().grammar;
+        one_sided |= (0..3).any(|s| g.actions[0][s].count > 0 && g.actions[1][s].count == 0)
+            && g.actions[1].iter().any(|m| m.count == 0);
         let j_ok = |j: usize| g.subtasks[j].count >= 1;
         let a_ok = |i: usize, s: usize| g.actions[i][s].count >= 1;
         empty += g.subtasks.iter().filter(|m| m.count == 0).count();
@@ -170,6 +178,62 @@ fn nodes_that_no_interval_carries_keep_no_edges() {
                 assert!(j_ok(e.from) && a_ok(i, e.to), "seed {seed}: {e:?}");
             }
         }
+        // And the pruned graph is exactly the entries at or above the
+        // paper's thresholds (0.05 for transitions, 0.1 for concurrency)
+        // between nodes some interval carries, each with its probability.
+        let exact = |edges: &[sag_aog::Edge],
+                     table: &dyn Fn(usize, usize) -> f64,
+                     rows: usize,
+                     cols: usize,
+                     ok: &dyn Fn(usize, usize) -> bool,
+                     threshold: f64,
+                     what: &str| {
+            let mut want = Vec::new();
+            for a in 0..rows {
+                for b in 0..cols {
+                    if table(a, b) >= threshold && ok(a, b) {
+                        want.push((a, b, table(a, b)));
+                    }
+                }
+            }
+            let mut got: Vec<(usize, usize, f64)> =
+                edges.iter().map(|e| (e.from, e.to, e.p)).collect();
+            got.sort_by_key(|x| (x.0, x.1));
+            assert_eq!(got, want, "seed {seed}: {what}");
+        };
+        let nj = g.subtasks.len();
+        exact(
+            &g.edges.subtask_transitions,
+            &|a, b| g.subtask_transitions[a][b],
+            nj,
+            nj,
+            &|a, b| j_ok(a) && j_ok(b),
+            cfg.prune_transitions,
+            "sub-task transitions",
+        );
+        for i in 0..2 {
+            let ns = g.actions[i].len();
+            exact(
+                &g.edges.action_transitions[i],
+                &|a, b| g.action_transitions[i][a][b],
+                ns,
+                ns,
+                &|a, b| a_ok(i, a) && a_ok(i, b),
+                cfg.prune_transitions,
+                "action transitions",
+            );
+            exact(
+                &g.edges.concurrency[i],
+                &|j, s| g.concurrency[j][i][s],
+                nj,
+                ns,
+                &|j, s| j_ok(j) && a_ok(i, s),
+                cfg.prune_concurrency,
+                "concurrency",
+            );
+        }
     }
     assert!(empty > 0, "no empty node: the test tests nothing");
+    assert!(one_sided, "no node of agent 2 empty where agent 1's is not");
+    assert_eq!((cfg.prune_transitions, cfg.prune_concurrency), (0.05, 0.1));
 }
