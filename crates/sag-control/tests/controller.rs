@@ -559,3 +559,79 @@ fn with_nothing_near_the_command_is_the_last_iterate() {
         one.cost
     );
 }
+
+/// Sec. VII-A's three modes: one weight large (1) and the other two
+/// between 0 and 0.1, and each does what its name says when the desired
+/// angles, the hand target and the last command disagree (no obstacle,
+/// a time step long enough that the speed limits do not bind): static
+/// stays near the last command, motion mimicking goes to the desired
+/// angles, hand moving puts the hand on the target.
+#[test]
+fn each_mode_follows_what_it_weighs_most() {
+    for (m, large) in [
+        (Mode::HandMoving, 0),
+        (Mode::Static, 2),
+        (Mode::MotionMimicking, 1),
+    ] {
+        let w = m.weights();
+        let all = [w.hand, w.angles, w.smooth];
+        for (k, x) in all.iter().enumerate() {
+            if k == large {
+                assert_eq!(*x, 1.0, "{m:?}");
+            } else {
+                assert!((0.0..=0.1).contains(x), "{m:?}: {all:?}");
+            }
+        }
+    }
+    let b = baxter();
+    let prev = [0.2, -0.4, 0.1, 1.1, 0.0, 0.9, 0.0];
+    let desired = [0.5, -0.1, 0.3, 0.7, 0.0, 0.0, 0.0];
+    // A target the desired angles miss by 15 cm.
+    let target = b.right.tip_position(&desired).unwrap() + DVec3::new(0.0, 0.1, 0.11);
+    let solve = |m: Mode| {
+        let req = Request {
+            chain: &b.right,
+            arm: &b.right_capsules,
+            previous: &prev,
+            desired: &desired,
+            measured: None,
+            other: None,
+            hand_target: Some(target),
+            weights: m.weights(),
+            dt: 2.0,
+        };
+        ClarabelSqp::default().solve(&req, &Scene::default()).q
+    };
+    let dist = |a: &[f64], b: &[f64]| -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let hand_error = |q: &[f64]| (b.right.tip_position(q).unwrap() - target).length();
+    let apart = dist(&prev, &desired);
+    let q = solve(Mode::Static);
+    assert!(
+        dist(&q, &prev) < 0.25 * apart,
+        "static moved {}",
+        dist(&q, &prev)
+    );
+    let q = solve(Mode::MotionMimicking);
+    assert!(
+        dist(&q, &desired) < 0.25 * apart,
+        "mimicking is {} off",
+        dist(&q, &desired)
+    );
+    // Hand moving: the hand goes at least halfway to the target from the
+    // nearer of the two others (one solve of five SQP iterations from
+    // 15 cm away), and ends at least twice as near as in either other mode.
+    let q = solve(Mode::HandMoving);
+    let miss = hand_error(&desired).min(hand_error(&prev));
+    let others = hand_error(&solve(Mode::Static)).min(hand_error(&solve(Mode::MotionMimicking)));
+    assert!(
+        hand_error(&q) < 0.5 * miss.min(others),
+        "hand {} off (the ends {miss}, the other modes {others})",
+        hand_error(&q)
+    );
+}
