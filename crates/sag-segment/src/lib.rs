@@ -508,3 +508,51 @@ fn plateau_centre(score: &[i64], t: usize) -> usize {
     let hi = t + score[t + 1..].iter().take_while(|&&s| s == v).count();
     (lo + hi) / 2
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{SegmentConfig, pick_peaks};
+
+    /// A score of zeros with the given `(frame, height)` peaks, each
+    /// falling to 0 at its neighbours, over `n` frames.
+    fn score(n: usize, peaks: &[(usize, f64)]) -> Vec<f64> {
+        let mut s = vec![0.0; n];
+        for &(t, h) in peaks {
+            s[t] = h;
+        }
+        s
+    }
+
+    #[test]
+    fn suppression_keeps_the_highest_of_close_peaks_wherever_it_is() {
+        let cfg = SegmentConfig::default();
+        // Within the suppression radius of each other: the higher wins,
+        // before or after the lower.
+        assert_eq!(pick_peaks(&score(40, &[(10, 1.0), (14, 2.0)]), &cfg), [14]);
+        assert_eq!(pick_peaks(&score(40, &[(10, 2.0), (14, 1.0)]), &cfg), [10]);
+        // Far enough apart: both.
+        assert_eq!(
+            pick_peaks(&score(40, &[(10, 1.0), (20, 2.0)]), &cfg),
+            [10, 20]
+        );
+        // Below the threshold: none.
+        assert!(pick_peaks(&score(40, &[(10, 0.29)]), &cfg).is_empty());
+    }
+
+    #[test]
+    fn a_flat_topped_peak_is_cut_at_its_middle() {
+        let cfg = SegmentConfig::default();
+        let mut s = score(40, &[]);
+        for v in &mut s[20..=24] {
+            *v = 1.5;
+        }
+        assert_eq!(pick_peaks(&s, &cfg), [22]);
+        // A peak is a local maximum: a rising slope is not one.
+        let ramp: Vec<f64> = (0..40).map(|t| 0.05 * t as f64).collect();
+        assert!(
+            pick_peaks(&ramp, &cfg).iter().all(|&t| t >= 36),
+            "{:?}",
+            pick_peaks(&ramp, &cfg)
+        );
+    }
+}

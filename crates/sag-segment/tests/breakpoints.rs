@@ -328,3 +328,16 @@ fn suppression_keeps_one_turning_point_per_neighbourhood() {
     assert_eq!(tp.len(), 1, "{tp:?}");
     assert!(tp[0].abs_diff(31) <= 2, "{tp:?}");
 }
+
+#[test]
+fn points_cut_the_sequence_into_non_empty_intervals() {
+    use sag_segment::intervals_from_points;
+    // A point at the start, a repeated one and one past the end cut
+    // nothing; the rest cut where they are.
+    assert_eq!(
+        intervals_from_points(&[0, 5, 5, 9, 12], 10),
+        vec![0..5, 5..9, 9..10]
+    );
+    assert_eq!(intervals_from_points(&[], 4), vec![0..4]);
+    assert!(intervals_from_points(&[1, 2], 0).is_empty());
+}
