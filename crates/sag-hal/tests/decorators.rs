@@ -998,3 +998,94 @@ fn right_arm_along(state: &sag_hal::RobotState, to: &[f64], a: f64) -> sag_hal::
         .collect();
     s
 }
+
+/// A robot that lags: it reports where it started whatever it is told
+/// (as a real arm does within a control period), and refuses commands
+/// while `refuse` is set.
+struct Lagging {
+    inner: DummyDriver,
+    start: sag_hal::RobotState,
+    refuse: bool,
+}
+
+impl RobotDriver for Lagging {
+    fn state(&mut self) -> Result<sag_hal::RobotState, sag_hal::HalError> {
+        Ok(self.start.clone())
+    }
+    fn command_joints(&mut self, cmd: &JointCommand) -> Result<(), sag_hal::HalError> {
+        if self.refuse {
+            return Err(sag_hal::HalError::NotEnabled("refusing"));
+        }
+        self.inner.command_joints(cmd)
+    }
+    fn command_base(&mut self, cmd: &sag_hal::BaseCommand) -> Result<(), sag_hal::HalError> {
+        self.inner.command_base(cmd)
+    }
+    fn enable(&mut self) -> Result<(), sag_hal::HalError> {
+        self.inner.enable()
+    }
+    fn disable(&mut self) -> Result<(), sag_hal::HalError> {
+        self.inner.disable()
+    }
+    fn emergency_stop(&mut self) -> Result<(), sag_hal::HalError> {
+        self.inner.emergency_stop()
+    }
+}
+
+/// The velocity limiter bounds each target by the last target it passed
+/// (the measured position only before the first), so that a robot
+/// lagging its commands still gets a target a step further each period;
+/// and a target the driver refused is not the last one passed.
+#[test]
+fn the_velocity_limiter_steps_from_the_last_target_it_passed() {
+    let b = baxter();
+    let d = dummy(&b);
+    let lagging = Lagging {
+        start: d.state.clone(),
+        inner: d,
+        refuse: false,
+    };
+    let period = 0.05;
+    let mut v = JointVelocityLimiter::new(
+        lagging,
+        LimitTable::from_chains(&[&b.left, &b.right]),
+        period,
+    );
+    let far: Vec<f64> = NEUTRAL.iter().map(|x| x + 1.0).collect();
+    let cmd = JointCommand::new(ArmSide::Right, b.right.joint_names(), &far);
+    let steps: Vec<f64> = b
+        .right
+        .limits()
+        .iter()
+        .map(|l| l.velocity * period)
+        .collect();
+    let sent = |v: &JointVelocityLimiter<Lagging>| {
+        v.inner
+            .inner
+            .joint_commands
+            .last()
+            .unwrap()
+            .positions
+            .clone()
+    };
+    for k in 1..=3 {
+        v.command_joints(&cmd).unwrap();
+        for ((got, n), s) in sent(&v).iter().zip(NEUTRAL).zip(&steps) {
+            assert!(
+                (got - (n + k as f64 * s)).abs() < 1e-12,
+                "period {k}: {got} from {n}"
+            );
+        }
+    }
+    // Refused: nothing passed, and the next target steps from the third.
+    v.inner.refuse = true;
+    assert!(v.command_joints(&cmd).is_err());
+    v.inner.refuse = false;
+    v.command_joints(&cmd).unwrap();
+    for ((got, n), s) in sent(&v).iter().zip(NEUTRAL).zip(&steps) {
+        assert!(
+            (got - (n + 4.0 * s)).abs() < 1e-12,
+            "after a refusal: {got} from {n}"
+        );
+    }
+}
