@@ -851,19 +851,48 @@ fn the_watchdog_holds_before_the_timeout_and_resumes_when_frames_return() {
         *d.inner.base_commands.last().unwrap(),
         BaseCommand::Velocity(BaseVelocity::ZERO)
     );
+    // A base command while the skeleton is stale is replaced by the stop.
+    let drive = BaseCommand::Velocity(BaseVelocity {
+        vx: 0.3,
+        vy: 0.0,
+        wz: 0.0,
+    });
+    d.command_base(&drive).unwrap();
+    assert_eq!(
+        *d.inner.base_commands.last().unwrap(),
+        BaseCommand::Velocity(BaseVelocity::ZERO),
+        "a base command passed a stale skeleton"
+    );
     beat.beat(1.0);
     clock.set(1.0);
     d.tick(1.0).unwrap();
     assert!(!d.is_holding(), "frames are back");
-    // The command stream stalls: the watchdog holds on its own ticks.
+    d.command_base(&drive).unwrap();
+    assert_eq!(*d.inner.base_commands.last().unwrap(), drive);
+    // The command stream stalls after a last command at 1.0: the watchdog
+    // holds on its own ticks, within the timeout of it.
+    d.command_joints(&JointCommand::new(
+        ArmSide::Right,
+        b.right.joint_names(),
+        &NEUTRAL,
+    ))
+    .unwrap();
     let mut t = 1.0;
+    let mut held_at = None;
     while t < 1.5 {
         clock.set(t);
         beat.beat(t);
         d.tick(t).unwrap();
+        if d.is_holding() && held_at.is_none() {
+            held_at = Some(t);
+        }
         t += period;
     }
-    assert!(d.is_holding(), "no command for 0.5 s must hold");
+    let after = held_at.expect("no command for 0.5 s must hold") - 1.0;
+    assert!(
+        after <= 0.2 && after > 0.2 - 2.0 * period,
+        "held {after} s after the last command (timeout 0.2 s)"
+    );
     let mut log = Vec::new();
     d.drain_interventions(&mut log);
     let reasons: Vec<&str> = log.iter().map(|i| i.reason.as_str()).collect();
