@@ -468,6 +468,19 @@ mod interaction {
                 prop_assert!((a - b.exp()).abs() < 1e-12);
             }
         }
+
+        /// The recogniser's prior is a distribution: each interaction
+        /// weighs 1 and "none" its weight, normalised.
+        #[test]
+        fn the_prior_is_normalised(n in 1usize..10, w in proptest::option::of(0.01f64..5.0)) {
+            let p = prior(n, w);
+            prop_assert_eq!(p.len(), n + usize::from(w.is_some()));
+            let z = n as f64 + w.unwrap_or(0.0);
+            for (i, x) in p.iter().enumerate() {
+                let want = if i < n { 1.0 / z } else { w.unwrap_or(0.0) / z };
+                prop_assert!((x.exp() - want).abs() < 1e-12, "{p:?}");
+            }
+        }
     }
 
     proptest! {
