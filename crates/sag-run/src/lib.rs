@@ -42,6 +42,7 @@ use sag_skeleton::{Joint, Sequence};
 use serde::{Deserialize, Serialize};
 
 mod choose;
+mod dwell;
 mod live;
 pub use choose::{ChoosingSummary, run_choosing};
 pub use live::{LiveSummary, run_live, run_stepped};
@@ -454,7 +455,7 @@ pub fn run_in_sim(
     let (mut diff_sum, mut diff_n) = (0.0, 0usize);
     let mut min_clearance = f64::INFINITY;
     let mut closest = None;
-    let (mut contact_total, mut contact_run, mut contact_best) = (0.0f64, 0.0f64, 0.0f64);
+    let mut dwell = dwell::Dwell::default();
     let mut min_target = f64::INFINITY;
     let mut boxes = [(DVec3::INFINITY, DVec3::NEG_INFINITY); 2];
     let d_safe = opts.runner.inference.settings.d_safe;
@@ -564,14 +565,7 @@ pub fn run_in_sim(
             })
             .fold(f64::INFINITY, f64::min);
         min_target = min_target.min(nearest);
-        let touching = nearest < CONTACT_DISTANCE;
-        if touching {
-            contact_total += period;
-            contact_run += period;
-            contact_best = contact_best.max(contact_run);
-        } else {
-            contact_run = 0.0;
-        }
+        dwell.tick(nearest < CONTACT_DISTANCE, period);
         let step = Step {
             t,
             robot: RobotRecord::of(&state, robot.driver()),
@@ -601,9 +595,9 @@ pub fn run_in_sim(
     let summary = RunSummary {
         category: grammar.category.clone(),
         source: seq.meta.name.clone(),
-        contact: has_targets.then_some(contact_best + 1e-9 >= CONTACT_DWELL),
-        contact_seconds: has_targets.then_some(contact_total),
-        longest_contact_s: has_targets.then_some(contact_best),
+        contact: has_targets.then_some(dwell.reached(CONTACT_DWELL)),
+        contact_seconds: has_targets.then_some(dwell.total()),
+        longest_contact_s: has_targets.then_some(dwell.longest()),
         min_target_distance: (has_targets && min_target.is_finite()).then_some(min_target),
         contact_targets: targets
             .iter()
