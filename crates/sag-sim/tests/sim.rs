@@ -305,6 +305,25 @@ fn the_cup_is_taken_at_9_9_cm_for_0_41_s_and_not_at_10_1_cm_or_for_0_39_s() {
     assert_eq!(cup_run(0.099, 0.39), CupHolder::Human);
 }
 
+/// The dwell must be unbroken: near for 0.3 s, away for a tick, near for
+/// 0.3 s again is not 0.4 s. And a cup position the sensor gets wrong
+/// (not finite) leaves the cup where it was last seen.
+#[test]
+fn the_dwell_restarts_when_the_hand_leaves_and_a_bad_reading_is_ignored() {
+    let mut cup = Cup::new(DVec3::new(1.0, 0.0, 1.0));
+    let far = DVec3::new(0.0, 0.5, 1.0);
+    let near = DVec3::new(0.95, 0.0, 1.0);
+    let mut t = 0.0;
+    for k in 0..61 {
+        let right = if k == 30 { far } else { near };
+        cup.update(t, Some(DVec3::new(1.0, 0.0, 1.0)), [far, right]);
+        t += 0.01;
+    }
+    assert_eq!(cup.holder, CupHolder::Human, "0.3 s, a tick away, 0.3 s");
+    let p = cup.update(t, Some(DVec3::new(f64::NAN, 0.0, 1.0)), [far, far]);
+    assert_eq!(p, DVec3::new(1.0, 0.0, 1.0));
+}
+
 #[test]
 fn a_taken_cup_moves_with_the_robot_hand() {
     let mut cup = Cup::new(DVec3::new(1.0, 0.0, 1.0));
