@@ -139,3 +139,16 @@ fn each_capsule_moves_within_its_own_sweep_and_the_upper_arm_within_less() {
         "the upper arm's own sweep was tighter in only {tighter} of 200"
     );
 }
+
+/// Radii that do not fit the joints (as when the arm could not be placed
+/// and the radii are empty) bound nothing: the sweep is infinite, so that
+/// no check takes a way for one that does not move.
+#[test]
+fn radii_that_do_not_fit_the_joints_bound_nothing() {
+    let q = [0.0; 7];
+    let q1 = [0.1; 7];
+    assert_eq!(sweep_along(&[], &q, &q1), f64::INFINITY);
+    assert_eq!(sweep_along(&[1.0; 6], &q, &q1), f64::INFINITY);
+    assert_eq!(sweep_along(&[1.0; 7], &q, &q1[..6]), f64::INFINITY);
+    assert!((sweep_along(&[1.0; 7], &q, &q1) - 0.7).abs() < 1e-12);
+}
