@@ -635,3 +635,68 @@ fn each_mode_follows_what_it_weighs_most() {
         hand_error(&q)
     );
 }
+
+/// A step whose two ends are far from an obstacle but whose way passes
+/// through it (the hand swings by 1.5 rad, the obstacle at the
+/// middle of its arc): the command keeps d_safe all along the way from the
+/// last command, looked at every 1/96 of it. The ends alone would pass;
+/// only certifying the way does not.
+#[test]
+fn a_way_through_an_obstacle_between_clear_ends_is_not_taken() {
+    let b = baxter();
+    let prev = [-1.2, -0.3, 0.0, 0.9, 0.0, 0.9, 0.0];
+    let desired = [0.3, -0.3, 0.0, 0.9, 0.0, 0.9, 0.0];
+    let mid: Vec<f64> = prev
+        .iter()
+        .zip(&desired)
+        .map(|(a, c)| 0.5 * (a + c))
+        .collect();
+    let at = b.right.tip_position(&mid).unwrap();
+    let obstacle = sag_kinematics::geometry::Capsule {
+        name: "obstacle".into(),
+        link: None,
+        a: at,
+        b: at,
+        radius: 0.05,
+    };
+    let scene = Scene {
+        robot: Vec::new(),
+        human: vec![obstacle],
+        skip: Vec::new(),
+    };
+    let settings = Settings::default();
+    let ends = [
+        clearance(&b, &scene, &prev),
+        clearance(&b, &scene, &desired),
+    ];
+    assert!(
+        ends.iter().all(|d| *d > 0.2),
+        "the ends are clear: {ends:?}"
+    );
+    let req = Request {
+        chain: &b.right,
+        arm: &b.right_capsules,
+        previous: &prev,
+        desired: &desired,
+        measured: None,
+        other: None,
+        hand_target: None,
+        weights: Mode::MotionMimicking.weights(),
+        dt: 2.0,
+    };
+    let cmd = ClarabelSqp::new(settings).solve(&req, &scene);
+    for i in 0..=96 {
+        let a = f64::from(i) / 96.0;
+        let on: Vec<f64> = prev
+            .iter()
+            .zip(&cmd.q)
+            .map(|(p, q)| p + a * (q - p))
+            .collect();
+        let d = clearance(&b, &scene, &on);
+        assert!(
+            d >= settings.d_safe - 1e-5,
+            "{d} m at {a} of the way to {:?}",
+            cmd.q
+        );
+    }
+}
