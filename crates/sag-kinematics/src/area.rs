@@ -338,12 +338,11 @@ impl<'a> ArmsApart<'a> {
         let near_floors = pick(floors);
         let (along_s, along_u): (Vec<f64>, Vec<f64>) = near.iter().map(|&k| sweeps(k)).unzip();
         let near_pairs: Vec<(usize, usize)> = near.iter().map(|&k| pairs[k]).collect();
-        // Each arm placed once per fraction (the halving's fractions are
-        // dyadic, so equal ones are equal bits); the ends placed already
-        // are borrowed, not copied.
-        // Keyed by the fraction's bits: a check that spends its budget
-        // places each arm at hundreds of fractions, and a scan of them per
-        // point made the check quadratic in its points.
+        // Each arm placed once per fraction, found again by the fraction's
+        // bits (the halving's fractions are dyadic, so equal ones are equal
+        // bits; a check that spends its budget places each arm at hundreds,
+        // and a scan of them per point made it quadratic); the ends placed
+        // already are borrowed, not copied.
         let key = |t: f64| (t + 0.0).to_bits();
         let mut placed: [HashMap<u64, Cow<'_, [Capsule]>>; 2] = [
             HashMap::from([

@@ -58,13 +58,12 @@ impl Capsule {
 /// The link pairs an SRDF disables for self-collision checking.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DisabledPairs {
-    /// As the SRDF lists them.
+    /// Every pair the SRDF lists, each with its lesser name first, sorted,
+    /// for [`DisabledPairs::contains`]: a controller's scene and the
+    /// collision guard ask about every pair of an arm's capsules and the
+    /// robot's others on every solve and command, and Baxter's SRDF lists
+    /// 398.
     pairs: Vec<(String, String)>,
-    /// Each pair with its lesser name first, sorted, for
-    /// [`DisabledPairs::contains`]: a controller's scene and the collision
-    /// guard ask about every pair of an arm's capsules and the robot's
-    /// others on every solve and command, and Baxter's SRDF lists 398.
-    sorted: Vec<(String, String)>,
 }
 
 /// The embedded Baxter SRDF.
@@ -121,20 +120,14 @@ impl DisabledPairs {
     }
 
     /// The pairs `pairs` (link names), in either order.
-    pub fn new(pairs: Vec<(String, String)>) -> DisabledPairs {
-        let mut sorted: Vec<(String, String)> = pairs
-            .iter()
-            .map(|(a, b)| {
-                if a <= b {
-                    (a.clone(), b.clone())
-                } else {
-                    (b.clone(), a.clone())
-                }
-            })
-            .collect();
-        sorted.sort_unstable();
-        sorted.dedup();
-        DisabledPairs { pairs, sorted }
+    pub fn new(mut pairs: Vec<(String, String)>) -> DisabledPairs {
+        for (a, b) in &mut pairs {
+            if *a > *b {
+                std::mem::swap(a, b);
+            }
+        }
+        pairs.sort_unstable();
+        DisabledPairs { pairs }
     }
 
     /// The pairs of Baxter's embedded SRDF ([`BAXTER_SRDF`]).
@@ -155,7 +148,7 @@ impl DisabledPairs {
     /// Whether the pair is disabled, in either order.
     pub fn contains(&self, a: &str, b: &str) -> bool {
         let key = if a <= b { (a, b) } else { (b, a) };
-        self.sorted
+        self.pairs
             .binary_search_by(|(x, y)| (x.as_str(), y.as_str()).cmp(&key))
             .is_ok()
     }
