@@ -560,6 +560,28 @@ fn with_nothing_near_the_command_is_the_last_iterate() {
     );
 }
 
+/// A request for the right arm alone in `mode`, with a time step (2 s)
+/// long enough that the speed limits do not bind.
+fn long_step<'a>(
+    b: &'a Baxter,
+    previous: &'a [f64],
+    desired: &'a [f64],
+    hand_target: Option<DVec3>,
+    mode: Mode,
+) -> Request<'a> {
+    Request {
+        chain: &b.right,
+        arm: &b.right_capsules,
+        previous,
+        desired,
+        measured: None,
+        other: None,
+        hand_target,
+        weights: mode.weights(),
+        dt: 2.0,
+    }
+}
+
 /// Sec. VII-A's three modes: one weight large (1) and the other two
 /// between 0 and 0.1, and each does what its name says when the desired
 /// angles, the hand target and the last command disagree (no obstacle,
@@ -589,17 +611,7 @@ fn each_mode_follows_what_it_weighs_most() {
     // A target the desired angles miss by 15 cm.
     let target = b.right.tip_position(&desired).unwrap() + DVec3::new(0.0, 0.1, 0.11);
     let solve = |m: Mode| {
-        let req = Request {
-            chain: &b.right,
-            arm: &b.right_capsules,
-            previous: &prev,
-            desired: &desired,
-            measured: None,
-            other: None,
-            hand_target: Some(target),
-            weights: m.weights(),
-            dt: 2.0,
-        };
+        let req = long_step(&b, &prev, &desired, Some(target), m);
         ClarabelSqp::default().solve(&req, &Scene::default()).q
     };
     let dist = |a: &[f64], b: &[f64]| -> f64 {
@@ -611,24 +623,24 @@ fn each_mode_follows_what_it_weighs_most() {
     };
     let hand_error = |q: &[f64]| (b.right.tip_position(q).unwrap() - target).length();
     let apart = dist(&prev, &desired);
-    let q = solve(Mode::Static);
+    let still = solve(Mode::Static);
     assert!(
-        dist(&q, &prev) < 0.25 * apart,
+        dist(&still, &prev) < 0.25 * apart,
         "static moved {}",
-        dist(&q, &prev)
+        dist(&still, &prev)
     );
-    let q = solve(Mode::MotionMimicking);
+    let mimic = solve(Mode::MotionMimicking);
     assert!(
-        dist(&q, &desired) < 0.25 * apart,
+        dist(&mimic, &desired) < 0.25 * apart,
         "mimicking is {} off",
-        dist(&q, &desired)
+        dist(&mimic, &desired)
     );
     // Hand moving: the hand goes at least halfway to the target from the
     // nearer of the two others (one solve of five SQP iterations from
     // 15 cm away), and ends at least twice as near as in either other mode.
     let q = solve(Mode::HandMoving);
     let miss = hand_error(&desired).min(hand_error(&prev));
-    let others = hand_error(&solve(Mode::Static)).min(hand_error(&solve(Mode::MotionMimicking)));
+    let others = hand_error(&still).min(hand_error(&mimic));
     assert!(
         hand_error(&q) < 0.5 * miss.min(others),
         "hand {} off (the ends {miss}, the other modes {others})",
@@ -673,17 +685,7 @@ fn a_way_through_an_obstacle_between_clear_ends_is_not_taken() {
         ends.iter().all(|d| *d > 0.2),
         "the ends are clear: {ends:?}"
     );
-    let req = Request {
-        chain: &b.right,
-        arm: &b.right_capsules,
-        previous: &prev,
-        desired: &desired,
-        measured: None,
-        other: None,
-        hand_target: None,
-        weights: Mode::MotionMimicking.weights(),
-        dt: 2.0,
-    };
+    let req = long_step(&b, &prev, &desired, None, Mode::MotionMimicking);
     let cmd = ClarabelSqp::new(settings).solve(&req, &scene);
     for i in 0..=96 {
         let a = f64::from(i) / 96.0;
