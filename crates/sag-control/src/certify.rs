@@ -145,3 +145,85 @@ fn place_at(
         buf.clear();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sag_kinematics::Baxter;
+    use sag_kinematics::collision::capsule_sweep_radii;
+
+    /// Whether the right arm's way from `from` to `to` is certified clear
+    /// of a ball at `at` (radius 0.01 m, floor 0.05 m for every pair).
+    fn way_clear(b: &Baxter, from: &[f64], to: &[f64], at: glam::DVec3) -> bool {
+        let ball = Capsule {
+            name: "ball".into(),
+            link: None,
+            a: at,
+            b: at,
+            radius: 0.01,
+        };
+        let obstacles = [&ball];
+        let mut poses = Vec::new();
+        let (Ok(start), Ok(end)) = (
+            b.right_capsules.place(&b.right, from, &mut poses),
+            b.right_capsules.place(&b.right, to, &mut poses),
+        ) else {
+            panic!("Baxter's right arm is placed");
+        };
+        let monitored: Vec<(usize, usize)> = (0..start.len()).map(|c| (c, 0)).collect();
+        let dist = |caps: &[PlacedCapsule]| -> Vec<f64> {
+            caps.iter().map(|p| p.capsule.distance(&ball).0).collect()
+        };
+        let (from_d, end_d) = (dist(&start), dist(&end));
+        let floors = vec![0.05; monitored.len()];
+        assert!(
+            from_d.iter().chain(&end_d).all(|d| *d > 0.1),
+            "both ends are clear: {from_d:?} {end_d:?}"
+        );
+        let origins = [Origin {
+            q: from.to_vec(),
+            pairs: from_d,
+            floors,
+        }];
+        let mut ways = Ways {
+            chain: &b.right,
+            arm: &b.right_capsules,
+            obstacles: &obstacles,
+            monitored: &monitored,
+            origins: &origins,
+            radii: capsule_sweep_radii(&b.right, from, &start),
+            caps: start.len(),
+            other: None,
+            poses: Vec::new(),
+            buf: start.clone(),
+            path_q: Vec::new(),
+        };
+        ways.clear(to, &end_d)
+    }
+
+    /// A bend of the elbow by 2.6 rad whose two ends are far (0.54 m) from
+    /// a ball at the middle of the hand's arc is not clear; the same bend
+    /// with the ball 0.6 m off the arc's plane is. The hand's two end
+    /// distances sum to less than its sweep bound (1.88 m) but to more than
+    /// half of it, so a pre-filter that under-counts the sweep by half
+    /// passes the way unchecked (an elbow, not a shoulder: the bound is
+    /// tight enough there for the difference to show).
+    #[test]
+    fn a_way_through_a_ball_between_clear_ends_is_not_clear() {
+        let Ok(b) = Baxter::load() else {
+            panic!("Baxter loads");
+        };
+        let from = [0.0, -0.3, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let to = [0.0, -0.3, 0.0, 2.6, 0.0, 0.0, 0.0];
+        let mid: Vec<f64> = from.iter().zip(&to).map(|(a, c)| 0.5 * (a + c)).collect();
+        let Ok(at) = b.right.tip_position(&mid) else {
+            panic!("the middle is placed");
+        };
+        assert!(!way_clear(&b, &from, &to, at), "through the ball");
+        let (Ok(a), Ok(c)) = (b.right.tip_position(&from), b.right.tip_position(&to)) else {
+            panic!("the ends are placed");
+        };
+        let off = at + 0.6 * (a - at).cross(c - at).normalize();
+        assert!(way_clear(&b, &from, &to, off), "0.6 m off the arc's plane");
+    }
+}
