@@ -149,7 +149,11 @@ pub struct LearnConfig {
     /// richer corpora share labels, and the hold of a handshake its reach;
     /// labels the data do not need stay small. See docs/benchmarks.md).
     pub joint_subtasks: usize,
-    /// Sizes of the atomic-action dictionaries `|S_1|`, `|S_2|`.
+    /// Sizes of the atomic-action dictionaries `|S_1|`, `|S_2|` (default
+    /// 5 each). Larger ones give a gesture of either arm labels of its own
+    /// (Wave Hands waves back in 265 of 300 scanned runs at 12 against 134)
+    /// at a price in Hand Over and in recognising the interaction; see
+    /// docs/evaluation.md, "Larger atomic-action dictionaries".
     pub actions: [usize; 2],
     /// Most sweeps per chain (the paper: converges within 100). A chain
     /// stops earlier only when the annealing has reached `t_min` and a
