@@ -21,6 +21,9 @@
 //!   (`LearnConfig::restarts`; default 3).
 //! - `SAG_ACTIONS=A,B`: the sizes of agent 1's and agent 2's atomic-action
 //!   dictionaries (`LearnConfig::actions`; default 5,5).
+//! - `SAG_PRUNE=T,C`: the learner's pruning thresholds of transitions and
+//!   concurrency (`LearnConfig::prune_transitions`, `prune_concurrency`;
+//!   default the paper's 0.05,0.1).
 //! - `SAG_SAMPLES=K`: statuses sampled per (joint sub-task, robot action)
 //!   pair (`InferenceConfig::samples`; default 2).
 //! - `SAG_FROM_START=K`: a new robot action's final state drawn given
@@ -112,6 +115,13 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     }
     if let Some([a, b]) = env_list("SAG_ACTIONS").and_then(|v| <[u64; 2]>::try_from(v).ok()) {
         cfg.actions = [a as usize, b as usize];
+    }
+    if let Ok(v) = std::env::var("SAG_PRUNE") {
+        let p: Vec<f64> = v.split(',').filter_map(|x| x.trim().parse().ok()).collect();
+        if let [t, c] = p[..] {
+            cfg.prune_transitions = t;
+            cfg.prune_concurrency = c;
+        }
     }
     let fixed = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
     let corpus = fixed("SAG_CORPUS_SEED").unwrap_or(seed);
