@@ -195,7 +195,7 @@ mod tests {
             caps: start.len(),
             other: None,
             poses: Vec::new(),
-            buf: start.clone(),
+            buf: start,
             path_q: Vec::new(),
         };
         ways.clear(to, &end_d)

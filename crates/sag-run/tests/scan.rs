@@ -53,7 +53,7 @@ struct Tally {
     mjad: f64,
 }
 
-fn env_list(name: &str) -> Option<Vec<u64>> {
+fn env_list<T: std::str::FromStr>(name: &str) -> Option<Vec<T>> {
     let v = std::env::var(name).ok()?;
     Some(v.split(',').filter_map(|x| x.trim().parse().ok()).collect())
 }
@@ -116,12 +116,9 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     if let Some([a, b]) = env_list("SAG_ACTIONS").and_then(|v| <[u64; 2]>::try_from(v).ok()) {
         cfg.actions = [a as usize, b as usize];
     }
-    if let Ok(v) = std::env::var("SAG_PRUNE") {
-        let p: Vec<f64> = v.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-        if let [t, c] = p[..] {
-            cfg.prune_transitions = t;
-            cfg.prune_concurrency = c;
-        }
+    if let Some([t, c]) = env_list("SAG_PRUNE").and_then(|v| <[f64; 2]>::try_from(v).ok()) {
+        cfg.prune_transitions = t;
+        cfg.prune_concurrency = c;
     }
     let fixed = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
     let corpus = fixed("SAG_CORPUS_SEED").unwrap_or(seed);
