@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::features::{action_features, subtask_features};
-use crate::model::{ActionModel, SubtaskModel};
+use crate::model::{ActionModel, FitLimits, SubtaskModel};
 
 /// The `format` field of every grammar file.
 pub const FORMAT: &str = "sag-grammar";
@@ -271,6 +271,27 @@ fn ln(p: f64) -> f64 {
 }
 
 impl Grammar {
+    /// The same grammar with every motion and relation term's concentration
+    /// and shape capped and every duration's sigma floored at `lim` (see
+    /// [`FitLimits`]; `min_count` is not used): terms fitted on a few
+    /// intervals, widened to score people the grammar was not learned from.
+    /// Errors: limits that are not positive numbers.
+    pub fn widened(&self, lim: &FitLimits) -> Result<Grammar, AogError> {
+        let bad = |e: sag_dist::DistError| AogError::Invalid(format!("widening limits: {e}"));
+        let actions = |a: &[ActionModel]| -> Result<Vec<ActionModel>, AogError> {
+            a.iter().map(|m| m.widened(lim).map_err(bad)).collect()
+        };
+        Ok(Grammar {
+            subtasks: self
+                .subtasks
+                .iter()
+                .map(|m| m.widened(lim).map_err(bad))
+                .collect::<Result<_, _>>()?,
+            actions: [actions(&self.actions[0])?, actions(&self.actions[1])?],
+            ..self.clone()
+        })
+    }
+
     /// Number of joint sub-tasks.
     pub fn subtask_count(&self) -> usize {
         self.subtasks.len()

@@ -122,6 +122,17 @@ impl LimbModel {
             + self.final_hand.entropy()
     }
 
+    /// The same terms with every concentration and shape capped at `lim`
+    /// (see [`FitLimits`]), which only widens them.
+    pub fn widened(&self, lim: &FitLimits) -> Result<Self, DistError> {
+        Ok(LimbModel {
+            angle_change: cap_product(self.angle_change, lim)?,
+            final_angles: cap_product(self.final_angles, lim)?,
+            hand_move: cap_sph(self.hand_move, lim)?,
+            final_hand: cap_sph(self.final_hand, lim)?,
+        })
+    }
+
     /// ln of eq. 2 for prepared features.
     pub fn ln_likelihood_prepared(&self, f: &PreparedLimb) -> f64 {
         self.angle_change.ln_pdf_units(&f.angle_change)
@@ -153,6 +164,16 @@ impl ActionModel {
     /// Entropy of eq. 3's terms (both limbs), nats.
     pub fn entropy(&self) -> f64 {
         self.limbs[0].entropy() + self.limbs[1].entropy()
+    }
+
+    /// The same action with its limbs' terms capped at `lim` and its
+    /// duration's sigma at least `lim.min_sigma` (see [`FitLimits`]).
+    pub fn widened(&self, lim: &FitLimits) -> Result<Self, DistError> {
+        Ok(ActionModel {
+            limbs: [self.limbs[0].widened(lim)?, self.limbs[1].widened(lim)?],
+            duration: cap_duration(self.duration, lim)?,
+            ..self.clone()
+        })
     }
 
     /// ln of eq. 3 for prepared features.
@@ -189,6 +210,32 @@ impl SubtaskModel {
     /// model and the interval have an object.
     pub fn ln_likelihood(&self, f: &SubtaskFeatures) -> f64 {
         self.ln_likelihood_prepared(&f.prepare())
+    }
+
+    /// The same sub-task with its relation terms' concentrations and shapes
+    /// capped at `lim` and its duration's sigma at least `lim.min_sigma`
+    /// (the base position's Gaussian is left as it is).
+    pub fn widened(&self, lim: &FitLimits) -> Result<Self, DistError> {
+        let pair = |a: &[Spherical3; 2]| -> Result<[Spherical3; 2], DistError> {
+            Ok([cap_sph(a[0], lim)?, cap_sph(a[1], lim)?])
+        };
+        Ok(SubtaskModel {
+            facing: cap_vm(self.facing, lim)?,
+            final_distance: [
+                pair(&self.final_distance[0])?,
+                pair(&self.final_distance[1])?,
+            ],
+            distance_change: [
+                pair(&self.distance_change[0])?,
+                pair(&self.distance_change[1])?,
+            ],
+            object: match &self.object {
+                Some((fin, chg)) => Some((pair(fin)?, pair(chg)?)),
+                None => None,
+            },
+            duration: cap_duration(self.duration, lim)?,
+            ..self.clone()
+        })
     }
 
     /// ln of eq. 6 for prepared features.

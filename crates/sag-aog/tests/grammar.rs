@@ -314,3 +314,79 @@ fn an_action_s_entropy_is_its_factors_summed() {
         }
     }
 }
+
+/// Every von Mises concentration, Weibull shape and duration sigma of a
+/// grammar's actions and sub-tasks, in one order.
+fn spreads(g: &Grammar) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (mut kappa, mut shape, mut sigma) = (Vec::new(), Vec::new(), Vec::new());
+    let mut sph = |s: &sag_dist::Spherical3, kappa: &mut Vec<f64>| {
+        shape.push(s.radial.shape());
+        kappa.extend([s.polar.kappa(), s.azimuth.kappa()]);
+    };
+    for a in g.actions.iter().flatten() {
+        for l in &a.limbs {
+            for p in [&l.angle_change, &l.final_angles] {
+                kappa.extend(p.factors().iter().map(|v| v.kappa()));
+            }
+            sph(&l.hand_move, &mut kappa);
+            sph(&l.final_hand, &mut kappa);
+        }
+        sigma.push(a.duration.sigma());
+    }
+    for j in &g.subtasks {
+        kappa.push(j.facing.kappa());
+        for s in j.final_distance.iter().chain(&j.distance_change).flatten() {
+            sph(s, &mut kappa);
+        }
+        if let Some((fin, chg)) = &j.object {
+            for s in fin.iter().chain(chg) {
+                sph(s, &mut kappa);
+            }
+        }
+        sigma.push(j.duration.sigma());
+    }
+    (kappa, shape, sigma)
+}
+
+#[test]
+fn a_widened_grammar_caps_its_terms_and_nothing_else() {
+    let g = learned().grammar;
+    // The learner's own limits are what it fitted under: nothing changes.
+    assert_eq!(g.widened(&sag_aog::FitLimits::default()).unwrap(), g);
+    let mut lim = sag_aog::FitLimits::default();
+    (lim.max_kappa, lim.max_shape, lim.min_sigma) = (8.0, 3.0, 0.35);
+    let w = g.widened(&lim).unwrap();
+    let (k0, s0, d0) = spreads(&g);
+    let (k1, s1, d1) = spreads(&w);
+    let capped = |a: &[f64], b: &[f64], f: &dyn Fn(f64) -> f64| {
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(*y, f(*x), "{x} became {y}");
+        }
+    };
+    capped(&k0, &k1, &|k| k.min(8.0));
+    capped(&s0, &s1, &|s| s.min(3.0));
+    capped(&d0, &d1, &|s| s.max(0.35));
+    // Some terms were narrower than that, so the caps bite.
+    assert!(k0.iter().any(|&k| k > 8.0) && s0.iter().any(|&s| s > 3.0));
+    assert!(d0.iter().any(|&s| s < 0.35));
+    // Means, the base's Gaussian, the tables and the graph are untouched.
+    for (a, b) in g.actions.iter().flatten().zip(w.actions.iter().flatten()) {
+        assert_eq!(a.duration.mu(), b.duration.mu());
+        assert_eq!(a.motion, b.motion);
+        assert_eq!(
+            a.limbs[1].final_hand.polar.mu(),
+            b.limbs[1].final_hand.polar.mu()
+        );
+    }
+    for (a, b) in g.subtasks.iter().zip(&w.subtasks) {
+        assert_eq!(a.base, b.base);
+        assert_eq!(a.relations, b.relations);
+    }
+    assert_eq!(
+        (&g.action_transitions, &g.concurrency, &g.edges),
+        (&w.action_transitions, &w.concurrency, &w.edges)
+    );
+    lim.max_kappa = f64::NAN;
+    assert!(g.widened(&lim).is_err());
+}
