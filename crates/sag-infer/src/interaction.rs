@@ -65,6 +65,27 @@ pub struct InteractionConfig {
     /// effective temperature of track `k` is `T / w_k`. Default `[1, 1,
     /// 1]`; fit them with [`fit_track_weights`].
     pub track_weights: [f64; 3],
+    /// The narrowest spread a grammar's term may have when it scores a
+    /// person, `sigma` (see [`scoring_limits`]): von Mises concentrations
+    /// at most `1 / sigma^2` (a circular sd of about `sigma` radians),
+    /// Weibull shapes at most `1.28 / sigma` (a relative sd of about
+    /// `sigma`), durations' log-sd at least `sigma`. Terms fitted on a few
+    /// intervals of a few people are narrower than the spread of people
+    /// the grammar has not seen; `None` scores with the grammars' own
+    /// terms. It changes only what the recogniser scores with:
+    /// [`InteractionRecognizer::grammar`] is the grammar as learned.
+    pub min_spread: Option<f64>,
+}
+
+/// The limits [`InteractionConfig::min_spread`] caps the terms at (the
+/// learner's own where they are tighter).
+pub fn scoring_limits(sigma: f64) -> sag_aog::FitLimits {
+    let own = sag_aog::FitLimits::default();
+    let mut lim = own;
+    lim.max_kappa = (1.0 / (sigma * sigma)).min(own.max_kappa);
+    lim.max_shape = (1.28 / sigma).min(own.max_shape);
+    lim.min_sigma = sigma.max(own.min_sigma);
+    lim
 }
 
 impl Default for InteractionConfig {
@@ -79,6 +100,7 @@ impl Default for InteractionConfig {
             outliers: 0.01,
             grounding: GroundingConfig::default(),
             track_weights: [1.0; 3],
+            min_spread: None,
         }
     }
 }
@@ -107,7 +129,11 @@ pub struct Belief {
 /// 2's actions, and the pair's joint sub-tasks.
 #[derive(Debug, Clone)]
 struct Option_ {
+    /// The grammar as learned.
     grammar: Grammar,
+    /// What the recognisers score with: `grammar` widened to
+    /// [`InteractionConfig::min_spread`].
+    scored: Grammar,
     recognizers: [ActionRecognizer; 3],
     /// The last time a frame went into each recogniser (frames come at the
     /// grammar's own rate).
@@ -115,17 +141,23 @@ struct Option_ {
 }
 
 impl Option_ {
-    fn new(grammar: Grammar, cfg: &RecognizerConfig, outliers: f64) -> Self {
+    fn new(grammar: Grammar, scored: Grammar, cfg: &RecognizerConfig, outliers: f64) -> Self {
         let total = |r: ActionRecognizer| r.combining(Combine::Total).with_outliers(outliers);
         Option_ {
             recognizers: [
-                total(ActionRecognizer::new(&grammar, Agent::One, cfg)),
-                total(ActionRecognizer::new(&grammar, Agent::Two, cfg)),
-                total(ActionRecognizer::of_subtasks(&grammar, cfg)),
+                total(ActionRecognizer::new(&scored, Agent::One, cfg)),
+                total(ActionRecognizer::new(&scored, Agent::Two, cfg)),
+                total(ActionRecognizer::of_subtasks(&scored, cfg)),
             ],
             grammar,
+            scored,
             last: [f64::NEG_INFINITY; 3],
         }
+    }
+
+    /// The same option with no frame seen.
+    fn fresh(&self, cfg: &RecognizerConfig, outliers: f64) -> Self {
+        Option_::new(self.grammar.clone(), self.scored.clone(), cfg, outliers)
     }
 
     /// The evidence of the frames so far, per track: agent 1's, and agent
@@ -187,6 +219,13 @@ impl InteractionRecognizer {
                 cfg.track_weights
             )));
         }
+        if let Some(s) = cfg.min_spread
+            && !(s > 0.0 && s.is_finite())
+        {
+            return Err(InferError::Interaction(format!(
+                "min_spread must be a positive number, got {s}"
+            )));
+        }
         if !cfg.none_bias.is_finite() {
             return Err(InferError::Interaction(format!(
                 "none_bias must be finite, got {}",
@@ -215,8 +254,16 @@ impl InteractionRecognizer {
         }
         let options = all
             .into_iter()
-            .map(|grammar| Option_::new(grammar, &cfg.recognizer, cfg.outliers))
-            .collect();
+            .map(|grammar| {
+                let scored = match cfg.min_spread {
+                    Some(s) => grammar
+                        .widened(&scoring_limits(s))
+                        .map_err(|e| InferError::Interaction(e.to_string()))?,
+                    None => grammar.clone(),
+                };
+                Ok(Option_::new(grammar, scored, &cfg.recognizer, cfg.outliers))
+            })
+            .collect::<Result<_, InferError>>()?;
         Ok(InteractionRecognizer {
             names,
             options,
@@ -250,7 +297,7 @@ impl InteractionRecognizer {
     /// Forgets every frame (a new person, say).
     pub fn reset(&mut self) {
         for o in &mut self.options {
-            *o = Option_::new(o.grammar.clone(), &self.cfg.recognizer, self.cfg.outliers);
+            *o = o.fresh(&self.cfg.recognizer, self.cfg.outliers);
         }
         self.grounders = [
             OnlineGrounder::new(1, self.cfg.grounding.clone()),
@@ -298,14 +345,14 @@ impl InteractionRecognizer {
                     && t - o.last[i] >= 0.9 / fps
                 {
                     o.last[i] = t;
-                    o.recognizers[i].push(&o.grammar, t, f);
+                    o.recognizers[i].push(&o.scored, t, f);
                 }
             }
             if let Some(p) = pair
                 && t - o.last[2] >= 0.9 / fps
             {
                 o.last[2] = t;
-                o.recognizers[2].push_pair(&o.grammar, t, p);
+                o.recognizers[2].push_pair(&o.scored, t, p);
             }
         }
         let tracks: Vec<[f64; 3]> = self.options.iter().map(Option_::tracks).collect();
@@ -453,16 +500,48 @@ pub struct Calibration {
     pub temperature: f64,
     /// The background's bias, nats.
     pub none_bias: f64,
+    /// The terms' narrowest spread ([`InteractionConfig::min_spread`]; the
+    /// fits of this module leave it at `None`, the evidence they are given
+    /// having been scored at some spread already).
+    pub min_spread: Option<f64>,
 }
 
 impl Calibration {
-    /// Sets `cfg`'s track weights, temperature and background bias to
-    /// these.
+    /// Sets `cfg`'s track weights, temperature, background bias and
+    /// spread to these.
     pub fn apply(&self, cfg: &mut InteractionConfig) {
         cfg.track_weights = self.track_weights;
         cfg.temperature = self.temperature;
         cfg.none_bias = self.none_bias;
+        cfg.min_spread = self.min_spread;
     }
+}
+
+/// What [`fit_calibration`] minimises, at `c`'s temperature and bias (its
+/// track weights are not applied: `known` and `unknown` carry one evidence
+/// per option, weighed already): the mean log loss of the truth over
+/// `known`, and with `unknown` cases, the two kinds' mean losses weighted
+/// by how often the prior says people do one of the interactions or none.
+/// What tells two calibrations of different evidence apart (the spread's
+/// choice, say).
+pub fn held_out_loss(
+    known: &[(Vec<f64>, usize)],
+    unknown: &[(Vec<f64>, usize)],
+    none_weight: f64,
+    c: &Calibration,
+) -> f64 {
+    let ln_t = c.temperature.ln();
+    let known_loss = calibration_loss(known, none_weight, ln_t, c.none_bias);
+    if unknown.is_empty() || known.is_empty() {
+        return if known.is_empty() {
+            calibration_loss(unknown, none_weight, ln_t, c.none_bias)
+        } else {
+            known_loss
+        };
+    }
+    let n = known.first().map_or(0, |(e, _)| e.len().saturating_sub(1)) as f64;
+    let share = none_weight / (n + none_weight);
+    (1.0 - share) * known_loss + share * calibration_loss(unknown, none_weight, ln_t, c.none_bias)
 }
 
 /// The mean log loss of `cases` (per option evidence, "none" last, and the
@@ -560,6 +639,7 @@ pub fn fit_calibration(
             track_weights: [1.0; 3],
             temperature: fit_temperature(cases, &prior(k, Some(none_weight))),
             none_bias: 0.0,
+            min_spread: None,
         };
     }
     let share = none_weight / (n + none_weight);
@@ -575,5 +655,6 @@ pub fn fit_calibration(
         track_weights: [1.0; 3],
         temperature: ln_t.exp(),
         none_bias: bias_at(ln_t),
+        min_spread: None,
     }
 }

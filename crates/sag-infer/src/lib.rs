@@ -54,7 +54,8 @@ pub use candidates::{Previous, compatible};
 pub use chooser::{Chooser, ChooserConfig, ChooserTick};
 pub use interaction::{
     Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
-    fit_calibration, fit_temperature, fit_track_weights, posterior, prior,
+    fit_calibration, fit_temperature, fit_track_weights, held_out_loss, posterior, prior,
+    scoring_limits,
 };
 pub use parse::{RobotMotionScore, RobotParse, Terms, motion_offsets, robot_frame};
 pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};

@@ -413,6 +413,79 @@ fn an_action_outside_the_pruned_graph_is_never_the_answer() {
     }
 }
 
+/// The beliefs of a recogniser over `grammars` (no background) after each
+/// frame of `seq`, both agents seen, and the recogniser.
+fn beliefs_of(
+    grammars: Vec<Grammar>,
+    cfg: &sag_infer::InteractionConfig,
+    seq: &sag_skeleton::Sequence,
+) -> (sag_infer::InteractionRecognizer, Vec<sag_infer::Belief>) {
+    let mut rec = sag_infer::InteractionRecognizer::new(grammars, None, cfg).unwrap();
+    let b = (0..seq.len())
+        .map(|k| {
+            rec.push(seq.timestamps[k], &seq.agent1[k], Some(&seq.agent2[k]))
+                .unwrap()
+                .clone()
+        })
+        .collect();
+    (rec, b)
+}
+
+#[test]
+fn a_minimum_spread_widens_what_is_scored_and_leaves_the_grammars_as_learned() {
+    let shake = common::shake().clone();
+    let five = common::grammar(Category::HighFive);
+    // A scenario the grammars were not learned from.
+    let mut seq = generate(Category::HighFive, 3, 0, 2017, &SynthConfig::default()).unwrap();
+    clean(&mut seq, &CleanConfig::default()).unwrap();
+    let both = || vec![shake.clone(), five.clone()];
+    let own = sag_infer::InteractionConfig::default();
+    assert_eq!(own.min_spread, None);
+    let mut wide = own.clone();
+    wide.min_spread = Some(0.5);
+    let (_, narrow) = beliefs_of(both(), &own, &seq);
+    let (mut rec, widened) = beliefs_of(both(), &wide, &seq);
+    // Alg. 1 is handed the grammars as learned.
+    assert_eq!(rec.grammar(0), Some(&shake));
+    assert_eq!(rec.grammar(1), Some(&five));
+    // What is scored is each grammar widened to the spread: exactly what a
+    // recogniser of the widened grammars at their own terms says.
+    let lim = sag_infer::scoring_limits(0.5);
+    let (_, by_hand) = beliefs_of(
+        vec![shake.widened(&lim).unwrap(), five.widened(&lim).unwrap()],
+        &own,
+        &seq,
+    );
+    assert_eq!(widened, by_hand);
+    assert_ne!(
+        narrow.last().unwrap().tracks,
+        widened.last().unwrap().tracks
+    );
+    // And so it stays after a reset.
+    rec.reset();
+    for (k, b) in widened.iter().enumerate() {
+        let got = rec
+            .push(seq.timestamps[k], &seq.agent1[k], Some(&seq.agent2[k]))
+            .unwrap();
+        assert_eq!(got, b, "frame {k}");
+    }
+    // The limits: a circular sd of about sigma, a relative sd of about
+    // sigma, never tighter than the learner's own.
+    let l = sag_infer::scoring_limits(0.5);
+    assert_eq!((l.max_kappa, l.max_shape, l.min_sigma), (4.0, 2.56, 0.5));
+    let l = sag_infer::scoring_limits(0.01);
+    let learner = sag_aog::FitLimits::default();
+    assert_eq!(
+        (l.max_kappa, l.max_shape, l.min_sigma),
+        (learner.max_kappa, learner.max_shape, learner.min_sigma)
+    );
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut c = own.clone();
+        c.min_spread = Some(bad);
+        assert!(sag_infer::InteractionRecognizer::new(both(), None, &c).is_err());
+    }
+}
+
 mod interaction {
     use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
