@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 use sag_aog::Grammar;
 use sag_eval::recognition::{
-    Calibrate, FRACTIONS, at_fraction, background_sample, fit_cross_validated, prepared, timeline,
+    Calibrate, FRACTIONS, at_fraction, background_sample, fit_cross_validated, prepared,
+    spread_words, timeline,
 };
 use sag_infer::{InteractionConfig, InteractionRecognizer, NONE};
 use sag_learn::{LearnConfig, Silent};
@@ -31,6 +32,10 @@ pub(crate) struct RecognizerFile {
     /// they were fitted).
     #[serde(default = "unit_weights")]
     pub track_weights: [f64; 3],
+    /// The grammars' terms' narrowest spread when they score a person
+    /// (`null`: as learned, and in files written before it was fitted).
+    #[serde(default)]
+    pub min_spread: Option<f64>,
     /// The interactions it was fitted for.
     pub interactions: Vec<String>,
     /// Training recordings the temperature and the bias were fitted on
@@ -72,13 +77,15 @@ pub(crate) fn learn_recognizer(
         none_weight: icfg.none_weight,
         none_bias: fitted.none_bias,
         track_weights: fitted.track_weights,
+        min_spread: fitted.min_spread,
         interactions: train.keys().cloned().collect(),
         fitted_on: train.values().map(Vec::len).sum(),
     };
     let path = out.join(RECOGNIZER_FILE);
     sag_run::write_json(&path, &file).map_err(|e| e.to_string())?;
     say!(
-        "fitted the recogniser's track weights ({:.2} / {:.2} / {:.2}), temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
+        "fitted the recogniser's terms' spread ({}), track weights ({:.2} / {:.2} / {:.2}), temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
+        spread_words(fitted.min_spread),
         fitted.track_weights[0],
         fitted.track_weights[1],
         fitted.track_weights[2],
@@ -129,6 +136,7 @@ pub(crate) fn load(dir: &Path) -> Result<(InteractionRecognizer, Option<Recogniz
         cfg.none_weight = f.none_weight;
         cfg.none_bias = f.none_bias;
         cfg.track_weights = f.track_weights;
+        cfg.min_spread = f.min_spread;
     }
     let rec = InteractionRecognizer::new(grammars, background, &cfg).map_err(|e| e.to_string())?;
     Ok((rec, file))

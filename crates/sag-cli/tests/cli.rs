@@ -743,6 +743,12 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
         serde_json::from_str(&std::fs::read_to_string(out.join("recognizer.json")).unwrap())
             .unwrap();
     assert!(r["temperature"].as_f64().unwrap() > 1.0, "{r}");
+    // The terms' spread is chosen from the cross-validation's grid.
+    let spread = &r["min_spread"];
+    assert!(
+        spread.is_null() || sag_eval::recognition::SPREADS.contains(&spread.as_f64()),
+        "{r}"
+    );
     // --calibrate-none fits the background's bias (0 without it).
     let bias = r["none_bias"].as_f64().unwrap();
     assert!(bias.is_finite() && bias != 0.0, "{r}");
@@ -798,6 +804,30 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
             v["probabilities"]
         );
     }
+    // The spread in recognizer.json is what the recogniser scores with:
+    // another spread, other probabilities; a file without the key reads
+    // as the terms as learned.
+    let file = out.join("recognizer.json");
+    let fitted = std::fs::read_to_string(&file).unwrap();
+    let probabilities = |text: &str| -> serde_json::Value {
+        std::fs::write(&file, text).unwrap();
+        let line = ok(&sag(&[
+            "recognize",
+            "--grammars",
+            &o,
+            "--json",
+            a.to_str().unwrap(),
+        ]));
+        serde_json::from_str::<serde_json::Value>(line.trim()).unwrap()["probabilities"].clone()
+    };
+    let mut v: serde_json::Value = serde_json::from_str(&fitted).unwrap();
+    v["min_spread"] = serde_json::Value::Null;
+    let as_learned = probabilities(&v.to_string());
+    v["min_spread"] = serde_json::json!(1.0);
+    assert_ne!(probabilities(&v.to_string()), as_learned);
+    v.as_object_mut().unwrap().remove("min_spread");
+    assert_eq!(probabilities(&v.to_string()), as_learned);
+    std::fs::write(&file, fitted).unwrap();
     // The text form names every file; a folder is searched.
     let text = ok(&sag(&[
         "recognize",
@@ -942,6 +972,11 @@ fn eval_recognize_on_sbus_eight_classes_writes_the_documented_files() {
     // recording's own grammar left out is measured all the same.
     assert_eq!(r["none_bias"].as_f64(), Some(0.0));
     assert_eq!(r["track_weights"], serde_json::json!([1.0, 1.0, 1.0]));
+    let spread = &r["min_spread"];
+    assert!(
+        spread.is_null() || sag_eval::recognition::SPREADS.contains(&spread.as_f64()),
+        "{r}"
+    );
     for key in ["none_when_unknown", "none_log_loss"] {
         assert_eq!(r[key].as_array().unwrap().len(), 5, "{key}");
     }

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use sag_aog::Grammar;
 use sag_infer::{
     Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
-    fit_calibration, fit_track_weights, posterior,
+    fit_calibration, fit_track_weights, held_out_loss, posterior,
 };
 use sag_learn::{LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
@@ -174,6 +174,9 @@ pub struct RecognitionResults {
     /// The tracks' weights used (agent 1's actions, agent 2's, the pair's
     /// joint sub-tasks).
     pub track_weights: [f64; 3],
+    /// The terms' narrowest spread used ([`InteractionConfig::min_spread`];
+    /// `None`: as learned).
+    pub min_spread: Option<f64>,
     /// [`FRACTIONS`].
     pub fractions: Vec<f64>,
     /// Per fraction, the share of test recordings recognised right.
@@ -283,47 +286,100 @@ impl Calibrate {
     }
 }
 
+/// The spreads [`HeldOut::fit`] chooses [`InteractionConfig::min_spread`]
+/// from: the grammars' own terms, and terms no narrower than 0.1 to 1
+/// (radians, or relative).
+pub const SPREADS: [Option<f64>; 7] = [
+    None,
+    Some(0.1),
+    Some(0.2),
+    Some(0.35),
+    Some(0.5),
+    Some(0.7),
+    Some(1.0),
+];
+
 /// The held-out evidence of two-fold cross-validation on the training
 /// recordings: each interaction's recordings split in two by their order,
 /// grammars (and a background) learned on one half score the other
-/// ([`cases_on`]).
+/// ([`cases_on`]), at every spread of [`SPREADS`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeldOut {
-    /// Each recording under every grammar, its interaction the truth.
-    pub known: TrackCases,
-    /// Each recording with its own grammar left out, "none" the truth.
-    pub unknown: TrackCases,
+    /// Per spread, in the order of [`SPREADS`], the cases scored at it.
+    pub spreads: Vec<SpreadCases>,
     /// The prior weight of "none" the cases were scored for.
     pub none_weight: f64,
 }
 
-impl HeldOut {
-    /// The calibration `what` asks for: the tracks' weights if asked
-    /// ([`sag_infer::fit_track_weights`], on the known cases; else 1 each),
-    /// then with the tracks so weighted the temperature, and the
-    /// background's bias if asked ([`sag_infer::fit_calibration`]).
-    pub fn fit(&self, what: Calibrate) -> Calibration {
+/// A spread in words: `as learned` or `at least 0.35`.
+pub fn spread_words(s: Option<f64>) -> String {
+    s.map_or_else(|| "as learned".to_owned(), |s| format!("at least {s}"))
+}
+
+/// The held-out cases at one spread.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpreadCases {
+    /// [`InteractionConfig::min_spread`] they were scored at.
+    pub min_spread: Option<f64>,
+    /// Each recording under every grammar, its interaction the truth.
+    pub known: TrackCases,
+    /// Each recording with its own grammar left out, "none" the truth.
+    pub unknown: TrackCases,
+}
+
+impl SpreadCases {
+    /// The calibration `what` asks for on these cases, and the held-out
+    /// loss it leaves ([`sag_infer::held_out_loss`], what it minimised).
+    pub fn fit(&self, what: Calibrate, none_weight: f64) -> (Calibration, f64) {
         let w = if what.track_weights {
-            fit_track_weights(&self.known, self.none_weight)
+            fit_track_weights(&self.known, none_weight)
         } else {
             [1.0; 3]
         };
         let weighed = |cases: &TrackCases| -> Vec<(Vec<f64>, usize)> {
             cases.iter().map(|(e, t)| (combine(e, &w), *t)).collect()
         };
+        let known = weighed(&self.known);
         let unknown = if what.none_bias {
             weighed(&self.unknown)
         } else {
             Vec::new()
         };
-        let mut c = fit_calibration(&weighed(&self.known), &unknown, self.none_weight);
+        let mut c = fit_calibration(&known, &unknown, none_weight);
         c.track_weights = w;
-        c
+        c.min_spread = self.min_spread;
+        let loss = held_out_loss(&known, &unknown, none_weight, &c);
+        (c, loss)
     }
 }
 
-/// [`HeldOut`] of `train`. Every interaction needs at least two
-/// recordings.
+impl HeldOut {
+    /// The calibration `what` asks for at every spread, and of those the
+    /// one with the lowest held-out loss: per spread the tracks' weights if
+    /// asked ([`sag_infer::fit_track_weights`], on the known cases; else 1
+    /// each), then with the tracks so weighted the temperature, and the
+    /// background's bias if asked ([`sag_infer::fit_calibration`]).
+    /// Without cases, the temperature 1 and the grammars' own terms.
+    pub fn fit(&self, what: Calibrate) -> Calibration {
+        let mut best: Option<(Calibration, f64)> = None;
+        for s in &self.spreads {
+            let (c, loss) = s.fit(what, self.none_weight);
+            if best.as_ref().is_none_or(|(_, b)| loss < *b) {
+                best = Some((c, loss));
+            }
+        }
+        best.map_or_else(|| fit_calibration(&[], &[], self.none_weight), |(c, _)| c)
+    }
+
+    /// The cases at the spread `min_spread`, if it was scored.
+    pub fn at(&self, min_spread: Option<f64>) -> Option<&SpreadCases> {
+        self.spreads.iter().find(|s| s.min_spread == min_spread)
+    }
+}
+
+/// [`HeldOut`] of `train` (`cfg`'s spread is ignored: every one of
+/// [`SPREADS`] is scored, by grammars learned once per fold). Every
+/// interaction needs at least two recordings.
 pub fn held_out(
     train: &BTreeMap<String, Vec<Sequence>>,
     learn_cfg: &LearnConfig,
@@ -335,7 +391,7 @@ pub fn held_out(
             "fitting the calibration needs at least two training recordings of each interaction",
         ));
     }
-    let mut cases = Vec::new();
+    let mut folds = Vec::new();
     for fold in 0..2 {
         let half = |keep: usize| -> BTreeMap<String, Vec<Sequence>> {
             train
@@ -358,14 +414,29 @@ pub fn held_out(
             .flatten()
             .map(|s| prepared(s, learn_cfg))
             .collect::<Result<_, _>>()?;
-        cases.extend(cases_on(&grammars, &background, &scored, cfg)?);
+        folds.push((grammars, background, scored));
     }
-    // A known case weighs every interaction and "none"; an unknown one
-    // has one interaction fewer.
-    let (unknown, known) = cases.into_iter().partition(|(e, _)| e.len() == train.len());
+    let spreads = SPREADS
+        .iter()
+        .map(|&min_spread| -> Result<SpreadCases, EvalError> {
+            let mut at = cfg.clone();
+            at.min_spread = min_spread;
+            let mut cases = Vec::new();
+            for (grammars, background, scored) in &folds {
+                cases.extend(cases_on(grammars, background, scored, &at)?);
+            }
+            // A known case weighs every interaction and "none"; an
+            // unknown one has one interaction fewer.
+            let (unknown, known) = cases.into_iter().partition(|(e, _)| e.len() == train.len());
+            Ok(SpreadCases {
+                min_spread,
+                known,
+                unknown,
+            })
+        })
+        .collect::<Result<_, _>>()?;
     Ok(HeldOut {
-        known,
-        unknown,
+        spreads,
         none_weight: cfg.none_weight,
     })
 }
@@ -505,6 +576,7 @@ pub fn evaluate_recognition(
         temperature: cfg.temperature,
         none_bias: cfg.none_bias,
         track_weights: cfg.track_weights,
+        min_spread: cfg.min_spread,
         fractions: FRACTIONS.to_vec(),
         accuracy,
         confusion,
@@ -549,9 +621,10 @@ pub fn markdown(r: &RecognitionResults) -> String {
         s.push_str(&row("its log loss (nats)", &r.none_log_loss, 2));
     }
     s.push_str(&format!(
-        " |\n\n{} test recordings; chance {:.3}; track weights {:.2} / {:.2} / {:.2}; temperature {:.1}; background bias {:.1} nats; expected calibration error {:.3}.\n",
+        " |\n\n{} test recordings; chance {:.3}; terms' spread {}; track weights {:.2} / {:.2} / {:.2}; temperature {:.1}; background bias {:.1} nats; expected calibration error {:.3}.\n",
         r.files.len(),
         r.chance,
+        spread_words(r.min_spread),
         r.track_weights[0],
         r.track_weights[1],
         r.track_weights[2],
