@@ -302,11 +302,22 @@ pub const SPREADS: [Option<f64>; 7] = [
 /// The held-out evidence of two-fold cross-validation on the training
 /// recordings: each interaction's recordings split in two by their order,
 /// grammars (and a background) learned on one half score the other
-/// ([`cases_on`]), at every spread of [`SPREADS`].
-#[derive(Debug, Clone, PartialEq)]
+/// ([`cases_on`]), at the spreads of a grid ([`SPREADS`]), each scored
+/// when it is first asked for and kept.
+#[derive(Debug, Clone)]
 pub struct HeldOut {
-    /// Per spread, in the order of [`SPREADS`], the cases scored at it.
-    pub spreads: Vec<SpreadCases>,
+    /// Per fold, the grammars and background learned on one half and the
+    /// other half, prepared (none for cases given ready).
+    folds: Vec<(Vec<Grammar>, Grammar, Vec<Sequence>)>,
+    /// The recogniser's settings the cases are scored with (but the
+    /// spread).
+    cfg: InteractionConfig,
+    /// Interactions of the training set.
+    interactions: usize,
+    /// The spreads, in the order the fit walks them.
+    grid: Vec<Option<f64>>,
+    /// Per spread of `grid`, its cases once scored.
+    scored: Vec<std::sync::OnceLock<SpreadCases>>,
     /// The prior weight of "none" the cases were scored for.
     pub none_weight: f64,
 }
@@ -354,32 +365,111 @@ impl SpreadCases {
 }
 
 impl HeldOut {
-    /// The calibration `what` asks for at every spread, and of those the
-    /// one with the lowest held-out loss: per spread the tracks' weights if
-    /// asked ([`sag_infer::fit_track_weights`], on the known cases; else 1
-    /// each), then with the tracks so weighted the temperature, and the
-    /// background's bias if asked ([`sag_infer::fit_calibration`]).
-    /// Without cases, the temperature 1 and the grammars' own terms.
-    pub fn fit(&self, what: Calibrate) -> Calibration {
-        let mut best: Option<(Calibration, f64)> = None;
-        for s in &self.spreads {
-            let (c, loss) = s.fit(what, self.none_weight);
-            if best.as_ref().is_none_or(|(_, b)| loss < *b) {
-                best = Some((c, loss));
-            }
+    /// Cases scored already, one [`SpreadCases`] per spread, in the order
+    /// the fit walks them.
+    pub fn from_cases(spreads: Vec<SpreadCases>, none_weight: f64) -> Self {
+        HeldOut {
+            folds: Vec::new(),
+            cfg: InteractionConfig::default(),
+            interactions: 0,
+            grid: spreads.iter().map(|s| s.min_spread).collect(),
+            scored: spreads.into_iter().map(std::sync::OnceLock::from).collect(),
+            none_weight,
         }
-        best.map_or_else(|| fit_calibration(&[], &[], self.none_weight), |(c, _)| c)
     }
 
-    /// The cases at the spread `min_spread`, if it was scored.
-    pub fn at(&self, min_spread: Option<f64>) -> Option<&SpreadCases> {
-        self.spreads.iter().find(|s| s.min_spread == min_spread)
+    /// The spreads, in the order the fit walks them.
+    pub fn grid(&self) -> &[Option<f64>] {
+        &self.grid
+    }
+
+    /// How many spreads have been scored so far.
+    pub fn scored(&self) -> usize {
+        self.scored.iter().filter(|c| c.get().is_some()).count()
+    }
+
+    /// The cases at the `i`-th spread of the grid, scored now if they were
+    /// not yet.
+    fn cases(&self, i: usize) -> Result<&SpreadCases, EvalError> {
+        let cell = self
+            .scored
+            .get(i)
+            .ok_or_else(|| input("held-out cases", format!("no spread {i}")))?;
+        if let Some(c) = cell.get() {
+            return Ok(c);
+        }
+        let mut at = self.cfg.clone();
+        at.min_spread = self.grid[i];
+        let mut cases = Vec::new();
+        for (grammars, background, scored) in &self.folds {
+            cases.extend(cases_on(grammars, background, scored, &at)?);
+        }
+        // A known case weighs every interaction and "none"; an unknown one
+        // has one interaction fewer.
+        let (unknown, known) = cases
+            .into_iter()
+            .partition(|(e, _)| e.len() == self.interactions);
+        let _ = cell.set(SpreadCases {
+            min_spread: self.grid[i],
+            known,
+            unknown,
+        });
+        cell.get()
+            .ok_or_else(|| input("held-out cases", "could not keep them"))
+    }
+
+    /// The cases at the spread `min_spread` (scored now if they were not
+    /// yet), or `None` when it is not on the grid.
+    pub fn at(&self, min_spread: Option<f64>) -> Result<Option<&SpreadCases>, EvalError> {
+        match self.grid.iter().position(|s| *s == min_spread) {
+            Some(i) => self.cases(i).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The calibration `what` asks for at the spread of the grid whose
+    /// calibration leaves the lowest held-out loss ([`SpreadCases::fit`]:
+    /// per spread the tracks' weights if asked, on the known cases, else 1
+    /// each; then with the tracks so weighted the temperature, and the
+    /// background's bias if asked). The grid is walked downhill from its
+    /// middle: towards the first neighbour that is better, as long as the
+    /// next is better still; the loss over the grid was unimodal in every
+    /// case measured (docs/evaluation.md), and then the walk finds its
+    /// minimum, scoring three or four spreads of seven. Without spreads,
+    /// the temperature 1 and the grammars' own terms.
+    pub fn fit(&self, what: Calibrate) -> Result<Calibration, EvalError> {
+        let n = self.grid.len();
+        if n == 0 {
+            return Ok(fit_calibration(&[], &[], self.none_weight));
+        }
+        let at = |i: usize| -> Result<(Calibration, f64), EvalError> {
+            Ok(self.cases(i)?.fit(what, self.none_weight))
+        };
+        let mut best = at(n / 2)?;
+        for step in [-1isize, 1] {
+            let mut moved = false;
+            let mut j = (n / 2) as isize + step;
+            while let Some(i) = usize::try_from(j).ok().filter(|&i| i < n) {
+                let c = at(i)?;
+                if c.1 >= best.1 {
+                    break;
+                }
+                best = c;
+                moved = true;
+                j += step;
+            }
+            if moved {
+                break;
+            }
+        }
+        Ok(best.0)
     }
 }
 
-/// [`HeldOut`] of `train` (`cfg`'s spread is ignored: every one of
-/// [`SPREADS`] is scored, by grammars learned once per fold). Every
-/// interaction needs at least two recordings.
+/// [`HeldOut`] of `train` at the spreads of [`SPREADS`] (`cfg`'s own
+/// spread is not used; the grammars are learned once per fold, the cases
+/// scored as the fit asks for them). Every interaction needs at least two
+/// recordings.
 pub fn held_out(
     train: &BTreeMap<String, Vec<Sequence>>,
     learn_cfg: &LearnConfig,
@@ -416,27 +506,12 @@ pub fn held_out(
             .collect::<Result<_, _>>()?;
         folds.push((grammars, background, scored));
     }
-    let spreads = SPREADS
-        .iter()
-        .map(|&min_spread| -> Result<SpreadCases, EvalError> {
-            let mut at = cfg.clone();
-            at.min_spread = min_spread;
-            let mut cases = Vec::new();
-            for (grammars, background, scored) in &folds {
-                cases.extend(cases_on(grammars, background, scored, &at)?);
-            }
-            // A known case weighs every interaction and "none"; an
-            // unknown one has one interaction fewer.
-            let (unknown, known) = cases.into_iter().partition(|(e, _)| e.len() == train.len());
-            Ok(SpreadCases {
-                min_spread,
-                known,
-                unknown,
-            })
-        })
-        .collect::<Result<_, _>>()?;
     Ok(HeldOut {
-        spreads,
+        folds,
+        cfg: cfg.clone(),
+        interactions: train.len(),
+        grid: SPREADS.to_vec(),
+        scored: SPREADS.iter().map(|_| std::sync::OnceLock::new()).collect(),
         none_weight: cfg.none_weight,
     })
 }
@@ -450,7 +525,7 @@ pub fn fit_cross_validated(
     cfg: &InteractionConfig,
     what: Calibrate,
 ) -> Result<Calibration, EvalError> {
-    Ok(held_out(train, learn_cfg, cfg)?.fit(what))
+    held_out(train, learn_cfg, cfg)?.fit(what)
 }
 
 /// Recognition of every recording of `test` (labelled by category; cleaned

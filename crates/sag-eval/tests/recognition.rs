@@ -132,7 +132,7 @@ impl Learned {
         InteractionConfig,
         RecognitionResults,
     ) {
-        let fitted = self.held.fit(calibrate);
+        let fitted = self.held.fit(calibrate).unwrap();
         let mut cfg = self.cfg.clone();
         fitted.apply(&mut cfg);
         let r = evaluate_recognition(&self.grammars, &self.background, test, &cfg).unwrap();
@@ -146,7 +146,7 @@ fn learned(train: &BTreeMap<String, Vec<Sequence>>) -> Learned {
     let (grammars, background) = learn_grammars(train, &learn).unwrap();
     let mut cfg = InteractionConfig::default();
     let held = held_out(train, &learn, &cfg).unwrap();
-    let fitted = held.fit(Calibrate::default());
+    let fitted = held.fit(Calibrate::default()).unwrap();
     assert_eq!(fitted.none_bias, 0.0);
     fitted.apply(&mut cfg);
     Learned {
@@ -351,6 +351,20 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     assert_eq!(test.len(), 78);
     assert_eq!(train.len(), 8);
     let l = learned(&train);
+    // The walk over the spreads scored three or four of the seven, and
+    // kept the one every spread's fit would have kept.
+    assert!(l.held.scored() <= 4, "{} spreads scored", l.held.scored());
+    let every: Vec<(Option<f64>, f64)> = l
+        .held
+        .grid()
+        .iter()
+        .map(|&s| {
+            let c = l.held.at(s).unwrap().unwrap();
+            (s, c.fit(Calibrate::default(), l.held.none_weight).1)
+        })
+        .collect();
+    let best = every.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    assert_eq!(l.cfg.min_spread, best.0, "{every:?}");
     let test = l.prepare(&test);
     let (raw, fitted) = measure("SBU", &l, &test);
     common_checks(&raw, &fitted, 33.0 / 78.0);
@@ -629,48 +643,41 @@ fn the_robot_changes_its_mind_when_the_person_does_something_else() {
 #[test]
 fn the_cross_validation_keeps_the_spread_whose_evidence_predicts_best() {
     use sag_eval::recognition::SpreadCases;
-    // Two interactions and "none". At one spread the truth's evidence
-    // leads in 11 of 12 cases; at another in 8 of 12; at a third in 4.
-    // Whatever their order, the fit keeps the first, with the temperature
-    // fitted on its own cases (a temperature alone cannot make the others
-    // as good: it scales every lead alike).
+    // Two interactions and "none", seven spreads. At spread k the truth's
+    // evidence trails in 1 + |k - m| of 12 cases: the held-out loss is
+    // lowest at m and grows away from it (a temperature alone cannot make
+    // the others as good: it scales every lead alike). Wherever m is, the
+    // walk from the middle keeps it, with the temperature fitted on its
+    // own cases, scoring no more spreads than it needs.
     let case = |lead: f64, truth: usize| -> (Vec<[f64; 3]>, usize) {
         let mut e = vec![[0.0; 3]; 3];
         e[truth][0] = lead;
         (e, truth)
     };
-    let at = |s: f64, wrong: usize| SpreadCases {
-        min_spread: Some(s),
+    let at = |k: usize, wrong: usize| SpreadCases {
+        min_spread: (k > 0).then_some(0.1 * k as f64),
         known: (0..12)
             .map(|i| case(if i < wrong { -2.0 } else { 2.0 }, i % 3))
             .collect(),
         unknown: Vec::new(),
     };
-    for order in [[4, 1, 8], [1, 8, 4], [8, 4, 1]] {
-        let held = HeldOut {
-            spreads: order.iter().map(|&w| at(0.1 * w as f64, w)).collect(),
-            none_weight: 1.0,
-        };
-        let fit = held.fit(Calibrate::default());
-        assert_eq!(fit.min_spread, Some(0.1), "{order:?}");
-        let (own, _) = held.at(Some(0.1)).unwrap().fit(Calibrate::default(), 1.0);
+    for m in 0..7 {
+        let held = HeldOut::from_cases((0..7).map(|k| at(k, 1 + k.abs_diff(m))).collect(), 1.0);
+        let fit = held.fit(Calibrate::default()).unwrap();
+        let want = held.grid()[m];
+        assert_eq!(fit.min_spread, want, "minimum at {m}");
+        let (own, loss) = held
+            .at(want)
+            .unwrap()
+            .unwrap()
+            .fit(Calibrate::default(), 1.0);
         assert_eq!(fit, own);
-        let losses: Vec<f64> = held
-            .spreads
-            .iter()
-            .map(|s| s.fit(Calibrate::default(), 1.0).1)
-            .collect();
-        assert!(
-            losses.iter().all(|l| l.is_finite() && *l > 0.0),
-            "{losses:?}"
-        );
+        assert!(loss.is_finite() && loss > 0.0);
     }
     // Without cases: the grammars' own terms at temperature 1.
-    let none = HeldOut {
-        spreads: Vec::new(),
-        none_weight: 1.0,
-    }
-    .fit(Calibrate::default());
+    let none = HeldOut::from_cases(Vec::new(), 1.0)
+        .fit(Calibrate::default())
+        .unwrap();
     assert_eq!((none.min_spread, none.temperature), (None, 1.0));
 }
 
@@ -703,8 +710,9 @@ fn spreads_over_seeds() {
             test.iter().map(|s| prepared(s, &learn).unwrap()).collect();
         let cfg0 = InteractionConfig::default();
         let held = held_out(&train, &learn, &cfg0).unwrap();
-        let chosen = held.fit(Calibrate::default()).min_spread;
-        for sc in &held.spreads {
+        let chosen = held.fit(Calibrate::default()).unwrap().min_spread;
+        for &s in held.grid() {
+            let sc = held.at(s).unwrap().unwrap();
             let (c, cv) = sc.fit(Calibrate::default(), held.none_weight);
             let mut cfg = cfg0.clone();
             c.apply(&mut cfg);
