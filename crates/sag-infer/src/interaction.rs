@@ -11,7 +11,11 @@
 //! treat the many correlated numbers of a frame as independent, so the raw
 //! evidence is overconfident; the temperature `T` undoes that, and
 //! [`fit_temperature`] chooses it by the log loss on labelled recordings
-//! the grammars were not learned from. A background grammar, learned from
+//! the grammars were not learned from. Terms fitted on a few intervals of
+//! a few people are narrower than people are; [`InteractionConfig::min_spread`]
+//! widens what each grammar scores with (the grammar handed to Alg. 1 stays
+//! as learned), and sag-eval's cross-validation chooses it with the
+//! temperature. A background grammar, learned from
 //! every interaction's recordings pooled, is the "none of these" option: it
 //! wins when the motion fits no single interaction better than it fits
 //! interactions in general.
