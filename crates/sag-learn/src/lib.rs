@@ -35,7 +35,9 @@
 //! the same grammar bit for bit. Progress goes to an [`Observer`].
 //!
 //! [`learn`] learns one category; [`learn_many`] learns several in parallel,
-//! each with the result [`learn`] gives it alone.
+//! each with the result [`learn`] gives it alone;
+//! [`sizes::learn_choosing_sizes`] chooses each agent's dictionary size by
+//! a Bayesian information criterion on the learned parse.
 //!
 //! Depends on: `sag-aog`, `sag-dist`, `sag-segment`, `sag-skeleton`, `rand`,
 //! `rand_xoshiro`, `rayon`. Must never depend on: kinematics, control or
@@ -44,6 +46,7 @@
 pub mod attributes;
 pub mod gibbs;
 pub mod metrics;
+pub mod sizes;
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
