@@ -49,7 +49,13 @@ pub(crate) fn learn(
     cfg: &LearnConfig,
     report: bool,
     recognizer: Option<sag_eval::recognition::Calibrate>,
+    sizes: Option<&[usize]>,
 ) -> Result<(), String> {
+    if sizes.is_some() && recognizer.is_some() {
+        return Err(
+            "--actions auto and --recognizer: the recogniser's cross-validation learns every interaction at one size; give a size".into(),
+        );
+    }
     let mut files = Vec::new();
     for d in data_dirs {
         files.extend(crate::inspect::find(d)?);
@@ -116,14 +122,28 @@ pub(crate) fn learn(
         names: if single { Vec::new() } else { wanted.clone() },
     };
     let start = Instant::now();
-    let results = sag_learn::learn_many(&jobs, cfg, &observer);
+    let (results, choices): (Vec<_>, Vec<_>) = match sizes {
+        None => sag_learn::learn_many(&jobs, cfg, &observer)
+            .into_iter()
+            .map(|r| (r, None))
+            .unzip(),
+        Some(sizes) => jobs
+            .iter()
+            .map(|(c, seqs)| {
+                match sag_learn::sizes::learn_choosing_sizes(c, seqs, cfg, sizes, &observer) {
+                    Ok((l, choice)) => (Ok(l), Some(choice)),
+                    Err(e) => (Err(e), None),
+                }
+            })
+            .unzip(),
+    };
     let elapsed = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     if !single {
         std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     }
     let mut failed = Vec::new();
-    for ((category, seqs), result) in jobs.iter().zip(results) {
+    for (((category, seqs), result), choice) in jobs.iter().zip(results).zip(choices) {
         let learned = match result {
             Ok(l) => l,
             Err(e) => {
@@ -156,6 +176,23 @@ pub(crate) fn learn(
             learned.log_posterior,
             path.display()
         );
+        if let Some(c) = choice {
+            let bic = |a: usize| -> String {
+                c.sizes
+                    .iter()
+                    .zip(&c.bic[a])
+                    .map(|(k, b)| format!("{k}: {b:.0}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            say!(
+                "{category}: {} atomic actions for agent 1 (BIC {}), {} for agent 2 (BIC {})",
+                c.chosen[0],
+                bic(0),
+                c.chosen[1],
+                bic(1)
+            );
+        }
         if report {
             print_report(category, &learned);
         }

@@ -146,9 +146,13 @@ enum Command {
         /// Size of the joint sub-task dictionary.
         #[arg(long, default_value_t = sag_learn::LearnConfig::default().joint_subtasks)]
         joint_subtasks: usize,
-        /// Size of each agent's atomic-action dictionary.
-        #[arg(long, default_value_t = sag_learn::LearnConfig::default().actions[0])]
-        actions: usize,
+        /// Size of each agent's atomic-action dictionary, or `auto`: each agent's
+        /// size chosen from 5, 8, 12 and 16 by a Bayesian information criterion on
+        /// the parse learned at each (five learnings instead of one; Wave Hands
+        /// gets 12 and waves back far more often, Hand Over keeps 5;
+        /// docs/evaluation.md). Not with --recognizer.
+        #[arg(long, default_value = "5", value_parser = parse_actions)]
+        actions: Actions,
         /// Most Gibbs sweeps per chain.
         #[arg(long, default_value_t = sag_learn::LearnConfig::default().sweeps)]
         sweeps: usize,
@@ -185,8 +189,8 @@ enum Command {
         calibrate_none: bool,
         /// With --recognizer: fit a weight of each track of evidence too (agent 1's
         /// actions, agent 2's, the pair's joint sub-tasks; agent 1's fixed at 1), so that
-        /// each has its own temperature. Better on SBU from half of a recording on, worse
-        /// on the synthetic corpus's other scenarios (docs/evaluation.md).
+        /// each has its own temperature. With the terms' spread fitted, no better on SBU
+        /// and worse on the synthetic corpus's other scenarios (docs/evaluation.md).
         #[arg(long, requires = "recognizer")]
         weigh_tracks: bool,
     },
@@ -403,6 +407,23 @@ impl From<CategoryArg> for Category {
 
 type Result<T> = std::result::Result<T, String>;
 
+/// `sag learn --actions`: a size, or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Actions {
+    Fixed(usize),
+    Auto,
+}
+
+fn parse_actions(s: &str) -> std::result::Result<Actions, String> {
+    if s == "auto" {
+        return Ok(Actions::Auto);
+    }
+    match s.parse::<usize>() {
+        Ok(k) if k >= 2 => Ok(Actions::Fixed(k)),
+        _ => Err(format!("{s:?}: a number of labels (at least 2) or auto")),
+    }
+}
+
 fn create_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))
 }
@@ -563,7 +584,9 @@ fn main() -> ExitCode {
             let cfg = {
                 let mut value = sag_learn::LearnConfig::default();
                 value.joint_subtasks = joint_subtasks;
-                value.actions = [actions, actions];
+                if let Actions::Fixed(k) = actions {
+                    value.actions = [k, k];
+                }
                 value.sweeps = sweeps;
                 value.restarts = restarts;
                 value.seed = seed;
@@ -575,7 +598,8 @@ fn main() -> ExitCode {
                 weigh_tracks,
                 calibrate_none,
             ));
-            grammar::learn(&category, &data, &out, &cfg, report, recognizer)
+            let sizes = matches!(actions, Actions::Auto).then_some(&sag_learn::sizes::SIZES[..]);
+            grammar::learn(&category, &data, &out, &cfg, report, recognizer, sizes)
         }
         Command::Recognize {
             grammars,

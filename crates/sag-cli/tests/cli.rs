@@ -414,6 +414,86 @@ fn learn_several_categories_at_once_into_a_folder() {
 }
 
 #[test]
+fn learn_with_actions_auto_says_the_sizes_it_chose_and_learns_at_them() {
+    let d = tmp("learn-auto");
+    std::fs::create_dir_all(&d).unwrap();
+    let synth = fixtures().join("synth");
+    let out = d.join("hand-over.json");
+    let learn_at = |actions: &str, out: &Path| -> String {
+        ok(&sag(&[
+            "learn",
+            "--category",
+            "hand-over",
+            "--data",
+            synth.to_str().unwrap(),
+            "--restarts",
+            "1",
+            "--actions",
+            actions,
+            "--out",
+            out.to_str().unwrap(),
+        ]))
+    };
+    let text = learn_at("auto", &out);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("hand-over: "))
+        .unwrap_or_else(|| panic!("{text}"));
+    // "hand-over: K1 atomic actions for agent 1 (BIC 5: .., 8: .., 12: ..,
+    // 16: ..), K2 for agent 2 (BIC ...)"
+    assert_eq!(line.matches("BIC 5: ").count(), 2, "{line}");
+    assert_eq!(line.matches(", 16: ").count(), 2, "{line}");
+    let k1: usize = line["hand-over: ".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let k2: usize = line
+        .split("), ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(g["actions"][0].as_array().unwrap().len(), k1);
+    assert_eq!(g["actions"][1].as_array().unwrap().len(), k2);
+    // The grammar is the one learned at those sizes.
+    let fixed = d.join("fixed.json");
+    if k1 == k2 {
+        learn_at(&k1.to_string(), &fixed);
+        assert_eq!(std::fs::read(&fixed).unwrap(), std::fs::read(&out).unwrap());
+    }
+    for bad in [vec!["--actions", "1"], vec!["--actions", "many"]] {
+        let mut args = vec!["learn", "--category", "hand-over", "--data"];
+        args.push(synth.to_str().unwrap());
+        args.extend(bad.iter().copied());
+        args.extend(["--out", fixed.to_str().unwrap()]);
+        assert!(!sag(&args).status.success(), "{bad:?} accepted");
+    }
+    let e = sag(&[
+        "learn",
+        "--category",
+        "all",
+        "--data",
+        synth.to_str().unwrap(),
+        "--actions",
+        "auto",
+        "--recognizer",
+        "--out",
+        d.join("rec").to_str().unwrap(),
+    ]);
+    assert!(!e.status.success());
+    assert!(String::from_utf8_lossy(&e.stderr).contains("--actions auto and --recognizer"));
+    assert!(!d.join("rec").exists());
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
 fn a_closed_output_ends_the_program_quietly() {
     // `sag inspect --json fixtures/ | head -1`: the reader goes away after
     // the first line. The program must end with success and no panic.
