@@ -20,7 +20,8 @@
 //! - `SAG_RESTARTS=K`: the learner's independent restarts per stage
 //!   (`LearnConfig::restarts`; default 3).
 //! - `SAG_ACTIONS=A,B`: the sizes of agent 1's and agent 2's atomic-action
-//!   dictionaries (`LearnConfig::actions`; default 5,5).
+//!   dictionaries (`LearnConfig::actions`; default 5,5); `SAG_ACTIONS=auto`
+//!   chooses them per agent by BIC as `sag learn --actions auto` does.
 //! - `SAG_PRUNE=T,C`: the learner's pruning thresholds of transitions and
 //!   concurrency (`LearnConfig::prune_transitions`, `prune_concurrency`;
 //!   default the paper's 0.05,0.1).
@@ -125,7 +126,22 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let learner = fixed("SAG_LEARNER_SEED").unwrap_or(seed);
     let trained = fixed("SAG_TRAIN_SEED").unwrap_or(corpus);
     let tested = fixed("SAG_TEST_SEED").unwrap_or(corpus);
-    let g = common::trained_from(c, trained, learner, cfg);
+    let auto = std::env::var("SAG_ACTIONS").is_ok_and(|v| v == "auto");
+    let g = common::trained_choosing(
+        c,
+        trained,
+        learner,
+        cfg,
+        auto.then_some(&sag_learn::sizes::SIZES[..]),
+    );
+    if auto {
+        eprintln!(
+            "{} (seed {seed}): {} / {} atomic actions by BIC",
+            c.name(),
+            g.actions[0].len(),
+            g.actions[1].len()
+        );
+    }
     let mut opts = RunOptions::default();
     opts.seed = learner;
     if std::env::var("SAG_ROBOT_MOTION").is_ok_and(|v| v == "likelihood") {
