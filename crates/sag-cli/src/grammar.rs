@@ -49,13 +49,7 @@ pub(crate) fn learn(
     cfg: &LearnConfig,
     report: bool,
     recognizer: Option<sag_eval::recognition::Calibrate>,
-    sizes: Option<&[usize]>,
 ) -> Result<(), String> {
-    if sizes.is_some() && recognizer.is_some() {
-        return Err(
-            "--actions auto and --recognizer: the recogniser's cross-validation learns every interaction at one size; give a size".into(),
-        );
-    }
     let mut files = Vec::new();
     for d in data_dirs {
         files.extend(crate::inspect::find(d)?);
@@ -122,28 +116,14 @@ pub(crate) fn learn(
         names: if single { Vec::new() } else { wanted.clone() },
     };
     let start = Instant::now();
-    let (results, choices): (Vec<_>, Vec<_>) = match sizes {
-        None => sag_learn::learn_many(&jobs, cfg, &observer)
-            .into_iter()
-            .map(|r| (r, None))
-            .unzip(),
-        Some(sizes) => jobs
-            .iter()
-            .map(|(c, seqs)| {
-                match sag_learn::sizes::learn_choosing_sizes(c, seqs, cfg, sizes, &observer) {
-                    Ok((l, choice)) => (Ok(l), Some(choice)),
-                    Err(e) => (Err(e), None),
-                }
-            })
-            .unzip(),
-    };
+    let results = sag_learn::learn_many(&jobs, cfg, &observer);
     let elapsed = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     if !single {
         std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     }
     let mut failed = Vec::new();
-    for (((category, seqs), result), choice) in jobs.iter().zip(results).zip(choices) {
+    for ((category, seqs), result) in jobs.iter().zip(results) {
         let learned = match result {
             Ok(l) => l,
             Err(e) => {
@@ -176,7 +156,7 @@ pub(crate) fn learn(
             learned.log_posterior,
             path.display()
         );
-        if let Some(c) = choice {
+        if let Some(c) = &learned.sizes {
             let bic = |a: usize| -> String {
                 c.sizes
                     .iter()

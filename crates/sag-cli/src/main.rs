@@ -146,13 +146,18 @@ enum Command {
         /// Size of the joint sub-task dictionary.
         #[arg(long, default_value_t = sag_learn::LearnConfig::default().joint_subtasks)]
         joint_subtasks: usize,
-        /// Size of each agent's atomic-action dictionary, or `auto`: each agent's
-        /// size chosen from 5, 8, 12 and 16 by a Bayesian information criterion on
-        /// the parse learned at each (five learnings instead of one; Wave Hands
-        /// gets 12 and waves back far more often, Hand Over keeps 5;
-        /// docs/evaluation.md). Not with --recognizer.
-        #[arg(long, default_value = "5", value_parser = parse_actions)]
-        actions: Actions,
+        /// Size of each agent's atomic-action dictionary, or `auto` (the default):
+        /// each agent's size chosen from 5, 8, 12 and 16 by a Bayesian information
+        /// criterion on the parse learned at each, walking up the sizes while it
+        /// falls (the atomic-action stages of two to four sizes instead of one).
+        /// From the training splits Wave Hands gets 12 and waves back far more
+        /// often than at 5, Hand Over keeps 5; from more recordings every
+        /// interaction keeps more (docs/evaluation.md). With --recognizer the
+        /// default is 5 for every grammar, and `auto` is refused: grammars of
+        /// more labels explain any motion better, so the recogniser compares
+        /// grammars of one size
+        #[arg(long, value_parser = parse_actions)]
+        actions: Option<Actions>,
         /// Most Gibbs sweeps per chain.
         #[arg(long, default_value_t = sag_learn::LearnConfig::default().sweeps)]
         sweeps: usize,
@@ -414,6 +419,22 @@ enum Actions {
     Auto,
 }
 
+/// The dictionary sizes of `sag learn`: chosen by default, 5 for every
+/// grammar with `--recognizer` (where `auto` is refused).
+fn learn_sizes(actions: Option<Actions>, recognizer: bool) -> Result<sag_learn::ActionSizes> {
+    match (actions, recognizer) {
+        (Some(Actions::Fixed(k)), _) => Ok(sag_learn::ActionSizes::Fixed([k, k])),
+        (Some(Actions::Auto), true) => Err(
+            "--actions auto and --recognizer: the recogniser compares grammars of one size (a grammar of more labels explains any motion better); give a size, or leave --actions out for 5"
+                .into(),
+        ),
+        (None, true) => Ok(sag_learn::ActionSizes::Fixed(
+            sag_eval::recognition::RECOGNITION_SIZES,
+        )),
+        (Some(Actions::Auto) | None, false) => Ok(sag_learn::ActionSizes::default()),
+    }
+}
+
 fn parse_actions(s: &str) -> std::result::Result<Actions, String> {
     if s == "auto" {
         return Ok(Actions::Auto);
@@ -580,27 +601,27 @@ fn main() -> ExitCode {
             recognizer,
             calibrate_none,
             weigh_tracks,
-        } => {
-            let cfg = {
-                let mut value = sag_learn::LearnConfig::default();
-                value.joint_subtasks = joint_subtasks;
-                if let Actions::Fixed(k) = actions {
-                    value.actions = [k, k];
-                }
-                value.sweeps = sweeps;
-                value.restarts = restarts;
-                value.seed = seed;
-                value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
-                value.merge_still = [merge_still.contains(&1), merge_still.contains(&2)];
-                value
-            };
-            let recognizer = recognizer.then_some(sag_eval::recognition::Calibrate::new(
-                weigh_tracks,
-                calibrate_none,
-            ));
-            let sizes = matches!(actions, Actions::Auto).then_some(&sag_learn::sizes::SIZES[..]);
-            grammar::learn(&category, &data, &out, &cfg, report, recognizer, sizes)
-        }
+        } => match learn_sizes(actions, recognizer) {
+            Err(e) => Err(e),
+            Ok(sizes) => {
+                let cfg = {
+                    let mut value = sag_learn::LearnConfig::default();
+                    value.joint_subtasks = joint_subtasks;
+                    value.actions = sizes;
+                    value.sweeps = sweeps;
+                    value.restarts = restarts;
+                    value.seed = seed;
+                    value.subtask_seconds = (subtask_seconds, subtask_seconds * 5.0 / 6.0);
+                    value.merge_still = [merge_still.contains(&1), merge_still.contains(&2)];
+                    value
+                };
+                let recognizer = recognizer.then_some(sag_eval::recognition::Calibrate::new(
+                    weigh_tracks,
+                    calibrate_none,
+                ));
+                grammar::learn(&category, &data, &out, &cfg, report, recognizer)
+            }
+        },
         Command::Recognize {
             grammars,
             json,

@@ -439,25 +439,34 @@ fn learn_with_actions_auto_says_the_sizes_it_chose_and_learns_at_them() {
         .lines()
         .find(|l| l.starts_with("hand-over: "))
         .unwrap_or_else(|| panic!("{text}"));
-    // "hand-over: K1 atomic actions for agent 1 (BIC 5: .., 8: .., 12: ..,
-    // 16: ..), K2 for agent 2 (BIC ...)"
-    assert_eq!(line.matches("BIC 5: ").count(), 2, "{line}");
-    assert_eq!(line.matches(", 16: ").count(), 2, "{line}");
-    let k1: usize = line["hand-over: ".len()..]
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    let k2: usize = line
-        .split("), ")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    // "hand-over: K1 atomic actions for agent 1 (BIC 5: .., 8: ..), K2 for
+    // agent 2 (BIC 5: .., 8: .., 12: ..)": the sizes tried, from 5 up while
+    // the criterion fell; the size kept has the lowest, and the walk went one
+    // size past it unless it is the last.
+    let chosen_and_tried = |part: &str| -> usize {
+        let k: usize = part.split(' ').next().unwrap().parse().unwrap();
+        let list = &part[part.find("(BIC ").unwrap() + 5..];
+        let list = &list[..list.find(')').unwrap_or(list.len())];
+        let tried: Vec<(usize, f64)> = list
+            .split(", ")
+            .map(|kv| {
+                let (k, b) = kv.split_once(": ").unwrap();
+                (k.parse().unwrap(), b.parse().unwrap())
+            })
+            .collect();
+        let sizes: Vec<usize> = tried.iter().map(|t| t.0).collect();
+        assert_eq!(sizes[..], [5, 8, 12, 16][..sizes.len()], "{part}");
+        let at = sizes.iter().position(|&s| s == k).unwrap();
+        assert!(
+            tried.iter().all(|t| t.0 == k || t.1 > tried[at].1),
+            "{part}"
+        );
+        assert!(at + 1 == sizes.len() - 1 || k == 16, "{part}");
+        k
+    };
+    let rest = &line["hand-over: ".len()..];
+    let (one, two) = rest.split_once("), ").unwrap_or_else(|| panic!("{line}"));
+    let (k1, k2) = (chosen_and_tried(one), chosen_and_tried(two));
     let g: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(g["actions"][0].as_array().unwrap().len(), k1);
@@ -466,7 +475,25 @@ fn learn_with_actions_auto_says_the_sizes_it_chose_and_learns_at_them() {
     let fixed = d.join("fixed.json");
     if k1 == k2 {
         learn_at(&k1.to_string(), &fixed);
-        assert_eq!(std::fs::read(&fixed).unwrap(), std::fs::read(&out).unwrap());
+        // The same grammar but for the provenance saying how the sizes came.
+        let read = |p: &Path| -> serde_json::Value {
+            let mut g: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+            let notes = g["provenance"]["notes"].as_str().unwrap().to_owned();
+            g["provenance"]["notes"] = notes
+                .replace(" (chosen by BIC from [5, 8, 12, 16])", "")
+                .into();
+            g
+        };
+        assert!(
+            std::fs::read_to_string(&out)
+                .unwrap()
+                .contains("chosen by BIC")
+        );
+        assert!(
+            read(&fixed) == read(&out),
+            "not the grammar learned at {k1}"
+        );
     }
     for bad in [vec!["--actions", "1"], vec!["--actions", "many"]] {
         let mut args = vec!["learn", "--category", "hand-over", "--data"];
@@ -475,6 +502,8 @@ fn learn_with_actions_auto_says_the_sizes_it_chose_and_learns_at_them() {
         args.extend(["--out", fixed.to_str().unwrap()]);
         assert!(!sag(&args).status.success(), "{bad:?} accepted");
     }
+    // The recogniser compares grammars of one size: auto is refused there,
+    // before anything is learned or written.
     let e = sag(&[
         "learn",
         "--category",
@@ -819,6 +848,15 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
             "shake-hands.json"
         ]
     );
+    // Every grammar, the background's too, at the recogniser's one size:
+    // the learner's own default would choose a size for each.
+    for n in names.iter().filter(|n| *n != "recognizer.json") {
+        let g: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(n)).unwrap()).unwrap();
+        for a in 0..2 {
+            assert_eq!(g["actions"][a].as_array().unwrap().len(), 5, "{n}");
+        }
+    }
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("recognizer.json")).unwrap())
             .unwrap();

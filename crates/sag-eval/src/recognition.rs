@@ -13,7 +13,7 @@ use sag_infer::{
     Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
     fit_calibration, fit_track_weights, held_out_loss, posterior,
 };
-use sag_learn::{LearnConfig, Silent, learn};
+use sag_learn::{ActionSizes, LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
 use sag_skeleton::clean::clean;
 use serde::{Deserialize, Serialize};
@@ -33,9 +33,30 @@ fn input(what: &str, why: impl std::fmt::Display) -> EvalError {
     }
 }
 
+/// The atomic-action dictionary sizes of the grammars a recogniser
+/// compares when the learner's configuration would choose them
+/// ([`ActionSizes::Chosen`], the learner's default): one size for every
+/// grammar. A grammar of more labels explains any motion better, and with
+/// each interaction's sizes chosen by BIC (Wave Hands 12, the others 5)
+/// the Wave Hands grammar won High Five and Shake Hands recordings and the
+/// fitted log loss on the synthetic corpus rose above knowing nothing
+/// (2.07 nats against ln 6 = 1.79; docs/evaluation.md).
+pub const RECOGNITION_SIZES: [usize; 2] = [5, 5];
+
+/// `cfg` with chosen dictionary sizes replaced by [`RECOGNITION_SIZES`];
+/// fixed sizes are kept (the same for every grammar).
+pub fn recognition_config(cfg: &LearnConfig) -> LearnConfig {
+    let mut c = cfg.clone();
+    if matches!(c.actions, ActionSizes::Chosen(_)) {
+        c.actions = ActionSizes::Fixed(RECOGNITION_SIZES);
+    }
+    c
+}
+
 /// The grammars of a recogniser: one per interaction (by category, in
 /// name order) and the background grammar (category [`BACKGROUND`]),
-/// learned from [`background_sample`]. In parallel.
+/// learned from [`background_sample`] with [`recognition_config`] of
+/// `cfg`. In parallel.
 pub fn learn_grammars(
     train: &BTreeMap<String, Vec<Sequence>>,
     cfg: &LearnConfig,
@@ -43,6 +64,7 @@ pub fn learn_grammars(
     if train.is_empty() {
         return Err(input("training set", "no recordings"));
     }
+    let cfg = &recognition_config(cfg);
     let pooled = background_sample(train);
     let mut jobs: Vec<(&str, &[Sequence])> = train
         .iter()

@@ -23,7 +23,8 @@ fn category(c: Category) -> Vec<sag_skeleton::Sequence> {
         .collect()
 }
 
-/// Agent 2's action-stage chain over `seqs`, as `learn` builds it.
+/// Agent 2's action-stage chain over `seqs` at five labels, as `learn`
+/// builds it.
 fn chain(seqs: &[sag_skeleton::Sequence], cfg: &LearnConfig) -> Chain<ActionStage> {
     let feats: Vec<_> = seqs
         .iter()
@@ -61,7 +62,7 @@ fn chain(seqs: &[sag_skeleton::Sequence], cfg: &LearnConfig) -> Chain<ActionStag
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     Chain::random(
         ActionStage { limits: cfg.limits },
-        cfg.actions[1],
+        5,
         feats,
         cfg.alpha,
         &mut rng,
@@ -114,21 +115,29 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
-    // The same on one thread: the target of issue 4 is a whole category in
-    // under 2 s on one core.
+    // The same on one thread, with the sizes chosen (the default) and at a
+    // fixed five labels an agent (one atomic-action stage per agent: the
+    // target of issue 4 is a whole category in under 2 s on one core).
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
-    let mut g = c.benchmark_group("learn_category_table1_one_thread");
-    g.sample_size(10);
-    for cat in Category::ALL {
-        let seqs = category(cat);
-        g.bench_function(BenchmarkId::new(cat.name(), seqs.len()), |b| {
-            b.iter(|| pool.install(|| learn(cat.name(), &seqs, &cfg, &Silent).unwrap()))
-        });
+    let mut fixed = cfg.clone();
+    fixed.actions = sag_learn::ActionSizes::Fixed([5, 5]);
+    for (name, cfg) in [
+        ("learn_category_table1_one_thread", &cfg),
+        ("learn_category_table1_fixed_5_one_thread", &fixed),
+    ] {
+        let mut g = c.benchmark_group(name);
+        g.sample_size(10);
+        for cat in Category::ALL {
+            let seqs = category(cat);
+            g.bench_function(BenchmarkId::new(cat.name(), seqs.len()), |b| {
+                b.iter(|| pool.install(|| learn(cat.name(), &seqs, cfg, &Silent).unwrap()))
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, bench);

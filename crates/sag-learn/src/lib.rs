@@ -35,9 +35,10 @@
 //! the same grammar bit for bit. Progress goes to an [`Observer`].
 //!
 //! [`learn`] learns one category; [`learn_many`] learns several in parallel,
-//! each with the result [`learn`] gives it alone;
-//! [`sizes::learn_choosing_sizes`] chooses each agent's dictionary size by
-//! a Bayesian information criterion on the learned parse.
+//! each with the result [`learn`] gives it alone. The two agents' atomic-action
+//! stages run side by side; each agent's dictionary size is fixed or
+//! chosen by a Bayesian information criterion on the learned parse
+//! ([`ActionSizes`]).
 //!
 //! Depends on: `sag-aog`, `sag-dist`, `sag-segment`, `sag-skeleton`, `rand`,
 //! `rand_xoshiro`, `rayon`. Must never depend on: kinematics, control or
@@ -47,6 +48,8 @@ pub mod attributes;
 pub mod gibbs;
 pub mod metrics;
 pub mod sizes;
+
+pub use sizes::{ActionSizes, SizeChoice};
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -152,12 +155,14 @@ pub struct LearnConfig {
     /// richer corpora share labels, and the hold of a handshake its reach;
     /// labels the data do not need stay small. See docs/benchmarks.md).
     pub joint_subtasks: usize,
-    /// Sizes of the atomic-action dictionaries `|S_1|`, `|S_2|` (default
-    /// 5 each). Larger ones give a gesture of either arm labels of its own
-    /// (Wave Hands waves back in 265 of 300 scanned runs at 12 against 134)
-    /// at a price in Hand Over and in recognising the interaction; see
+    /// Sizes of the atomic-action dictionaries `|S_1|`, `|S_2|`: by default
+    /// each agent's chosen by BIC from 5, 8, 12 and 16 ([`ActionSizes`]). A
+    /// gesture without a relation needs more labels than an interaction
+    /// that ends in one: at a fixed 5 / 5 Wave Hands waved back in 134 of
+    /// 300 scanned runs, at 12 / 12 in 265, and 12 / 12 for every
+    /// interaction cost Hand Over 34 of 348 runs; see [`ActionSizes`] and
     /// docs/evaluation.md, "Larger atomic-action dictionaries".
-    pub actions: [usize; 2],
+    pub actions: ActionSizes,
     /// Most sweeps per chain (the paper: converges within 100). A chain
     /// stops earlier only when the annealing has reached `t_min` and a
     /// sweep changes no label (about 40 sweeps with the default schedule).
@@ -243,7 +248,7 @@ impl Default for LearnConfig {
     fn default() -> Self {
         LearnConfig {
             joint_subtasks: 10,
-            actions: [5, 5],
+            actions: ActionSizes::default(),
             sweeps: 100,
             restarts: 3,
             seed: 2017,
@@ -355,6 +360,9 @@ pub struct Learned {
     /// The log posterior (joint sub-task terms) of each restart of the joint
     /// stage, in restart order.
     pub restart_log_posteriors: Vec<f64>,
+    /// How the agents' dictionary sizes were chosen ([`ActionSizes::Chosen`];
+    /// `None` for fixed sizes).
+    pub sizes: Option<SizeChoice>,
 }
 
 /// One relation attribute across the restarts of the joint stage.
@@ -754,16 +762,46 @@ pub fn learn(
     if seqs.is_empty() {
         return Err(LearnError::NoData);
     }
-    if cfg.joint_subtasks < 2 || cfg.actions.iter().any(|&k| k < 2) {
+    if cfg.joint_subtasks < 2 {
         return Err(LearnError::Config(
             "every dictionary needs at least 2 labels (adjacent intervals must differ)".into(),
         ));
     }
+    cfg.actions.check()?;
     if !(cfg.alpha > 0.0) {
         return Err(LearnError::Config("alpha must be positive".into()));
     }
-    // Ground every sequence; one that cannot be grounded (a tracking gap
-    // longer than cleaning fills) is skipped and reported, not fatal.
+    let data = prepare(seqs, cfg)?;
+    // 1. Atomic actions, per agent: the two agents' stages are independent
+    // (each chain seeded from the config, the agent and the restart), so
+    // they run side by side.
+    let (one, two) = rayon::join(
+        || agent_stage(&data, Agent::One, cfg, observer),
+        || agent_stage(&data, Agent::Two, cfg, observer),
+    );
+    let (one, two) = (one?, two?);
+    let choice = match &cfg.actions {
+        ActionSizes::Fixed(_) => None,
+        ActionSizes::Chosen(sizes) => Some(SizeChoice {
+            sizes: sizes.clone(),
+            bic: [one.1.clone(), two.1.clone()],
+            chosen: [one.0.chain.k, two.0.chain.k],
+        }),
+    };
+    finish(category, data, [one.0, two.0], choice, cfg, observer)
+}
+
+/// The training sequences that could be cleaned and grounded, and the
+/// others with why.
+struct Prepared<'a> {
+    seqs: Vec<&'a Sequence>,
+    groundings: Vec<Grounding>,
+    skipped: Vec<(String, String)>,
+}
+
+/// Grounds every sequence; one that cannot be grounded (a tracking gap
+/// longer than cleaning fills) is skipped and reported, not fatal.
+fn prepare<'a>(seqs: &'a [Sequence], cfg: &LearnConfig) -> Result<Prepared<'a>, LearnError> {
     let grounded: Vec<Result<Grounding, sag_skeleton::SkeletonError>> = seqs
         .par_iter()
         .map(|s| {
@@ -788,45 +826,127 @@ pub fn learn(
         let (name, source) = skipped.swap_remove(0);
         return Err(LearnError::NothingGrounded { name, source });
     }
-    let skipped: Vec<(String, String)> = skipped
+    let skipped = skipped
         .into_iter()
         .map(|(n, e)| (n, e.to_string()))
         .collect();
-    let seqs: Vec<&Sequence> = kept;
-    // 1. Atomic actions, per agent.
-    let mut action_intervals: [Vec<Vec<std::ops::Range<usize>>>; 2] = [Vec::new(), Vec::new()];
-    let mut action_chains = Vec::new();
-    let mut sweeps = [0usize; 3];
-    for (i, agent) in [Agent::One, Agent::Two].into_iter().enumerate() {
-        let mut feats = Vec::with_capacity(seqs.len());
-        for (s, g) in seqs.iter().zip(&groundings) {
-            let ivs = action_proposals(s, g, agent, cfg)?;
-            feats.push(
-                ivs.iter()
-                    .map(|r| action_features(g, agent, r.clone()).prepare())
-                    .collect::<Vec<_>>(),
-            );
-            action_intervals[i].push(ivs);
-        }
+    Ok(Prepared {
+        seqs: kept,
+        groundings,
+        skipped,
+    })
+}
+
+/// One agent's atomic-action stage at one dictionary size: the interval
+/// proposals of each sequence, the winning chain and the sweeps it ran.
+struct AgentActions {
+    intervals: Vec<Vec<std::ops::Range<usize>>>,
+    chain: Chain<ActionStage>,
+    sweeps: usize,
+}
+
+/// Agent `agent`'s atomic-action stage at the size `cfg.actions` gives it,
+/// or at the size chosen by the walk of [`ActionSizes::Chosen`] with the
+/// BIC of every size tried (empty for a fixed size).
+fn agent_stage(
+    data: &Prepared<'_>,
+    agent: Agent,
+    cfg: &LearnConfig,
+    observer: &dyn Observer,
+) -> Result<(AgentActions, Vec<f64>), LearnError> {
+    let i = agent.index();
+    let mut intervals = Vec::with_capacity(data.seqs.len());
+    let mut feats = Vec::with_capacity(data.seqs.len());
+    for (s, g) in data.seqs.iter().zip(&data.groundings) {
+        let ivs = action_proposals(s, g, agent, cfg)?;
+        feats.push(
+            ivs.iter()
+                .map(|r| action_features(g, agent, r.clone()).prepare())
+                .collect::<Vec<_>>(),
+        );
+        intervals.push(ivs);
+    }
+    let run = |k: usize| -> Result<AgentActions, LearnError> {
         let stage = ActionStage { limits: cfg.limits };
         let (mut runs, best) = best_chain(
             stage,
             StageName::Actions(i as u8 + 1),
-            cfg.actions[i],
+            k,
             &feats,
             cfg,
             1 + i as u64,
             observer,
         )?;
-        let (chain, n, _) = runs.swap_remove(best);
-        sweeps[i] = n;
-        action_chains.push(chain);
+        let (chain, sweeps, _) = runs.swap_remove(best);
+        Ok(AgentActions {
+            intervals: intervals.clone(),
+            chain,
+            sweeps,
+        })
+    };
+    match &cfg.actions {
+        ActionSizes::Fixed(k) => Ok((run(k[i])?, Vec::new())),
+        ActionSizes::Chosen(sizes) => {
+            let mut bics = Vec::with_capacity(sizes.len());
+            let mut best: Option<(AgentActions, f64)> = None;
+            for &k in sizes {
+                let here = run(k)?;
+                let parses: Vec<Vec<Interval>> = here
+                    .intervals
+                    .iter()
+                    .zip(here.chain.labels())
+                    .map(|(ivs, labels)| {
+                        ivs.iter()
+                            .zip(labels)
+                            .map(|(r, &label)| Interval {
+                                range: r.clone(),
+                                label,
+                            })
+                            .collect()
+                    })
+                    .collect();
+                let b = sizes::bic(
+                    here.chain.models(),
+                    &table(here.chain.transitions()),
+                    &data.groundings,
+                    &parses,
+                    agent,
+                );
+                bics.push(b);
+                match &best {
+                    Some((_, lowest)) if !(b < *lowest) => break,
+                    _ => best = Some((here, b)),
+                }
+            }
+            let (chosen, _) = best.ok_or_else(|| {
+                LearnError::Config("atomic-action sizes: no size to choose from".into())
+            })?;
+            Ok((chosen, bics))
+        }
     }
+}
+
+/// The joint sub-task stage on the agents' atomic actions, and the ST-AOG.
+fn finish(
+    category: &str,
+    data: Prepared<'_>,
+    agents: [AgentActions; 2],
+    sizes: Option<SizeChoice>,
+    cfg: &LearnConfig,
+    observer: &dyn Observer,
+) -> Result<Learned, LearnError> {
+    let Prepared {
+        seqs,
+        groundings,
+        skipped,
+    } = data;
+    let actions = [agents[0].chain.k, agents[1].chain.k];
+    let mut sweeps = [agents[0].sweeps, agents[1].sweeps, 0];
     // Per-frame action labels.
     let per_frame = |i: usize, n: usize| -> Vec<usize> {
-        let ivs: Vec<Interval> = action_intervals[i][n]
+        let ivs: Vec<Interval> = agents[i].intervals[n]
             .iter()
-            .zip(&action_chains[i].labels()[n])
+            .zip(&agents[i].chain.labels()[n])
             .map(|(r, &l)| Interval {
                 range: r.clone(),
                 label: l,
@@ -844,7 +964,7 @@ pub fn learn(
         feats.push(
             ivs.iter()
                 .map(|r| {
-                    let mut histogram = [vec![0u32; cfg.actions[0]], vec![0u32; cfg.actions[1]]];
+                    let mut histogram = [vec![0u32; actions[0]], vec![0u32; actions[1]]];
                     for t in r.clone() {
                         histogram[0][s1[n][t]] += 1;
                         histogram[1][s2[n][t]] += 1;
@@ -860,7 +980,7 @@ pub fn learn(
     }
     let stage = SubtaskStage {
         limits: cfg.limits,
-        actions: cfg.actions,
+        actions,
         alpha: cfg.alpha,
     };
     let (joint_runs, best) = best_chain(
@@ -873,8 +993,7 @@ pub fn learn(
         observer,
     )?;
     let (joint_chain, n, _) = &joint_runs[best];
-    let n = *n;
-    sweeps[2] = n;
+    sweeps[2] = *n;
     // 3. The grammar.
     let parses: Vec<ParseGraphs> = (0..seqs.len())
         .map(|n| {
@@ -893,26 +1012,31 @@ pub fn learn(
             }
         })
         .collect();
-    let mut grammar = build(category, &action_chains, joint_chain, cfg);
+    let action_chains = [&agents[0].chain, &agents[1].chain];
+    let mut grammar = build(category, action_chains, joint_chain, cfg);
     let restart_log_posteriors: Vec<f64> = joint_runs.iter().map(|r| r.2).collect();
     let agreement = agreement(&grammar, &joint_runs, cfg);
     // The learner's own posterior, from its interval tables.
     let mut total = 0.0;
-    for chain in &action_chains {
+    for chain in action_chains {
         total += chain.log_posterior();
     }
     total += joint_chain.log_posterior();
+    let chosen = match &sizes {
+        Some(c) => format!(" (chosen by BIC from {:?})", c.sizes),
+        None => String::new(),
+    };
     grammar.provenance = Provenance {
         sequences: seqs.len(),
         seed: cfg.seed,
         log_posterior: total,
         frame_rate: seqs.iter().map(|s| s.fps).sum::<f64>() / seqs.len().max(1) as f64,
         notes: format!(
-            "sag-learn {}: {} sequences skipped, |J| {}, |S| {:?}, still stretches joined {:?}, {} restarts, sweeps run {:?}, anneal t0 {} decay {} t_min {}",
+            "sag-learn {}: {} sequences skipped, |J| {}, |S| {:?}{chosen}, still stretches joined {:?}, {} restarts, sweeps run {:?}, anneal t0 {} decay {} t_min {}",
             env!("CARGO_PKG_VERSION"),
             skipped.len(),
             cfg.joint_subtasks,
-            cfg.actions,
+            actions,
             cfg.merge_still,
             cfg.restarts,
             sweeps,
@@ -930,6 +1054,7 @@ pub fn learn(
         log_posterior: total,
         agreement,
         restart_log_posteriors,
+        sizes,
     })
 }
 
@@ -1001,7 +1126,7 @@ fn edges_of(m: &[Vec<f64>], threshold: f64, used: &[bool]) -> Vec<Edge> {
 /// ST-AOG construction (Sec. VI-C) from the final chains.
 fn build(
     category: &str,
-    actions: &[Chain<ActionStage>],
+    actions: [&Chain<ActionStage>; 2],
     joint: &Chain<SubtaskStage>,
     cfg: &LearnConfig,
 ) -> Grammar {

@@ -90,8 +90,8 @@ fn baselines(
             .iter()
             .map(|p| sag_aog::ParseGraphs {
                 j: random_labels(&p.j, cfg.joint_subtasks, &mut r),
-                s1: random_labels(&p.s1, cfg.actions[0], &mut r),
-                s2: random_labels(&p.s2, cfg.actions[1], &mut r),
+                s1: random_labels(&p.s1, learned.grammar.actions[0].len(), &mut r),
+                s2: random_labels(&p.s2, learned.grammar.actions[1].len(), &mut r),
             })
             .collect(),
         ..learned.clone()
@@ -164,7 +164,15 @@ fn learning_recovers_phases_and_meaning() {
                 );
             }
         }
-        check_motion_against_script(c, &seqs, &learned);
+        // The motion attributes against the script's phases at five labels
+        // an agent, about as many as the script has phases: the chosen
+        // dictionaries (8 to 16 labels from the whole corpus) split a reach
+        // into pieces whose hands move less than the 0.2 m of a moving
+        // limb, so a piece of a reach is rightly static.
+        let mut five = cfg.clone();
+        five.actions = sag_learn::ActionSizes::Fixed([5, 5]);
+        let at_five = learn(c.name(), &seqs, &five, &Silent).unwrap();
+        check_motion_against_script(c, &seqs, &at_five);
     }
     eprint!("{table}");
 }

@@ -73,7 +73,7 @@ proptest! {
         cfg.restarts = 1;
         cfg.sweeps = 8;
         cfg.joint_subtasks = k.0 + 1;
-        cfg.actions = [k.1 + 1, k.0 + 2];
+        cfg.actions = sag_learn::ActionSizes::Fixed([k.1 + 1, k.0 + 2]);
         cfg.alpha = alpha;
         match learn("high-five", &seqs, &cfg, &Silent) {
             Ok(l) => {

@@ -3,8 +3,8 @@
 //! interaction that ends in one (Hand Over) keeps the coarse one.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use sag_learn::sizes::{learn_choosing_sizes, parse_bic};
-use sag_learn::{LearnConfig, Silent, learn};
+use sag_learn::sizes::{SIZES, parse_bic};
+use sag_learn::{ActionSizes, LearnConfig, Silent, learn};
 use sag_skeleton::Agent;
 use sag_synth::{Category, SynthConfig, generate, protocol_split};
 
@@ -20,26 +20,33 @@ fn training(c: Category) -> Vec<sag_skeleton::Sequence> {
 fn bic_gives_wave_hands_twelve_labels_and_hand_over_five() {
     // Measured (docs/evaluation.md, learner seeds 2017 and 1-3, sizes 5, 8,
     // 12, 16): Wave Hands 12 / 12 and Hand Over 5 / 5 at every seed, by
-    // hundreds to thousands of BIC units.
-    let cfg = LearnConfig::default();
-    for (c, want) in [
-        (Category::WaveHands, [12, 12]),
-        (Category::HandOver, [5, 5]),
+    // hundreds to thousands of BIC units, the criterion falling and then
+    // rising in size.
+    assert_eq!(ActionSizes::default(), ActionSizes::Chosen(SIZES.to_vec()));
+    for (c, sizes, want, tried) in [
+        (Category::WaveHands, vec![5, 12], [12, 12], 2),
+        // 12 is worse than 5 for both agents: the walk stops there and
+        // never learns at 16.
+        (Category::HandOver, vec![5, 12, 16], [5, 5], 2),
     ] {
         let seqs = training(c);
-        let (l, choice) = learn_choosing_sizes(c.name(), &seqs, &cfg, &[5, 12], &Silent).unwrap();
+        let mut cfg = LearnConfig::default();
+        cfg.actions = ActionSizes::Chosen(sizes.clone());
+        let l = learn(c.name(), &seqs, &cfg, &Silent).unwrap();
+        let choice = l.sizes.clone().unwrap();
         assert_eq!(choice.chosen, want, "{}: {choice:?}", c.name());
-        assert_eq!(choice.sizes, [5, 12]);
+        assert_eq!(choice.sizes, sizes);
+        assert_eq!([choice.bic[0].len(), choice.bic[1].len()], [tried, tried]);
         // The grammar is the one learned at the chosen sizes, and its BIC
         // is the one reported for them.
         assert_eq!(l.grammar.actions[0].len(), want[0]);
         assert_eq!(l.grammar.actions[1].len(), want[1]);
-        let at = if want[0] == 5 { 0 } else { 1 };
-        assert_eq!(parse_bic(&l, Agent::One).unwrap(), choice.bic[0][at]);
-        // Each agent's BIC is of its own terms: -2 (motion + durations +
-        // transitions) + (58 k + k^2) ln n.
         for a in [Agent::One, Agent::Two] {
             let i = a.index();
+            let at = sizes.iter().position(|&k| k == want[i]).unwrap();
+            assert_eq!(parse_bic(&l, a).unwrap(), choice.bic[i][at]);
+            // Each agent's BIC is of its own terms: -2 (motion + durations +
+            // transitions) + (58 k + k^2) ln n.
             let (mut ln_l, mut n) = (0.0, 0);
             for (g, pg) in l.groundings.iter().zip(&l.parses) {
                 let lp = l.grammar.log_posterior(g, pg).unwrap();
@@ -51,12 +58,50 @@ fn bic_gives_wave_hands_twelve_labels_and_hand_over_five() {
             let got = parse_bic(&l, a).unwrap();
             assert!((got - want).abs() <= 1e-9 * want.abs(), "{got} {want}");
         }
+        // The sizes tried and not kept were worse.
+        for i in 0..2 {
+            let at = sizes.iter().position(|&k| k == want[i]).unwrap();
+            for (j, b) in choice.bic[i].iter().enumerate() {
+                assert!(
+                    j == at || *b > choice.bic[i][at],
+                    "{}: {choice:?}",
+                    c.name()
+                );
+            }
+        }
         let mut fixed = cfg.clone();
-        fixed.actions = want;
-        assert_eq!(
-            learn(c.name(), &seqs, &fixed, &Silent).unwrap().grammar,
-            l.grammar
+        fixed.actions = ActionSizes::Fixed(want);
+        let plain = learn(c.name(), &seqs, &fixed, &Silent).unwrap();
+        // The same grammar but for the provenance saying how the sizes came.
+        let mut same = l.grammar.clone();
+        let how = format!(" (chosen by BIC from {sizes:?})");
+        assert!(
+            same.provenance.notes.contains(&how),
+            "{}",
+            same.provenance.notes
+        );
+        same.provenance.notes = same.provenance.notes.replace(&how, "");
+        assert_eq!(plain.grammar, same);
+        assert_eq!(plain.sizes, None);
+    }
+}
+
+#[test]
+fn unusable_sizes_are_refused() {
+    let seqs = training(Category::HandOver);
+    for bad in [
+        ActionSizes::Chosen(vec![]),
+        ActionSizes::Chosen(vec![12, 5]),
+        ActionSizes::Chosen(vec![5, 5]),
+        ActionSizes::Chosen(vec![1, 5]),
+        ActionSizes::Fixed([5, 1]),
+    ] {
+        let mut cfg = LearnConfig::default();
+        cfg.actions = bad.clone();
+        let e = learn("hand-over", &seqs, &cfg, &Silent).unwrap_err();
+        assert!(
+            e.to_string().contains("atomic-action sizes"),
+            "{bad:?}: {e}"
         );
     }
-    assert!(learn_choosing_sizes("x", &training(Category::HandOver), &cfg, &[], &Silent).is_err());
 }

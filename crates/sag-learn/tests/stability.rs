@@ -149,17 +149,20 @@ fn nodes_that_no_interval_carries_keep_no_edges() {
     // so that some node of agent 2 is empty where agent 1's of the same
     // index is not.
     let mut one_sided = false;
-    for (seed, actions) in [(1u64, [5, 5]), (2, [5, 5]), (3, [5, 5]), (1, [3, 40])] {
+    // The default sizes (chosen by BIC) at three seeds, and a lopsided pair.
+    for (seed, actions) in [(1u64, None), (2, None), (3, None), (1, Some([3, 40]))] {
         // Sec. VIII's training split, corpus and learner at the seed.
         let (train, _) = sag_synth::protocol_split(Category::ShakeHands);
-        let few = if actions[1] > 5 { 2 } else { train.len() };
+        let few = if actions.is_some() { 2 } else { train.len() };
         let seqs: Vec<Sequence> = train[..few]
             .iter()
             .map(|&(c, s, i)| generate(c, s, i, seed, &SynthConfig::default()).unwrap())
             .collect();
         let mut c = cfg.clone();
         c.seed = seed;
-        c.actions = actions;
+        if let Some(k) = actions {
+            c.actions = sag_learn::ActionSizes::Fixed(k);
+        }
         let g = learn("shake-hands", &seqs, &c, &Silent).unwrap().grammar;
         one_sided |= (0..3).any(|s| g.actions[0][s].count > 0 && g.actions[1][s].count == 0)
             && g.actions[1].iter().any(|m| m.count == 0);

@@ -20,8 +20,8 @@
 //! - `SAG_RESTARTS=K`: the learner's independent restarts per stage
 //!   (`LearnConfig::restarts`; default 3).
 //! - `SAG_ACTIONS=A,B`: the sizes of agent 1's and agent 2's atomic-action
-//!   dictionaries (`LearnConfig::actions`; default 5,5); `SAG_ACTIONS=auto`
-//!   chooses them per agent by BIC as `sag learn --actions auto` does.
+//!   dictionaries (`LearnConfig::actions`; by default each agent's chosen
+//!   by BIC, as `sag learn` does; `SAG_ACTIONS=auto` says so).
 //! - `SAG_PRUNE=T,C`: the learner's pruning thresholds of transitions and
 //!   concurrency (`LearnConfig::prune_transitions`, `prune_concurrency`;
 //!   default the paper's 0.05,0.1).
@@ -114,8 +114,11 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     {
         cfg.restarts = k;
     }
+    if std::env::var("SAG_ACTIONS").is_ok_and(|v| v == "auto") {
+        cfg.actions = sag_learn::ActionSizes::Chosen(sag_learn::sizes::SIZES.to_vec());
+    }
     if let Some([a, b]) = env_list("SAG_ACTIONS").and_then(|v| <[u64; 2]>::try_from(v).ok()) {
-        cfg.actions = [a as usize, b as usize];
+        cfg.actions = sag_learn::ActionSizes::Fixed([a as usize, b as usize]);
     }
     if let Some([t, c]) = env_list("SAG_PRUNE").and_then(|v| <[f64; 2]>::try_from(v).ok()) {
         cfg.prune_transitions = t;
@@ -126,14 +129,8 @@ fn scan(c: Category, seed: u64, merge: &[u64], dir: &std::path::Path) -> Tally {
     let learner = fixed("SAG_LEARNER_SEED").unwrap_or(seed);
     let trained = fixed("SAG_TRAIN_SEED").unwrap_or(corpus);
     let tested = fixed("SAG_TEST_SEED").unwrap_or(corpus);
-    let auto = std::env::var("SAG_ACTIONS").is_ok_and(|v| v == "auto");
-    let g = common::trained_choosing(
-        c,
-        trained,
-        learner,
-        cfg,
-        auto.then_some(&sag_learn::sizes::SIZES[..]),
-    );
+    let auto = matches!(cfg.actions, sag_learn::ActionSizes::Chosen(_));
+    let g = common::trained_from(c, trained, learner, cfg);
     if auto {
         eprintln!(
             "{} (seed {seed}): {} / {} atomic actions by BIC",

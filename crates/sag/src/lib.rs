@@ -191,7 +191,7 @@ pub mod prelude {
     };
     pub use sag_kinematics::geometry::{Capsule, DisabledPairs, HumanPoints};
     pub use sag_kinematics::{ArmCapsules, BasePose, Baxter, Chain, CollisionModel, Robot};
-    pub use sag_learn::{LearnConfig, Learned, Observer, Silent, learn, learn_many};
+    pub use sag_learn::{ActionSizes, LearnConfig, Learned, Observer, Silent, learn, learn_many};
     pub use sag_segment::SegmentConfig;
     pub use sag_sim::{SimBaxter, SimConfig};
     pub use sag_skeleton::clean::{CleanConfig, clean};

@@ -15,18 +15,11 @@ pub(crate) fn trained(c: Category, seed: u64, cfg: LearnConfig) -> Grammar {
 
 /// The grammar of `c` learned from its training split with the corpus at
 /// `corpus` and the learner with `cfg` at `learner`.
-pub(crate) fn trained_from(c: Category, corpus: u64, learner: u64, cfg: LearnConfig) -> Grammar {
-    trained_choosing(c, corpus, learner, cfg, None)
-}
-
-/// [`trained_from`], or with `sizes` each agent's dictionary size chosen
-/// from them by BIC (`sag learn --actions auto`).
-pub(crate) fn trained_choosing(
+pub(crate) fn trained_from(
     c: Category,
     corpus: u64,
     learner: u64,
     mut cfg: LearnConfig,
-    sizes: Option<&[usize]>,
 ) -> Grammar {
     let (train, _) = protocol_split(c);
     let seqs: Vec<_> = train
@@ -34,15 +27,7 @@ pub(crate) fn trained_choosing(
         .map(|&(c, s, i)| generate(c, s, i, corpus, &SynthConfig::default()).unwrap())
         .collect();
     cfg.seed = learner;
-    match sizes {
-        None => learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar,
-        Some(sizes) => {
-            sag_learn::sizes::learn_choosing_sizes(c.name(), &seqs, &cfg, sizes, &Silent)
-                .unwrap()
-                .0
-                .grammar
-        }
-    }
+    learn(c.name(), &seqs, &cfg, &Silent).unwrap().grammar
 }
 
 /// Arm commands the collision guard cut because of the robot's torso,
