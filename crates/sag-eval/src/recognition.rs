@@ -550,20 +550,51 @@ pub fn fit_cross_validated(
     held_out(train, learn_cfg, cfg)?.fit(what)
 }
 
-/// Recognition of every recording of `test` (labelled by category; cleaned
-/// already, see [`prepared`]) by a recogniser over `grammars` and
-/// `background`, scored at each of [`FRACTIONS`].
-pub fn evaluate_recognition(
+/// What a recogniser believed of each test recording at each of
+/// [`FRACTIONS`] and at its end ([`test_beliefs`]): the costly part of
+/// [`evaluate_recognition`], kept so that [`score_beliefs`] can score it
+/// under other temperatures, biases and track weights (the evidence of
+/// each track depends only on the grammars and their spread).
+#[derive(Debug, Clone)]
+pub struct TestBeliefs {
+    options: Vec<String>,
+    interactions: usize,
+    min_spread: Option<f64>,
+    files: Vec<BelievedFile>,
+}
+
+/// One recording of [`TestBeliefs`]: its name, its interaction, that
+/// interaction's index, the beliefs at the fractions and at the end.
+type BelievedFile = (String, String, usize, Vec<Belief>, Option<Belief>);
+
+impl TestBeliefs {
+    /// The spread the evidence was scored at.
+    pub fn min_spread(&self) -> Option<f64> {
+        self.min_spread
+    }
+
+    /// Per recording, its name, the recogniser's own beliefs at the
+    /// fractions and at its end.
+    pub fn files(&self) -> impl Iterator<Item = (&str, &[Belief], Option<&Belief>)> {
+        self.files
+            .iter()
+            .map(|(name, _, _, at, last)| (name.as_str(), at.as_slice(), last.as_ref()))
+    }
+}
+
+/// The beliefs of a recogniser over `grammars` and `background` with
+/// `cfg` on every recording of `test` (labelled by category; cleaned
+/// already, see [`prepared`]), in parallel.
+pub fn test_beliefs(
     grammars: &[Grammar],
     background: &Grammar,
     test: &[Sequence],
     cfg: &InteractionConfig,
-) -> Result<RecognitionResults, EvalError> {
+) -> Result<TestBeliefs, EvalError> {
     let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
         .map_err(|e| input("recogniser", e))?;
     let options = rec.names().to_vec();
-    let k = options.len();
-    let per_file: Vec<(FileResult, Vec<Belief>, usize)> = test
+    let files = test
         .par_iter()
         .map(|seq| -> Result<_, EvalError> {
             let truth = options
@@ -582,23 +613,99 @@ pub fn evaluate_recognition(
                 .filter_map(|&f| at_fraction(&beliefs, f).cloned())
                 .collect();
             let last = beliefs.last().cloned();
+            Ok((
+                seq.meta.name.clone(),
+                seq.meta.category.clone(),
+                truth,
+                at,
+                last,
+            ))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(TestBeliefs {
+        options,
+        interactions: grammars.len(),
+        min_spread: cfg.min_spread,
+        files,
+    })
+}
+
+/// Recognition of every recording of `test` (labelled by category; cleaned
+/// already, see [`prepared`]) by a recogniser over `grammars` and
+/// `background`, scored at each of [`FRACTIONS`]: [`score_beliefs`] of
+/// [`test_beliefs`].
+pub fn evaluate_recognition(
+    grammars: &[Grammar],
+    background: &Grammar,
+    test: &[Sequence],
+    cfg: &InteractionConfig,
+) -> Result<RecognitionResults, EvalError> {
+    score_beliefs(&test_beliefs(grammars, background, test, cfg)?, cfg)
+}
+
+/// The results of `beliefs` under `cfg`'s temperature, background bias
+/// and track weights: each belief's probabilities and answer computed
+/// again from its tracks' evidence, as the recogniser computes them.
+/// Refused when `cfg`'s spread is not the one the evidence was scored at.
+pub fn score_beliefs(
+    beliefs: &TestBeliefs,
+    cfg: &InteractionConfig,
+) -> Result<RecognitionResults, EvalError> {
+    if cfg.min_spread != beliefs.min_spread {
+        return Err(input(
+            "recognition",
+            format!(
+                "the evidence was scored with the terms' spread {}, not {}",
+                spread_words(beliefs.min_spread),
+                spread_words(cfg.min_spread)
+            ),
+        ));
+    }
+    let options = beliefs.options.clone();
+    let k = options.len();
+    let interactions = beliefs.interactions;
+    let ln_prior = biased_prior(beliefs.interactions, Some(cfg.none_weight), cfg.none_bias);
+    let again = |b: &Belief| -> Belief {
+        let ln_evidence = combine(&b.tracks, &cfg.track_weights);
+        let probabilities = posterior(&ln_evidence, &ln_prior, cfg.temperature);
+        // The first option of highest probability, as the recogniser's.
+        let best = (0..probabilities.len()).fold(0, |a, i| {
+            if probabilities[i] > probabilities[a] || probabilities[a].is_nan() {
+                i
+            } else {
+                a
+            }
+        });
+        Belief {
+            ln_evidence,
+            probabilities,
+            best,
+            ..b.clone()
+        }
+    };
+    let per_file: Vec<(FileResult, Vec<Belief>, usize)> = beliefs
+        .files
+        .iter()
+        .map(|(source, truth_name, truth, at, last)| {
+            let at: Vec<Belief> = at.iter().map(again).collect();
+            let last = last.as_ref().map(again);
             let file = FileResult {
-                source: seq.meta.name.clone(),
-                truth: seq.meta.category.clone(),
+                source: source.clone(),
+                truth: truth_name.clone(),
                 recognized: at.iter().map(|b| options[b.best].clone()).collect(),
                 probabilities: last
                     .map(|b| options.iter().cloned().zip(b.probabilities).collect())
                     .unwrap_or_default(),
             };
-            Ok((file, at, truth))
+            (file, at, *truth)
         })
-        .collect::<Result<_, _>>()?;
+        .collect();
     let m = FRACTIONS.len();
     // Each belief again without the truth's grammar: the others' evidence
     // is their own, so this is what a recogniser without it would say.
-    let open_set = grammars.len() >= 2;
+    let open_set = interactions >= 2;
     let ln_prior_without = biased_prior(
-        grammars.len().saturating_sub(1),
+        interactions.saturating_sub(1),
         Some(cfg.none_weight),
         cfg.none_bias,
     );
@@ -668,7 +775,7 @@ pub fn evaluate_recognition(
         .map(|b| b.count as f64 / total * (b.accuracy - b.confidence).abs())
         .sum();
     Ok(RecognitionResults {
-        chance: 1.0 / grammars.len().max(1) as f64,
+        chance: 1.0 / interactions.max(1) as f64,
         options,
         temperature: cfg.temperature,
         none_bias: cfg.none_bias,

@@ -12,8 +12,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use sag_eval::recognition::{
-    Calibrate, HeldOut, RecognitionResults, evaluate_recognition, fit_cross_validated, held_out,
-    learn_grammars, prepared, timeline,
+    Calibrate, HeldOut, RecognitionResults, TestBeliefs, evaluate_recognition, fit_cross_validated,
+    held_out, learn_grammars, prepared, score_beliefs, test_beliefs, timeline,
 };
 use sag_infer::InteractionConfig;
 use sag_learn::LearnConfig;
@@ -121,11 +121,14 @@ impl Learned {
 
     /// Scores the prepared test recordings with `calibrate` fitted on the
     /// held-out evidence instead of the temperature alone: the fit, the
-    /// settings it gives, and the results, shown under `what`.
+    /// settings it gives, and the results, shown under `what`. `beliefs`,
+    /// the test recordings' evidence at some spread, is scored again when
+    /// the fit keeps that spread (the recogniser is run again otherwise).
     fn evaluate_fitted(
         &self,
         what: &str,
         test: &[Sequence],
+        beliefs: &TestBeliefs,
         calibrate: Calibrate,
     ) -> (
         sag_infer::Calibration,
@@ -135,7 +138,11 @@ impl Learned {
         let fitted = self.held.fit(calibrate).unwrap();
         let mut cfg = self.cfg.clone();
         fitted.apply(&mut cfg);
-        let r = evaluate_recognition(&self.grammars, &self.background, test, &cfg).unwrap();
+        let r = if cfg.min_spread == beliefs.min_spread() {
+            score_beliefs(beliefs, &cfg).unwrap()
+        } else {
+            evaluate_recognition(&self.grammars, &self.background, test, &cfg).unwrap()
+        };
         show(what, &r);
         (fitted, cfg, r)
     }
@@ -177,16 +184,22 @@ fn synthetic() -> &'static Synthetic {
 }
 
 /// Scores the prepared test set under what was learned, at T = 1 and at
-/// the fitted T.
-fn measure(what: &str, l: &Learned, test: &[Sequence]) -> (RecognitionResults, RecognitionResults) {
+/// the fitted T (the recogniser run once: the evidence does not depend on
+/// the temperature), and returns the evidence for other calibrations.
+fn measure(
+    what: &str,
+    l: &Learned,
+    test: &[Sequence],
+) -> (RecognitionResults, RecognitionResults, TestBeliefs) {
+    let beliefs = test_beliefs(&l.grammars, &l.background, test, &l.cfg).unwrap();
     let mut raw_cfg = l.cfg.clone();
     raw_cfg.temperature = 1.0;
     raw_cfg.none_bias = 0.0;
-    let raw = evaluate_recognition(&l.grammars, &l.background, test, &raw_cfg).unwrap();
+    let raw = score_beliefs(&beliefs, &raw_cfg).unwrap();
     show(&format!("{what}, T = 1"), &raw);
-    let fitted = evaluate_recognition(&l.grammars, &l.background, test, &l.cfg).unwrap();
+    let fitted = score_beliefs(&beliefs, &l.cfg).unwrap();
     show(&format!("{what}, fitted"), &fitted);
-    (raw, fitted)
+    (raw, fitted, beliefs)
 }
 
 /// What every evaluation must show: from half of each recording on, at
@@ -267,11 +280,13 @@ fn none_calibrated(
     what: &str,
     l: &Learned,
     test: &[Sequence],
+    beliefs: &TestBeliefs,
     default: &RecognitionResults,
 ) -> RecognitionResults {
     let (fitted, cfg, r) = l.evaluate_fitted(
         &format!("{what}, none calibrated"),
         test,
+        beliefs,
         Calibrate::new(false, true),
     );
     assert_eq!(l.cfg.track_weights, fitted.track_weights);
@@ -326,8 +341,13 @@ fn none_calibrated(
 /// weights); over learner seeds 2017 and 1-4 the relations' weight
 /// 1.09-1.82 and 0.40-0.54 right from half on (0.45-0.54 with equal
 /// weights: with the terms widened, weighing the tracks no longer helps).
-fn weighed_tracks(l: &Learned, test: &[Sequence]) {
-    let (_, _, r) = l.evaluate_fitted("SBU, tracks weighed", test, Calibrate::new(true, false));
+fn weighed_tracks(l: &Learned, test: &[Sequence], beliefs: &TestBeliefs) {
+    let (_, _, r) = l.evaluate_fitted(
+        "SBU, tracks weighed",
+        test,
+        beliefs,
+        Calibrate::new(true, false),
+    );
     assert_eq!(r.track_weights[0], 1.0);
     assert!(r.track_weights[2] > 1.0, "{:?}", r.track_weights);
     for (i, f) in r.fractions.iter().enumerate() {
@@ -366,10 +386,35 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     let best = every.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
     assert_eq!(l.cfg.min_spread, best.0, "{every:?}");
     let test = l.prepare(&test);
-    let (raw, fitted) = measure("SBU", &l, &test);
+    let (raw, fitted, beliefs) = measure("SBU", &l, &test);
     common_checks(&raw, &fitted, 33.0 / 78.0);
-    none_calibrated("SBU", &l, &test, &fitted);
-    weighed_tracks(&l, &test);
+    none_calibrated("SBU", &l, &test, &beliefs, &fitted);
+    weighed_tracks(&l, &test, &beliefs);
+    // Scoring the evidence again says what the recogniser itself says when
+    // run again at those settings, exactly (on a few recordings, at T = 1,
+    // with a background bias and the tracks weighed otherwise), and another
+    // spread is refused.
+    let few = &test[..12];
+    let again = test_beliefs(&l.grammars, &l.background, few, &l.cfg).unwrap();
+    let mut other = l.cfg.clone();
+    other.temperature = 1.0;
+    other.none_bias = -0.7;
+    other.track_weights = [1.0, 0.5, 1.5];
+    let rescored = score_beliefs(&again, &other).unwrap();
+    let own = test_beliefs(&l.grammars, &l.background, few, &other).unwrap();
+    for (file, (name, at, last)) in rescored.files.iter().zip(own.files()) {
+        assert_eq!(file.source, name);
+        let said: Vec<&String> = at.iter().map(|b| &rescored.options[b.best]).collect();
+        assert_eq!(file.recognized.iter().collect::<Vec<_>>(), said, "{name}");
+        let p: Vec<f64> = rescored
+            .options
+            .iter()
+            .map(|o| file.probabilities[o])
+            .collect();
+        assert_eq!(p, last.unwrap().probabilities, "{name}");
+    }
+    other.min_spread = Some(0.123);
+    assert!(score_beliefs(&again, &other).is_err());
     assert!(fitted.expected_calibration_error < 0.1);
     let uniform = (fitted.options.len() as f64).ln();
     for l in &fitted.log_loss {
@@ -391,7 +436,7 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     let Synthetic { test, learned } = synthetic();
     assert_eq!(test.len(), 30);
     let test = learned.prepare(test);
-    let (raw, fitted) = measure("synthetic", learned, &test);
+    let (raw, fitted, scored) = measure("synthetic", learned, &test);
     common_checks(&raw, &fitted, 12.0 / 30.0);
     // Frames are timed by the recording's own timestamps, from its first
     // frame, as `sag run --grammars` replays them, not by their index: a
@@ -415,7 +460,7 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     for (b, t) in beliefs.iter().zip(&seq.timestamps) {
         assert_eq!(b.t, t - seq.timestamps[0]);
     }
-    none_calibrated("synthetic", learned, &test, &fitted);
+    none_calibrated("synthetic", learned, &test, &scored, &fitted);
     assert!(fitted.expected_calibration_error < 0.2);
 }
 
