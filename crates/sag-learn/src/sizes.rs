@@ -97,12 +97,27 @@ pub struct SizeChoice {
 /// parse's motion likelihood, action durations and action transitions
 /// (eq. 4, 8), `n` the agent's intervals, `p` [`ACTION_PARAMETERS`] per
 /// label that holds an interval and one transition probability per pair of
-/// them. Lower is better. Errors: a parse that does not fit the grammar.
+/// them. Lower is better. Errors: a parse that does not fit the grammar
+/// or its grounding.
 pub fn parse_bic(l: &Learned, a: Agent) -> Result<f64, LearnError> {
     let i = a.index();
     let k = l.grammar.actions[i].len();
+    if l.parses.len() != l.groundings.len() {
+        return Err(LearnError::LengthMismatch {
+            what: "parses and groundings",
+            left: l.parses.len(),
+            right: l.groundings.len(),
+        });
+    }
     let mut parses = Vec::with_capacity(l.parses.len());
-    for pg in &l.parses {
+    for (pg, g) in l.parses.iter().zip(&l.groundings) {
+        if pg.actions(a).len() != g.len() {
+            return Err(LearnError::LengthMismatch {
+                what: "a parse and its grounding",
+                left: pg.actions(a).len(),
+                right: g.len(),
+            });
+        }
         let ivs = intervals_of(pg.actions(a));
         if let Some(iv) = ivs.iter().find(|iv| iv.label >= k) {
             return Err(LearnError::Config(format!(
@@ -112,13 +127,6 @@ pub fn parse_bic(l: &Learned, a: Agent) -> Result<f64, LearnError> {
             )));
         }
         parses.push(ivs);
-    }
-    if parses.len() != l.groundings.len() {
-        return Err(LearnError::LengthMismatch {
-            what: "parses and groundings",
-            left: parses.len(),
-            right: l.groundings.len(),
-        });
     }
     Ok(bic(
         &l.grammar.actions[i],

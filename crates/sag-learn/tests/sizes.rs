@@ -69,6 +69,15 @@ fn bic_gives_wave_hands_twelve_labels_and_hand_over_five() {
                 );
             }
         }
+        // A parse that does not fit: an error, not a panic.
+        let mut bad = l.clone();
+        bad.parses[0].s1.pop();
+        assert!(parse_bic(&bad, Agent::One).is_err());
+        bad.parses.pop();
+        assert!(parse_bic(&bad, Agent::Two).is_err());
+        let mut wrong = l.clone();
+        wrong.parses[0].s2[0] = 99;
+        assert!(parse_bic(&wrong, Agent::Two).is_err());
         let mut fixed = cfg.clone();
         fixed.actions = ActionSizes::Fixed(want);
         let plain = learn(c.name(), &seqs, &fixed, &Silent).unwrap();
