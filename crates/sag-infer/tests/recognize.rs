@@ -342,10 +342,13 @@ fn agreement(c: Category) -> (f64, f64, f64) {
 #[test]
 fn online_recognition_agrees_with_the_learned_parses_well_above_chance() {
     // Measured (seed 2017, the default learner, the training split of each
-    // category): agreement with the learner's parse 0.45-0.53 frame by
-    // frame (0.56-0.67 when the learner's label of any of the last five
-    // frames counts: the online answer lags a boundary), against 0.24-0.26
-    // for always answering the most frequent label. The recogniser sees
+    // category): agreement with the learner's parse 0.42-0.53 frame by
+    // frame (0.53-0.67 when the learner's label of any of the last five
+    // frames counts: the online answer lags a boundary), against 0.18-0.25
+    // for always answering the most frequent label; Pull Up (12 / 8 labels
+    // chosen) 0.42 and Wave Hands (12 / 12) 0.43, where at five labels
+    // an agent every category was at 0.45-0.53 against 0.24-0.26. The
+    // figures below are of five labels an agent. The recogniser sees
     // only the frames so far; the learner's parse saw the whole recording.
     // What that costs, measured with the same grammars: the best parse of
     // the whole recording under the same terms (semi-Markov Viterbi with
