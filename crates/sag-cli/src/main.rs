@@ -155,7 +155,7 @@ enum Command {
         /// interaction keeps more (docs/evaluation.md). With --recognizer the
         /// default is 5 for every grammar, and `auto` is refused: grammars of
         /// more labels explain any motion better, so the recogniser compares
-        /// grammars of one size
+        /// grammars of one size.
         #[arg(long, value_parser = parse_actions)]
         actions: Option<Actions>,
         /// Most Gibbs sweeps per chain.

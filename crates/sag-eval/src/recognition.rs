@@ -664,24 +664,15 @@ pub fn score_beliefs(
     let options = beliefs.options.clone();
     let k = options.len();
     let interactions = beliefs.interactions;
-    let ln_prior = biased_prior(beliefs.interactions, Some(cfg.none_weight), cfg.none_bias);
+    let ln_prior = biased_prior(interactions, Some(cfg.none_weight), cfg.none_bias);
     let again = |b: &Belief| -> Belief {
-        let ln_evidence = combine(&b.tracks, &cfg.track_weights);
-        let probabilities = posterior(&ln_evidence, &ln_prior, cfg.temperature);
-        // The first option of highest probability, as the recogniser's.
-        let best = (0..probabilities.len()).fold(0, |a, i| {
-            if probabilities[i] > probabilities[a] || probabilities[a].is_nan() {
-                i
-            } else {
-                a
-            }
-        });
-        Belief {
-            ln_evidence,
-            probabilities,
-            best,
-            ..b.clone()
-        }
+        Belief::from_tracks(
+            b.t,
+            b.tracks.clone(),
+            &cfg.track_weights,
+            &ln_prior,
+            cfg.temperature,
+        )
     };
     let per_file: Vec<(FileResult, Vec<Belief>, usize)> = beliefs
         .files

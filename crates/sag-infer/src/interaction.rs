@@ -129,6 +129,32 @@ pub struct Belief {
     pub best: usize,
 }
 
+impl Belief {
+    /// The belief at `t` given each option's tracks: their evidence
+    /// weighted by `weights` ([`combine`]), its posterior over `ln_prior` at
+    /// `temperature` ([`posterior`]), and the first option of highest
+    /// probability. What the recogniser says after each frame, and what a
+    /// belief scored again under other settings says.
+    pub fn from_tracks(
+        t: f64,
+        tracks: Vec<[f64; 3]>,
+        weights: &[f64; 3],
+        ln_prior: &[f64],
+        temperature: f64,
+    ) -> Belief {
+        let ln_evidence = combine(&tracks, weights);
+        let probabilities = posterior(&ln_evidence, ln_prior, temperature);
+        let best = crate::recognize::argmax(&probabilities);
+        Belief {
+            t,
+            probabilities,
+            ln_evidence,
+            tracks,
+            best,
+        }
+    }
+}
+
 /// One option: a grammar and its recognisers of agent 1's actions, agent
 /// 2's actions, and the pair's joint sub-tasks.
 #[derive(Debug, Clone)]
@@ -360,16 +386,13 @@ impl InteractionRecognizer {
             }
         }
         let tracks: Vec<[f64; 3]> = self.options.iter().map(Option_::tracks).collect();
-        let ln_evidence = combine(&tracks, &self.cfg.track_weights);
-        let probabilities = posterior(&ln_evidence, &self.ln_prior, self.temperature);
-        let best = crate::recognize::argmax(&probabilities);
-        self.latest.insert(Belief {
+        self.latest.insert(Belief::from_tracks(
             t,
-            probabilities,
-            ln_evidence,
             tracks,
-            best,
-        })
+            &self.cfg.track_weights,
+            &self.ln_prior,
+            self.temperature,
+        ))
     }
 }
 

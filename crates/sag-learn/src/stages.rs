@@ -215,6 +215,23 @@ fn prepare<'a>(seqs: &'a [Sequence], cfg: &LearnConfig) -> Result<Prepared<'a>, 
     })
 }
 
+/// Each sequence's proposed intervals with the labels a chain gave them.
+fn labelled(ranges: &[Vec<std::ops::Range<usize>>], labels: &[Vec<usize>]) -> Vec<Vec<Interval>> {
+    ranges
+        .iter()
+        .zip(labels)
+        .map(|(ivs, labels)| {
+            ivs.iter()
+                .zip(labels)
+                .map(|(r, &label)| Interval {
+                    range: r.clone(),
+                    label,
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// One agent's atomic-action stage at one dictionary size: the interval
 /// proposals of each sequence, the winning chain and the sweeps it ran.
 struct AgentActions {
@@ -269,20 +286,7 @@ fn agent_stage(
             let mut best: Option<(AgentActions, f64)> = None;
             for &k in sizes {
                 let here = run(k)?;
-                let parses: Vec<Vec<Interval>> = here
-                    .intervals
-                    .iter()
-                    .zip(here.chain.labels())
-                    .map(|(ivs, labels)| {
-                        ivs.iter()
-                            .zip(labels)
-                            .map(|(r, &label)| Interval {
-                                range: r.clone(),
-                                label,
-                            })
-                            .collect()
-                    })
-                    .collect();
+                let parses = labelled(&here.intervals, here.chain.labels());
                 let b = sizes::bic(
                     here.chain.models(),
                     &table(here.chain.transitions()),
@@ -321,19 +325,14 @@ fn finish(
     let actions = [agents[0].chain.k, agents[1].chain.k];
     let mut sweeps = [agents[0].sweeps, agents[1].sweeps, 0];
     // Per-frame action labels.
-    let per_frame = |i: usize, n: usize| -> Vec<usize> {
-        let ivs: Vec<Interval> = agents[i].intervals[n]
+    let per_frame = |a: &AgentActions| -> Vec<Vec<usize>> {
+        labelled(&a.intervals, a.chain.labels())
             .iter()
-            .zip(&agents[i].chain.labels()[n])
-            .map(|(r, &l)| Interval {
-                range: r.clone(),
-                label: l,
-            })
-            .collect();
-        labels_of(&ivs, groundings[n].len())
+            .zip(&groundings)
+            .map(|(ivs, g)| labels_of(ivs, g.len()))
+            .collect()
     };
-    let s1: Vec<Vec<usize>> = (0..seqs.len()).map(|n| per_frame(0, n)).collect();
-    let s2: Vec<Vec<usize>> = (0..seqs.len()).map(|n| per_frame(1, n)).collect();
+    let (s1, s2) = (per_frame(&agents[0]), per_frame(&agents[1]));
     // 2. Joint sub-tasks.
     let mut joint_intervals = Vec::with_capacity(seqs.len());
     let mut feats = Vec::with_capacity(seqs.len());
@@ -373,21 +372,14 @@ fn finish(
     let (joint_chain, n, _) = &joint_runs[best];
     sweeps[2] = *n;
     // 3. The grammar.
-    let parses: Vec<ParseGraphs> = (0..seqs.len())
-        .map(|n| {
-            let ivs: Vec<Interval> = joint_intervals[n]
-                .iter()
-                .zip(&joint_chain.labels()[n])
-                .map(|(r, &l)| Interval {
-                    range: r.clone(),
-                    label: l,
-                })
-                .collect();
-            ParseGraphs {
-                j: labels_of(&ivs, groundings[n].len()),
-                s1: s1[n].clone(),
-                s2: s2[n].clone(),
-            }
+    let parses: Vec<ParseGraphs> = labelled(&joint_intervals, joint_chain.labels())
+        .iter()
+        .zip(&groundings)
+        .zip(s1.iter().zip(&s2))
+        .map(|((ivs, g), (s1, s2))| ParseGraphs {
+            j: labels_of(ivs, g.len()),
+            s1: s1.clone(),
+            s2: s2.clone(),
         })
         .collect();
     let action_chains = [&agents[0].chain, &agents[1].chain];
