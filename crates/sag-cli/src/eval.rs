@@ -141,7 +141,13 @@ pub(crate) fn recognize(
     let (grammars, background) =
         recognition::learn_grammars(&train, &learn).map_err(|e| e.to_string())?;
     let mut cfg = sag_infer::InteractionConfig::default();
-    let fitted = recognition::fit_cross_validated(&train, &learn, &cfg, calibrate)
+    let describe = !calibrate.no_descriptor;
+    let descriptor = if describe {
+        Some(recognition::learn_descriptor(&train, &learn, &cfg).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    let fitted = recognition::fit_cross_validated(&train, &learn, &cfg, describe, calibrate)
         .map_err(|e| e.to_string())?;
     fitted.apply(&mut cfg);
     let test: Vec<Sequence> = test
@@ -149,8 +155,9 @@ pub(crate) fn recognize(
         .map(|s| recognition::prepared(s, &learn))
         .collect::<Result<_, _>>()
         .map_err(|e| e.to_string())?;
-    let r = recognition::evaluate_recognition(&grammars, &background, &test, &cfg)
-        .map_err(|e| e.to_string())?;
+    let r =
+        recognition::evaluate_recognition(&grammars, &background, descriptor.as_ref(), &test, &cfg)
+            .map_err(|e| e.to_string())?;
     recognition::write(&r, out).map_err(|e| e.to_string())?;
     for line in recognition::markdown(&r).lines() {
         say!("{line}");

@@ -198,6 +198,12 @@ enum Command {
         /// and worse on the synthetic corpus's other scenarios (docs/evaluation.md).
         #[arg(long, requires = "recognizer")]
         weigh_tracks: bool,
+        /// With --recognizer: no descriptor (descriptor.json), the grammars' evidence alone.
+        /// By default a descriptor, a logistic regression over summaries of both people's
+        /// arms, head, legs and relations so far, is learned with the grammars and weighed as
+        /// a fourth track (docs/evaluation.md).
+        #[arg(long, requires = "recognizer")]
+        no_descriptor: bool,
     },
     /// Recognise which interaction each recording's first person is starting.
     #[command(
@@ -378,6 +384,9 @@ enum Command {
         /// --weigh-tracks`).
         #[arg(long, requires = "recognize")]
         weigh_tracks: bool,
+        /// With --recognize: no descriptor (as `sag learn --recognizer --no-descriptor`).
+        #[arg(long, requires = "recognize")]
+        no_descriptor: bool,
     },
 }
 
@@ -601,6 +610,7 @@ fn main() -> ExitCode {
             recognizer,
             calibrate_none,
             weigh_tracks,
+            no_descriptor,
         } => match learn_sizes(actions, recognizer) {
             Err(e) => Err(e),
             Ok(sizes) => {
@@ -615,10 +625,10 @@ fn main() -> ExitCode {
                     value.merge_still = [merge_still.contains(&1), merge_still.contains(&2)];
                     value
                 };
-                let recognizer = recognizer.then_some(sag_eval::recognition::Calibrate::new(
-                    weigh_tracks,
-                    calibrate_none,
-                ));
+                let recognizer = recognizer.then_some(
+                    sag_eval::recognition::Calibrate::new(weigh_tracks, calibrate_none)
+                        .without_descriptor(no_descriptor),
+                );
                 grammar::learn(&category, &data, &out, &cfg, report, recognizer)
             }
         },
@@ -686,6 +696,7 @@ fn main() -> ExitCode {
             recognize,
             calibrate_none,
             weigh_tracks,
+            no_descriptor,
         } => (|| {
             let data = match (train.is_empty(), test.is_empty()) {
                 (false, false) => eval::Data::Folders {
@@ -709,7 +720,8 @@ fn main() -> ExitCode {
                     data,
                     limit,
                     seed,
-                    sag_eval::recognition::Calibrate::new(weigh_tracks, calibrate_none),
+                    sag_eval::recognition::Calibrate::new(weigh_tracks, calibrate_none)
+                        .without_descriptor(no_descriptor),
                     &out,
                 )
             } else {

@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 
 use sag_aog::Grammar;
 use sag_eval::recognition::{
-    Calibrate, FRACTIONS, at_fraction, background_sample, fit_cross_validated, prepared,
-    spread_words, timeline,
+    Calibrate, FRACTIONS, at_fraction, background_sample, fit_cross_validated, learn_descriptor,
+    prepared, spread_words, timeline,
 };
-use sag_infer::{InteractionConfig, InteractionRecognizer, NONE};
+use sag_infer::{Descriptor, InteractionConfig, InteractionRecognizer, NONE, TRACKS};
 use sag_learn::{LearnConfig, Silent};
 use sag_skeleton::{Sequence, read_any};
 use serde::{Deserialize, Serialize};
@@ -27,11 +27,12 @@ pub(crate) struct RecognizerFile {
     /// written before it was fitted).
     #[serde(default)]
     pub none_bias: f64,
-    /// The weights of agent 1's actions', agent 2's actions' and the
-    /// pair's sub-tasks' evidence (`[1, 1, 1]` in files written before
-    /// they were fitted).
+    /// The weights of agent 1's actions', agent 2's actions', the pair's
+    /// sub-tasks' and the descriptor's evidence (`[1, 1, 1, 1]` in files
+    /// written before they were fitted; three in files written before the
+    /// descriptor, its weight then 1).
     #[serde(default = "unit_weights")]
-    pub track_weights: [f64; 3],
+    pub track_weights: Vec<f64>,
     /// The grammars' terms' narrowest spread when they score a person
     /// (`null`: as learned, and in files written before it was fitted).
     #[serde(default)]
@@ -45,8 +46,28 @@ pub(crate) struct RecognizerFile {
 
 const RECOGNIZER_FILE: &str = "recognizer.json";
 
-fn unit_weights() -> [f64; 3] {
-    [1.0; 3]
+/// The descriptor beside the grammars (`sag learn --recognizer` writes it
+/// unless `--no-descriptor`).
+const DESCRIPTOR_FILE: &str = "descriptor.json";
+
+fn unit_weights() -> Vec<f64> {
+    vec![1.0; TRACKS]
+}
+
+impl RecognizerFile {
+    /// The four tracks' weights (a file of three gives the descriptor 1).
+    fn weights(&self) -> Result<[f64; TRACKS], String> {
+        let mut w = [1.0; TRACKS];
+        match self.track_weights.len() {
+            3 | TRACKS => {
+                w[..self.track_weights.len()].copy_from_slice(&self.track_weights);
+                Ok(w)
+            }
+            n => Err(format!(
+                "{RECOGNIZER_FILE}: track_weights has {n} entries, not 3 or {TRACKS}"
+            )),
+        }
+    }
 }
 
 /// `sag learn --recognizer`: the background grammar (`none.json`) and the
@@ -71,12 +92,29 @@ pub(crate) fn learn_recognizer(
         path.display()
     );
     let icfg = InteractionConfig::default();
-    let fitted = fit_cross_validated(train, cfg, &icfg, calibrate).map_err(|e| e.to_string())?;
+    let describe = !calibrate.no_descriptor;
+    let descriptor_path = out.join(DESCRIPTOR_FILE);
+    if describe {
+        let d = learn_descriptor(train, cfg, &icfg).map_err(|e| e.to_string())?;
+        sag_run::write_json(&descriptor_path, &d).map_err(|e| e.to_string())?;
+        say!(
+            "learned the descriptor of {} interactions from {} recordings; written to {}",
+            d.classes.len(),
+            train.values().map(Vec::len).sum::<usize>(),
+            descriptor_path.display()
+        );
+    } else if descriptor_path.exists() {
+        // An older descriptor would be used with weights fitted without it.
+        std::fs::remove_file(&descriptor_path)
+            .map_err(|e| format!("{}: {e}", descriptor_path.display()))?;
+    }
+    let fitted =
+        fit_cross_validated(train, cfg, &icfg, describe, calibrate).map_err(|e| e.to_string())?;
     let file = RecognizerFile {
         temperature: fitted.temperature,
         none_weight: icfg.none_weight,
         none_bias: fitted.none_bias,
-        track_weights: fitted.track_weights,
+        track_weights: fitted.track_weights.to_vec(),
         min_spread: fitted.min_spread,
         interactions: train.keys().cloned().collect(),
         fitted_on: train.values().map(Vec::len).sum(),
@@ -84,11 +122,12 @@ pub(crate) fn learn_recognizer(
     let path = out.join(RECOGNIZER_FILE);
     sag_run::write_json(&path, &file).map_err(|e| e.to_string())?;
     say!(
-        "fitted the recogniser's terms' spread ({}), track weights ({:.2} / {:.2} / {:.2}), temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
+        "fitted the recogniser's terms' spread ({}), track weights ({:.2} / {:.2} / {:.2} / {:.2}), temperature ({:.1}) and background bias ({:.1} nats) by two-fold cross-validation; written to {}",
         spread_words(fitted.min_spread),
         fitted.track_weights[0],
         fitted.track_weights[1],
         fitted.track_weights[2],
+        fitted.track_weights[3],
         fitted.temperature,
         fitted.none_bias,
         path.display()
@@ -104,7 +143,10 @@ pub(crate) fn load(dir: &Path) -> Result<(InteractionRecognizer, Option<Recogniz
     let mut paths: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .filter(|p| p.file_name().is_some_and(|n| n != RECOGNIZER_FILE))
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n != RECOGNIZER_FILE && n != DESCRIPTOR_FILE)
+        })
         .collect();
     paths.sort();
     let mut grammars = Vec::new();
@@ -135,10 +177,19 @@ pub(crate) fn load(dir: &Path) -> Result<(InteractionRecognizer, Option<Recogniz
         cfg.temperature = f.temperature;
         cfg.none_weight = f.none_weight;
         cfg.none_bias = f.none_bias;
-        cfg.track_weights = f.track_weights;
+        cfg.track_weights = f.weights()?;
         cfg.min_spread = f.min_spread;
     }
-    let rec = InteractionRecognizer::new(grammars, background, &cfg).map_err(|e| e.to_string())?;
+    let mut rec =
+        InteractionRecognizer::new(grammars, background, &cfg).map_err(|e| e.to_string())?;
+    let descriptor_path = dir.join(DESCRIPTOR_FILE);
+    if let Ok(text) = std::fs::read_to_string(&descriptor_path) {
+        let d: Descriptor = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: {e}", descriptor_path.display()))?;
+        rec = rec
+            .with_descriptor(d)
+            .map_err(|e| format!("{}: {e}", descriptor_path.display()))?;
+    }
     Ok((rec, file))
 }
 

@@ -838,6 +838,7 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
         [
             "approaching.json",
             "departing.json",
+            "descriptor.json",
             "hand-over.json",
             "hugging.json",
             "kicking.json",
@@ -848,9 +849,17 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
             "shake-hands.json"
         ]
     );
+    // The descriptor knows the eight interactions.
+    let d: sag_infer::Descriptor =
+        serde_json::from_str(&std::fs::read_to_string(out.join("descriptor.json")).unwrap())
+            .unwrap();
+    assert_eq!(d.classes.len(), 8);
     // Every grammar, the background's too, at the recogniser's one size:
     // the learner's own default would choose a size for each.
-    for n in names.iter().filter(|n| *n != "recognizer.json") {
+    for n in names
+        .iter()
+        .filter(|n| *n != "recognizer.json" && *n != "descriptor.json")
+    {
         let g: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join(n)).unwrap()).unwrap();
         for a in 0..2 {
@@ -877,10 +886,10 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
         .iter()
         .map(|x| x.as_f64().unwrap())
         .collect();
-    assert_eq!(w.len(), 3);
+    assert_eq!(w.len(), 4);
     assert_eq!(w[0], 1.0);
     assert!(
-        w[1..].iter().all(|x| *x > 0.0) && w[1..] != [1.0, 1.0],
+        w[1..].iter().all(|x| *x > 0.0) && w[1..3] != [1.0, 1.0] && w[3] != 1.0,
         "{r}"
     );
     assert_eq!(r["fitted_on"], 69);
@@ -945,6 +954,31 @@ fn learn_a_recognizer_on_sbus_eight_classes_and_recognize_with_the_documented_js
     assert_ne!(probabilities(&v.to_string()), as_learned);
     v.as_object_mut().unwrap().remove("min_spread");
     assert_eq!(probabilities(&v.to_string()), as_learned);
+    // The descriptor counts as its weight says: weighed 0 it is as if
+    // there were none; a file of three weights (written before the
+    // descriptor) gives it 1; two weights are refused.
+    let descriptor = out.join("descriptor.json");
+    let kept = std::fs::read_to_string(&descriptor).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&fitted).unwrap();
+    let with = probabilities(&v.to_string());
+    v["track_weights"][3] = serde_json::json!(0.0);
+    let weighed_out = probabilities(&v.to_string());
+    assert_ne!(weighed_out, with);
+    std::fs::remove_file(&descriptor).unwrap();
+    v["track_weights"][3] = serde_json::json!(1.0);
+    assert_eq!(probabilities(&v.to_string()), weighed_out);
+    std::fs::write(&descriptor, &kept).unwrap();
+    v["track_weights"].as_array_mut().unwrap().pop();
+    assert_ne!(probabilities(&v.to_string()), weighed_out);
+    v["track_weights"].as_array_mut().unwrap().pop();
+    std::fs::write(&file, v.to_string()).unwrap();
+    let refused = sag(&["recognize", "--grammars", &o, a.to_str().unwrap()]);
+    assert!(!refused.status.success());
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("track_weights has 2 entries"),
+        "{}",
+        String::from_utf8_lossy(&refused.stderr)
+    );
     std::fs::write(&file, fitted).unwrap();
     // The text form names every file; a folder is searched.
     let text = ok(&sag(&[
@@ -1089,7 +1123,11 @@ fn eval_recognize_on_sbus_eight_classes_writes_the_documented_files() {
     // Without --calibrate-none the background has no bias; "none" with each
     // recording's own grammar left out is measured all the same.
     assert_eq!(r["none_bias"].as_f64(), Some(0.0));
-    assert_eq!(r["track_weights"], serde_json::json!([1.0, 1.0, 1.0]));
+    // The grammars' tracks weigh 1 without --weigh-tracks; the
+    // descriptor's weight is fitted.
+    let w = r["track_weights"].as_array().unwrap();
+    assert_eq!(w[..3], [1.0, 1.0, 1.0]);
+    assert!(w[3].as_f64().unwrap() != 1.0, "{r}");
     let spread = &r["min_spread"];
     assert!(
         spread.is_null() || sag_eval::recognition::SPREADS.contains(&spread.as_f64()),

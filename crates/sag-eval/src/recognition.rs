@@ -9,9 +9,11 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use sag_aog::Grammar;
+use sag_infer::descriptor::DEFAULT_L2;
 use sag_infer::{
-    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
-    fit_calibration, fit_track_weights, held_out_loss, posterior,
+    Belief, Calibration, Descriptor, InteractionConfig, InteractionRecognizer, NONE, TRACKS,
+    biased_prior, combine, fit_calibration, fit_track_weights, held_out_loss, posterior,
+    without_option,
 };
 use sag_learn::{ActionSizes, LearnConfig, Silent, learn};
 use sag_skeleton::Sequence;
@@ -84,6 +86,41 @@ pub fn learn_grammars(
         .pop()
         .ok_or_else(|| input("training set", "no background grammar"))?;
     Ok((grammars, background))
+}
+
+/// The descriptor of a recogniser ([`sag_infer::descriptor`]) fitted to
+/// every recording of `train` (cleaned as the learner cleans them, see
+/// [`prepared`]; grounded as `cfg` grounds), with the default penalty.
+pub fn learn_descriptor(
+    train: &BTreeMap<String, Vec<Sequence>>,
+    learn_cfg: &LearnConfig,
+    cfg: &InteractionConfig,
+) -> Result<Descriptor, EvalError> {
+    let cleaned: Vec<Sequence> = train
+        .values()
+        .flatten()
+        .map(|s| prepared(s, learn_cfg))
+        .collect::<Result<_, _>>()?;
+    let refs: Vec<&Sequence> = cleaned.iter().collect();
+    Descriptor::fit(&refs, &cfg.grounding, DEFAULT_L2).map_err(|e| input("descriptor", e))
+}
+
+/// A recogniser over `grammars`, `background` as "none of these", and the
+/// descriptor when there is one.
+pub fn recognizer(
+    grammars: &[Grammar],
+    background: &Grammar,
+    descriptor: Option<&Descriptor>,
+    cfg: &InteractionConfig,
+) -> Result<InteractionRecognizer, EvalError> {
+    let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
+        .map_err(|e| input("recogniser", e))?;
+    match descriptor {
+        Some(d) => rec
+            .with_descriptor(d.clone())
+            .map_err(|e| input("recogniser", e)),
+        None => Ok(rec),
+    }
 }
 
 /// The background grammar's recordings: as many as the median interaction
@@ -194,8 +231,8 @@ pub struct RecognitionResults {
     /// The background's bias used, nats.
     pub none_bias: f64,
     /// The tracks' weights used (agent 1's actions, agent 2's, the pair's
-    /// joint sub-tasks).
-    pub track_weights: [f64; 3],
+    /// joint sub-tasks, the descriptor's).
+    pub track_weights: [f64; TRACKS],
     /// The terms' narrowest spread used ([`InteractionConfig::min_spread`];
     /// `None`: as learned).
     pub min_spread: Option<f64>,
@@ -225,37 +262,25 @@ pub struct RecognitionResults {
     pub files: Vec<FileResult>,
 }
 
-/// `ln_evidence` (the interactions, then "none") with interaction `truth`
-/// left out: what a recogniser without that interaction's grammar would
-/// have weighed. The person then does none of its interactions.
-pub fn without<T: Copy>(ln_evidence: &[T], truth: usize) -> Vec<T> {
-    ln_evidence
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != truth)
-        .map(|(_, e)| *e)
-        .collect()
-}
-
 /// Evidence cases: per option each track's evidence ([`Belief::tracks`];
 /// "none" last), and the index of the true option.
-pub type TrackCases = Vec<(Vec<[f64; 3]>, usize)>;
+pub type TrackCases = Vec<(Vec<[f64; TRACKS]>, usize)>;
 
 /// The evidence cases of `held_out` (labelled by category, cleaned) under
-/// a recogniser over `grammars` and `background`: at every fraction of
+/// a recogniser over `grammars`, `background` and `descriptor`: at every fraction of
 /// [`FRACTIONS`] of each recording, its options' evidence per track
 /// ("none" last) and the index of its true interaction, and, with two grammars or more,
 /// the same evidence with the true interaction's grammar left out and
-/// "none" the truth ([`without`]; one option fewer). Recordings of other
+/// "none" the truth ([`without_option`]; one option fewer). Recordings of other
 /// interactions are left out.
 pub fn cases_on(
     grammars: &[Grammar],
     background: &Grammar,
+    descriptor: Option<&Descriptor>,
     held_out: &[Sequence],
     cfg: &InteractionConfig,
 ) -> Result<TrackCases, EvalError> {
-    let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
-        .map_err(|e| input("recogniser", e))?;
+    let rec = recognizer(grammars, background, descriptor, cfg)?;
     let names = rec.names().to_vec();
     let open_set = grammars.len() >= 2;
     let cases: Vec<TrackCases> = held_out
@@ -269,7 +294,7 @@ pub fn cases_on(
             let mut out = Vec::new();
             for b in FRACTIONS.iter().filter_map(|&f| at_fraction(&beliefs, f)) {
                 if open_set {
-                    let e = without(&b.tracks, truth);
+                    let e = without_option(&b.tracks, truth);
                     let none = e.len() - 1;
                     out.push((e, none));
                 }
@@ -281,20 +306,25 @@ pub fn cases_on(
     Ok(cases.into_iter().flatten().collect())
 }
 
-/// What [`fit_cross_validated`] fits besides the temperature (by default
-/// nothing: the tracks weigh 1 each and the background has no bias).
+/// What [`fit_cross_validated`] fits besides the temperature and the
+/// descriptor's weight (by default nothing: the grammars' tracks weigh 1
+/// each and the background has no bias).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
 pub struct Calibrate {
-    /// The weights of the three tracks' evidence
-    /// ([`sag_infer::fit_track_weights`], on the recordings of the
-    /// grammars' interactions).
+    /// The weights of the grammars' three tracks' evidence besides the
+    /// descriptor's ([`sag_infer::fit_track_weights`], on the recordings of
+    /// the grammars' interactions).
     pub track_weights: bool,
     /// The background's bias, on those recordings and on the same with
     /// their own grammar left out ("none" right), weighed by how often the
     /// prior says people do none of the interactions
     /// ([`sag_infer::fit_calibration`]).
     pub none_bias: bool,
+    /// Whether the recogniser goes without a descriptor (the grammars'
+    /// evidence alone; by default a descriptor is learned with the grammars
+    /// and its weight fitted).
+    pub no_descriptor: bool,
 }
 
 impl Calibrate {
@@ -304,7 +334,14 @@ impl Calibrate {
         Calibrate {
             track_weights,
             none_bias,
+            no_descriptor: false,
         }
+    }
+
+    /// The same, without a descriptor when `no` says so.
+    pub fn without_descriptor(mut self, no: bool) -> Self {
+        self.no_descriptor = no;
+        self
     }
 }
 
@@ -328,9 +365,10 @@ pub const SPREADS: [Option<f64>; 7] = [
 /// when it is first asked for and kept.
 #[derive(Debug, Clone)]
 pub struct HeldOut {
-    /// Per fold, the grammars and background learned on one half and the
-    /// other half, prepared (none for cases given ready).
-    folds: Vec<(Vec<Grammar>, Grammar, Vec<Sequence>)>,
+    /// Per fold, the grammars, background and descriptor (if asked for)
+    /// learned on one half, and the other half, prepared (none for cases
+    /// given ready).
+    folds: Vec<Fold>,
     /// The recogniser's settings the cases are scored with (but the
     /// spread).
     cfg: InteractionConfig,
@@ -343,6 +381,9 @@ pub struct HeldOut {
     /// The prior weight of "none" the cases were scored for.
     pub none_weight: f64,
 }
+
+/// One fold of [`HeldOut`].
+type Fold = (Vec<Grammar>, Grammar, Option<Descriptor>, Vec<Sequence>);
 
 /// A spread in words: `as learned` or `at least 0.35`.
 pub fn spread_words(s: Option<f64>) -> String {
@@ -364,11 +405,11 @@ impl SpreadCases {
     /// The calibration `what` asks for on these cases, and the held-out
     /// loss it leaves ([`sag_infer::held_out_loss`], what it minimised).
     pub fn fit(&self, what: Calibrate, none_weight: f64) -> (Calibration, f64) {
-        let w = if what.track_weights {
-            fit_track_weights(&self.known, none_weight)
-        } else {
-            [1.0; 3]
-        };
+        // The descriptor's weight is always fitted (its log-probabilities
+        // are in nats of another measure than the grammars' evidence); the
+        // grammars' agent 2 and pair tracks when asked.
+        let free: &[usize] = if what.track_weights { &[1, 2, 3] } else { &[3] };
+        let w = fit_track_weights(&self.known, none_weight, free);
         let weighed = |cases: &TrackCases| -> Vec<(Vec<f64>, usize)> {
             cases.iter().map(|(e, t)| (combine(e, &w), *t)).collect()
         };
@@ -423,8 +464,14 @@ impl HeldOut {
         let mut at = self.cfg.clone();
         at.min_spread = self.grid[i];
         let mut cases = Vec::new();
-        for (grammars, background, scored) in &self.folds {
-            cases.extend(cases_on(grammars, background, scored, &at)?);
+        for (grammars, background, descriptor, scored) in &self.folds {
+            cases.extend(cases_on(
+                grammars,
+                background,
+                descriptor.as_ref(),
+                scored,
+                &at,
+            )?);
         }
         // A known case weighs every interaction and "none"; an unknown one
         // has one interaction fewer.
@@ -489,13 +536,14 @@ impl HeldOut {
 }
 
 /// [`HeldOut`] of `train` at the spreads of [`SPREADS`] (`cfg`'s own
-/// spread is not used; the grammars are learned once per fold, the cases
-/// scored as the fit asks for them). Every interaction needs at least two
-/// recordings.
+/// spread is not used; the grammars, and with `describe` a descriptor, are
+/// learned once per fold, the cases scored as the fit asks for them).
+/// Every interaction needs at least two recordings.
 pub fn held_out(
     train: &BTreeMap<String, Vec<Sequence>>,
     learn_cfg: &LearnConfig,
     cfg: &InteractionConfig,
+    describe: bool,
 ) -> Result<HeldOut, EvalError> {
     if let Some((c, _)) = train.iter().find(|(_, v)| v.len() < 2) {
         return Err(input(
@@ -521,12 +569,17 @@ pub fn held_out(
         };
         let (fit, score) = (half(fold), half(1 - fold));
         let (grammars, background) = learn_grammars(&fit, learn_cfg)?;
+        let descriptor = if describe {
+            Some(learn_descriptor(&fit, learn_cfg, cfg)?)
+        } else {
+            None
+        };
         let scored: Vec<Sequence> = score
             .values()
             .flatten()
             .map(|s| prepared(s, learn_cfg))
             .collect::<Result<_, _>>()?;
-        folds.push((grammars, background, scored));
+        folds.push((grammars, background, descriptor, scored));
     }
     Ok(HeldOut {
         folds,
@@ -545,9 +598,10 @@ pub fn fit_cross_validated(
     train: &BTreeMap<String, Vec<Sequence>>,
     learn_cfg: &LearnConfig,
     cfg: &InteractionConfig,
+    describe: bool,
     what: Calibrate,
 ) -> Result<Calibration, EvalError> {
-    held_out(train, learn_cfg, cfg)?.fit(what)
+    held_out(train, learn_cfg, cfg, describe)?.fit(what)
 }
 
 /// What a recogniser believed of each test recording at each of
@@ -582,17 +636,17 @@ impl TestBeliefs {
     }
 }
 
-/// The beliefs of a recogniser over `grammars` and `background` with
-/// `cfg` on every recording of `test` (labelled by category; cleaned
-/// already, see [`prepared`]), in parallel.
+/// The beliefs of a recogniser over `grammars`, `background` and
+/// `descriptor` with `cfg` on every recording of `test` (labelled by
+/// category; cleaned already, see [`prepared`]), in parallel.
 pub fn test_beliefs(
     grammars: &[Grammar],
     background: &Grammar,
+    descriptor: Option<&Descriptor>,
     test: &[Sequence],
     cfg: &InteractionConfig,
 ) -> Result<TestBeliefs, EvalError> {
-    let rec = InteractionRecognizer::new(grammars.to_vec(), Some(background.clone()), cfg)
-        .map_err(|e| input("recogniser", e))?;
+    let rec = recognizer(grammars, background, descriptor, cfg)?;
     let options = rec.names().to_vec();
     let files = test
         .par_iter()
@@ -631,16 +685,20 @@ pub fn test_beliefs(
 }
 
 /// Recognition of every recording of `test` (labelled by category; cleaned
-/// already, see [`prepared`]) by a recogniser over `grammars` and
-/// `background`, scored at each of [`FRACTIONS`]: [`score_beliefs`] of
-/// [`test_beliefs`].
+/// already, see [`prepared`]) by a recogniser over `grammars`,
+/// `background` and `descriptor`, scored at each of [`FRACTIONS`]:
+/// [`score_beliefs`] of [`test_beliefs`].
 pub fn evaluate_recognition(
     grammars: &[Grammar],
     background: &Grammar,
+    descriptor: Option<&Descriptor>,
     test: &[Sequence],
     cfg: &InteractionConfig,
 ) -> Result<RecognitionResults, EvalError> {
-    score_beliefs(&test_beliefs(grammars, background, test, cfg)?, cfg)
+    score_beliefs(
+        &test_beliefs(grammars, background, descriptor, test, cfg)?,
+        cfg,
+    )
 }
 
 /// The results of `beliefs` under `cfg`'s temperature, background bias
@@ -705,7 +763,7 @@ pub fn score_beliefs(
         for (_, at, truth) in &per_file {
             for (i, b) in at.iter().enumerate() {
                 let p = posterior(
-                    &without(&b.ln_evidence, *truth),
+                    &combine(&without_option(&b.tracks, *truth), &cfg.track_weights),
                     &ln_prior_without,
                     cfg.temperature,
                 );

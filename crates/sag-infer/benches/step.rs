@@ -2,7 +2,8 @@
 //! and scored, eq. 13 solved for both arms of the pair executed) for each
 //! interaction, at 40 % of a held-out recording, the robot where the
 //! recorded agent 2 is; one frame of agent 1's recogniser; and one frame
-//! of the interaction recogniser over the five grammars and a background.
+//! of the interaction recogniser over the five grammars and a background,
+//! without and with a descriptor.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -131,19 +132,51 @@ fn bench(c: &mut Criterion) {
             .unwrap();
     }
     let f = k;
-    c.bench_function("interaction recogniser frame, 5 grammars + none", |bch| {
-        bch.iter_batched(
-            || rec.clone(),
-            |mut r| {
-                black_box(
-                    r.push(seq.timestamps[f], &seq.agent1[f], seq.agent2.get(f))
-                        .map(|b| b.best)
-                        .unwrap(),
-                )
-            },
-            BatchSize::SmallInput,
-        )
-    });
+    let mut frame_of = |name: &str, rec: &InteractionRecognizer| {
+        c.bench_function(name, |bch| {
+            bch.iter_batched(
+                || rec.clone(),
+                |mut r| {
+                    black_box(
+                        r.push(seq.timestamps[f], &seq.agent1[f], seq.agent2.get(f))
+                            .map(|b| b.best)
+                            .unwrap(),
+                    )
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    };
+    frame_of("interaction recogniser frame, 5 grammars + none", &rec);
+
+    // The same with a descriptor of the five interactions (fitted on one
+    // recording of each, scenario 1: its cost does not depend on what it
+    // learned), the recogniser rebuilt and fed the same frames.
+    let seqs: Vec<sag_skeleton::Sequence> = Category::ALL
+        .iter()
+        .map(|&c| {
+            let s = if c == Category::WaveHands { 2 } else { 1 };
+            let mut q = generate(c, s, 0, 2017, &SynthConfig::default()).unwrap();
+            clean(&mut q, &CleanConfig::default()).unwrap();
+            q
+        })
+        .collect();
+    let refs: Vec<&sag_skeleton::Sequence> = seqs.iter().collect();
+    let d = sag_infer::Descriptor::fit(
+        &refs,
+        &GroundingConfig::default(),
+        sag_infer::descriptor::DEFAULT_L2,
+    )
+    .unwrap();
+    let mut rec = rec.with_descriptor(d).unwrap();
+    for f in 0..k {
+        rec.push(seq.timestamps[f], &seq.agent1[f], seq.agent2.get(f))
+            .unwrap();
+    }
+    frame_of(
+        "interaction recogniser frame, 5 grammars + none + descriptor",
+        &rec,
+    );
 }
 
 criterion_group!(benches, bench);

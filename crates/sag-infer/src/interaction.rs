@@ -25,7 +25,13 @@ use sag_skeleton::grounding::{AgentFrame, GroundingConfig, OnlineGrounder, relat
 use sag_skeleton::{Agent, Skeleton};
 
 use crate::InferError;
+use crate::descriptor::{Descriptor, DescriptorTracker};
 use crate::recognize::{ActionRecognizer, Combine, RecognizerConfig, log_add};
+
+/// The tracks of evidence: agent 1's actions, agent 2's actions, the
+/// pair's joint sub-tasks, and the descriptor's log-probabilities
+/// ([`crate::descriptor`]).
+pub const TRACKS: usize = 4;
 
 /// The category name of the "none of these" option.
 pub const NONE: &str = "none";
@@ -62,13 +68,15 @@ pub struct InteractionConfig {
     pub outliers: f64,
     /// How the skeletons are grounded.
     pub grounding: GroundingConfig,
-    /// The weights of the three tracks' evidence (agent 1's actions, agent
-    /// 2's actions, the pair's joint sub-tasks) before the temperature:
-    /// each track's terms are overconfident in their own measure (they
-    /// count different numbers of correlated features), so that the
-    /// effective temperature of track `k` is `T / w_k`. Default `[1, 1,
-    /// 1]`; fit them with [`fit_track_weights`].
-    pub track_weights: [f64; 3],
+    /// The weights of the four tracks' evidence ([`TRACKS`]: agent 1's
+    /// actions, agent 2's actions, the pair's joint sub-tasks, the
+    /// descriptor) before the temperature: each track's terms are
+    /// overconfident in their own measure (they count different numbers of
+    /// correlated features), so that the effective temperature of track `k`
+    /// is `T / w_k`. Default `[1, 1, 1, 1]`; fit them with
+    /// [`fit_track_weights`] (sag-eval's cross-validation always fits the
+    /// descriptor's).
+    pub track_weights: [f64; TRACKS],
     /// The narrowest spread a grammar's term may have when it scores a
     /// person, `sigma` (see [`scoring_limits`]): von Mises concentrations
     /// at most `1 / sigma^2` (a circular sd of about `sigma` radians),
@@ -103,7 +111,7 @@ impl Default for InteractionConfig {
             use_relations: true,
             outliers: 0.01,
             grounding: GroundingConfig::default(),
-            track_weights: [1.0; 3],
+            track_weights: [1.0; TRACKS],
             min_spread: None,
         }
     }
@@ -123,8 +131,10 @@ pub struct Belief {
     pub ln_evidence: Vec<f64>,
     /// Per option, each track's `ln p(frames so far | grammar)`: agent 1's
     /// actions, agent 2's, the pair's joint sub-tasks (0 for a track that
-    /// saw no frame).
-    pub tracks: Vec<[f64; 3]>,
+    /// saw no frame), and the descriptor's `ln p(interaction | frames so
+    /// far)` ("none": the mean of the interactions' probabilities, see
+    /// [`descriptor_none`]; 0 everywhere without a descriptor).
+    pub tracks: Vec<[f64; TRACKS]>,
     /// The most probable option.
     pub best: usize,
 }
@@ -137,8 +147,8 @@ impl Belief {
     /// belief scored again under other settings says.
     pub fn from_tracks(
         t: f64,
-        tracks: Vec<[f64; 3]>,
-        weights: &[f64; 3],
+        tracks: Vec<[f64; TRACKS]>,
+        weights: &[f64; TRACKS],
         ln_prior: &[f64],
         temperature: f64,
     ) -> Belief {
@@ -194,10 +204,10 @@ impl Option_ {
     /// 2's and the pair's when agent 2 was seen (0 otherwise; each track's
     /// own forward evidence; the grammar's coupling of the tracks is left
     /// out).
-    fn tracks(&self) -> [f64; 3] {
+    fn tracks(&self) -> [f64; TRACKS] {
         let [a, b, pair] = &self.recognizers;
         let more = |r: &ActionRecognizer| if r.frames() > 0 { r.ln_evidence() } else { 0.0 };
-        [a.ln_evidence(), more(b), more(pair)]
+        [a.ln_evidence(), more(b), more(pair), 0.0]
     }
 }
 
@@ -211,6 +221,16 @@ pub struct InteractionRecognizer {
     grounders: [OnlineGrounder; 2],
     cfg: InteractionConfig,
     latest: Option<Belief>,
+    descriptor: Option<Described>,
+}
+
+/// A recogniser's descriptor: the model, per interaction option its class,
+/// and what it has seen.
+#[derive(Debug, Clone)]
+struct Described {
+    descriptor: Descriptor,
+    classes: Vec<usize>,
+    tracker: DescriptorTracker,
 }
 
 impl InteractionRecognizer {
@@ -305,7 +325,43 @@ impl InteractionRecognizer {
             ],
             cfg: cfg.clone(),
             latest: None,
+            descriptor: None,
         })
+    }
+
+    /// The same recogniser with `descriptor`'s log-probabilities as the
+    /// fourth track (weighed by [`InteractionConfig::track_weights`]`[3]`).
+    /// The descriptor must know every interaction of the recogniser (it
+    /// may know more: its probabilities are then over the recogniser's
+    /// interactions). Forgets every frame.
+    pub fn with_descriptor(mut self, descriptor: Descriptor) -> Result<Self, InferError> {
+        let interactions = self.names.iter().filter(|n| *n != NONE);
+        let classes = interactions
+            .map(|n| {
+                descriptor
+                    .classes
+                    .iter()
+                    .position(|c| c == n)
+                    .ok_or_else(|| {
+                        InferError::Interaction(format!(
+                            "the descriptor does not know {n} (it knows {:?})",
+                            descriptor.classes
+                        ))
+                    })
+            })
+            .collect::<Result<Vec<usize>, InferError>>()?;
+        self.descriptor = Some(Described {
+            descriptor,
+            classes,
+            tracker: DescriptorTracker::new(),
+        });
+        self.reset();
+        Ok(self)
+    }
+
+    /// The descriptor, when there is one.
+    pub fn descriptor(&self) -> Option<&Descriptor> {
+        self.descriptor.as_ref().map(|d| &d.descriptor)
     }
 
     /// The options' names: the grammars' categories, then [`NONE`] when
@@ -333,6 +389,9 @@ impl InteractionRecognizer {
             OnlineGrounder::new(1, self.cfg.grounding.clone()),
             OnlineGrounder::new(2, self.cfg.grounding.clone()),
         ];
+        if let Some(d) = &mut self.descriptor {
+            d.tracker = DescriptorTracker::new();
+        }
         self.latest = None;
     }
 
@@ -350,20 +409,32 @@ impl InteractionRecognizer {
         let a1 = self.grounders[0]
             .push(t, agent1)
             .map_err(|e| InferError::Interaction(e.to_string()))?;
-        let a2 = agent2
-            .filter(|_| self.cfg.use_agent2)
-            .and_then(|s| self.grounders[1].push(t, s).ok());
-        Ok(self.push_grounded(t, a1, a2))
+        let agent2 = agent2.filter(|_| self.cfg.use_agent2);
+        let a2 = agent2.and_then(|s| self.grounders[1].push(t, s).ok());
+        Ok(self.push_frames(t, a1, a2, [Some(agent1), agent2]))
     }
 
     /// Takes the agents' next frames, grounded already, at `t` seconds.
     /// Each grammar takes frames at its own rate (a frame within 0.9 of its
     /// period after the last it took is skipped by it).
+    /// The descriptor, if any, sees no skeleton (no legs, no head).
     pub fn push_grounded(
         &mut self,
         t: f64,
         agent1: AgentFrame,
         agent2: Option<AgentFrame>,
+    ) -> &Belief {
+        self.push_frames(t, agent1, agent2, [None, None])
+    }
+
+    /// [`Self::push_grounded`] with the skeletons the frames were grounded
+    /// from, when there are.
+    fn push_frames(
+        &mut self,
+        t: f64,
+        agent1: AgentFrame,
+        agent2: Option<AgentFrame>,
+        skeletons: [Option<&Skeleton>; 2],
     ) -> &Belief {
         let pair = agent2
             .filter(|_| self.cfg.use_relations)
@@ -385,7 +456,23 @@ impl InteractionRecognizer {
                 o.recognizers[2].push_pair(&o.scored, t, p);
             }
         }
-        let tracks: Vec<[f64; 3]> = self.options.iter().map(Option_::tracks).collect();
+        let mut tracks: Vec<[f64; TRACKS]> = self.options.iter().map(Option_::tracks).collect();
+        if let Some(d) = &mut self.descriptor {
+            let two = agent2.as_ref().map(|a2| (a2, skeletons[1]));
+            d.tracker.push(t, &agent1, skeletons[0], two);
+            let lp = d.tracker.ln_probabilities(&d.descriptor);
+            let mut own: Vec<f64> = d.classes.iter().map(|&c| lp[c]).collect();
+            let z = log_sum(&own);
+            for v in &mut own {
+                *v -= z;
+            }
+            for (o, v) in tracks.iter_mut().zip(&own) {
+                o[3] = *v;
+            }
+            if let Some(none) = tracks.get_mut(own.len()) {
+                none[3] = descriptor_none(&own);
+            }
+        }
         self.latest.insert(Belief::from_tracks(
             t,
             tracks,
@@ -422,9 +509,39 @@ pub fn biased_prior(interactions: usize, none_weight: Option<f64>, none_bias: f6
     p
 }
 
+/// The descriptor's track for "none of these": `ln` of the mean of the
+/// interactions' probabilities (`interactions`, their log-probabilities),
+/// the level of an interaction the descriptor cannot tell from the others.
+/// Only differences between options count (the posterior is normalised),
+/// so the interactions' values need not be normalised.
+pub fn descriptor_none(interactions: &[f64]) -> f64 {
+    log_sum(interactions) - (interactions.len().max(1) as f64).ln()
+}
+
+/// `tracks` (the interactions', then "none"'s) with interaction `truth`
+/// left out: what a recogniser without that interaction's grammar (and a
+/// descriptor without its class) would have weighed. "None"'s descriptor
+/// track is the mean over the interactions left ([`descriptor_none`]).
+pub fn without_option(tracks: &[[f64; TRACKS]], truth: usize) -> Vec<[f64; TRACKS]> {
+    let mut out: Vec<[f64; TRACKS]> = tracks
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != truth)
+        .map(|(_, e)| *e)
+        .collect();
+    let n = out.len().saturating_sub(1);
+    let left: Vec<f64> = out[..n].iter().map(|o| o[3]).collect();
+    if let Some(none) = out.last_mut()
+        && left.iter().any(|v| *v != 0.0)
+    {
+        none[3] = descriptor_none(&left);
+    }
+    out
+}
+
 /// Per option, the tracks' evidence weighted and summed (a weight of 0
 /// leaves its track out, whatever its evidence).
-pub fn combine(tracks: &[[f64; 3]], weights: &[f64; 3]) -> Vec<f64> {
+pub fn combine(tracks: &[[f64; TRACKS]], weights: &[f64; TRACKS]) -> Vec<f64> {
     tracks
         .iter()
         .map(|e| {
@@ -437,22 +554,28 @@ pub fn combine(tracks: &[[f64; 3]], weights: &[f64; 3]) -> Vec<f64> {
         .collect()
 }
 
-/// The tracks' weights (agent 1's fixed at 1) that, with the best
+/// The weights of the tracks `free` (agent 1's, track 0, stays at 1;
+/// the others at 1 unless free) that, with the best
 /// temperature for them, minimise the mean log loss of the
 /// true option over `cases` (per option each track's evidence, and the
 /// index of the true option; "none" last), under the prior of a recogniser
 /// with "none" weighing `none_weight`. Coordinate descent over `ln w` in
-/// `[ln 1e-2, ln 1e2]`, three rounds of golden-section searches (the
-/// temperature searched as [`fit_temperature`] does, in fewer steps); a track
-/// with no evidence in any case keeps weight 1. `[1, 1, 1]` without cases.
-pub fn fit_track_weights(cases: &[(Vec<[f64; 3]>, usize)], none_weight: f64) -> [f64; 3] {
-    let mut w = [1.0; 3];
+/// `[ln 1e-2, ln 1e3]`, three rounds of golden-section searches (one with
+/// one track free; the temperature searched as [`fit_temperature`] does,
+/// in fewer steps); a track with no evidence in any case keeps weight 1.
+/// `[1, 1, 1, 1]` without cases.
+pub fn fit_track_weights(
+    cases: &[(Vec<[f64; TRACKS]>, usize)],
+    none_weight: f64,
+    free: &[usize],
+) -> [f64; TRACKS] {
+    let mut w = [1.0; TRACKS];
     if cases.is_empty() {
         return w;
     }
     // The loss at the best temperature for these weights (the search of
     // `fit_temperature`, shorter).
-    let loss = |w: &[f64; 3]| -> f64 {
+    let loss = |w: &[f64; TRACKS]| -> f64 {
         let combined: Vec<(Vec<f64>, usize)> = cases
             .iter()
             .map(|(e, truth)| (combine(e, w), *truth))
@@ -461,12 +584,15 @@ pub fn fit_track_weights(cases: &[(Vec<[f64; 3]>, usize)], none_weight: f64) -> 
         at(golden(1e-2f64.ln(), 1e4f64.ln(), 40, at))
     };
     let seen = |k: usize| cases.iter().any(|(e, _)| e.iter().any(|o| o[k] != 0.0));
-    for _ in 0..3 {
-        for k in 1..3 {
-            if !seen(k) {
-                continue;
-            }
-            let ln_w = golden(1e-2f64.ln(), 1e2f64.ln(), 25, |x| {
+    let free: Vec<usize> = free
+        .iter()
+        .copied()
+        .filter(|&k| k > 0 && k < TRACKS && seen(k))
+        .collect();
+    let rounds = if free.len() > 1 { 3 } else { 1 };
+    for _ in 0..rounds {
+        for &k in &free {
+            let ln_w = golden(1e-2f64.ln(), 1e3f64.ln(), 30, |x| {
                 let mut v = w;
                 v[k] = x.exp();
                 loss(&v)
@@ -522,7 +648,7 @@ pub fn fit_temperature(cases: &[(Vec<f64>, usize)], ln_prior: &[f64]) -> f64 {
 pub struct Calibration {
     /// The tracks' weights ([`fit_track_weights`]; [`fit_calibration`]
     /// leaves them at 1).
-    pub track_weights: [f64; 3],
+    pub track_weights: [f64; TRACKS],
     /// The temperature.
     pub temperature: f64,
     /// The background's bias, nats.
@@ -663,7 +789,7 @@ pub fn fit_calibration(
         let cases = if known.is_empty() { unknown } else { known };
         let k = cases.first().map_or(0, |(e, _)| e.len().saturating_sub(1));
         return Calibration {
-            track_weights: [1.0; 3],
+            track_weights: [1.0; TRACKS],
             temperature: fit_temperature(cases, &prior(k, Some(none_weight))),
             none_bias: 0.0,
             min_spread: None,
@@ -679,7 +805,7 @@ pub fn fit_calibration(
         loss(ln_t, bias_at(ln_t))
     });
     Calibration {
-        track_weights: [1.0; 3],
+        track_weights: [1.0; TRACKS],
         temperature: ln_t.exp(),
         none_bias: bias_at(ln_t),
         min_spread: None,

@@ -11,7 +11,12 @@
 //!   frame costs the same however long the interaction.
 //! - [`interaction`]: which interaction the human is starting: an online
 //!   posterior over several grammars (and a background grammar for "none
-//!   of these"), each scoring agent 1's frames by the forward algorithm.
+//!   of these"), each scoring agent 1's frames by the forward algorithm,
+//!   and a descriptor's log-probabilities as a fourth track.
+//! - [`descriptor`]: the descriptor: a multinomial logistic regression over
+//!   running summaries of features the grammars do not have (legs, head,
+//!   the motion between an interval's ends), trained to tell the
+//!   interactions apart.
 //! - [`chooser`]: Alg. 1 without a given interaction: a neutral pose until
 //!   the recogniser is sure, then the chosen grammar's loop.
 //! - [`status`]: the robot status sampler of Sec. VII-B: base position and
@@ -43,6 +48,7 @@
 
 pub mod candidates;
 pub mod chooser;
+pub mod descriptor;
 pub mod interaction;
 pub mod parse;
 pub mod recognize;
@@ -52,10 +58,11 @@ pub mod step;
 
 pub use candidates::{Previous, compatible};
 pub use chooser::{Chooser, ChooserConfig, ChooserTick};
+pub use descriptor::{Descriptor, DescriptorTracker};
 pub use interaction::{
-    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, biased_prior, combine,
-    fit_calibration, fit_temperature, fit_track_weights, held_out_loss, posterior, prior,
-    scoring_limits,
+    Belief, Calibration, InteractionConfig, InteractionRecognizer, NONE, TRACKS, biased_prior,
+    combine, descriptor_none, fit_calibration, fit_temperature, fit_track_weights, held_out_loss,
+    posterior, prior, scoring_limits, without_option,
 };
 pub use parse::{RobotMotionScore, RobotParse, Terms, motion_offsets, robot_frame};
 pub use recognize::{ActionRecognizer, Combine, Recognition, RecognizerConfig, in_graph};

@@ -661,8 +661,10 @@ mod interaction {
         ln_prior: &[f64],
     ) -> [f64; 2] {
         let mut info = [[0.0f64; 3]; 3];
+        let w4 = [w[0], w[1], w[2], 0.0];
         for (e, _) in cases {
-            let p = posterior(&combine(e, &w), ln_prior, t);
+            let e4: Vec<[f64; 4]> = e.iter().map(|x| [x[0], x[1], x[2], 0.0]).collect();
+            let p = posterior(&combine(&e4, &w4), ln_prior, t);
             let mut m = [0.0; 3];
             for (pj, x) in p.iter().zip(e) {
                 for r in 0..3 {
@@ -730,23 +732,33 @@ mod interaction {
                     let e: Vec<[f64; 3]> = (0..=n)
                         .map(|_| [0, 1, 2].map(|_| t * 2.0 * (rng.random::<f64>() - 0.5) * 2.0))
                         .collect();
-                    let p = posterior(&combine(&e, &w), &ln_prior, t);
+                    let e4: Vec<[f64; 4]> = e.iter().map(|x| [x[0], x[1], x[2], 0.0]).collect();
+                    let p = posterior(&combine(&e4, &[w[0], w[1], w[2], 1.0]), &ln_prior, t);
                     let label = draw(&p, &mut rng);
                     (e, label)
                 })
                 .collect();
-            let fit = fit_track_weights(&cases, 1.0);
+            // Four tracks, the descriptor's without evidence (its weight
+            // stays 1 however free).
+            let four: Vec<(Vec<[f64; 4]>, usize)> = cases
+                .iter()
+                .map(|(e, l)| (e.iter().map(|x| [x[0], x[1], x[2], 0.0]).collect(), *l))
+                .collect();
+            let fit = fit_track_weights(&four, 1.0, &[1, 2, 3]);
+            prop_assert_eq!(fit[3], 1.0);
             prop_assert_eq!(fit[0], 1.0);
             let se = weight_standard_errors(&cases, w, t, &ln_prior);
             for k in 1..3 {
                 prop_assert!((fit[k] - w[k]).abs() < 5.0 * se[k - 1], "track {}: true {:?}, fitted {:?}, standard errors {:?}", k, w, fit, se);
             }
             // Without the third track's evidence its weight stays 1.
-            let blind: Vec<(Vec<[f64; 3]>, usize)> = cases
+            let blind: Vec<(Vec<[f64; 4]>, usize)> = cases
                 .iter()
-                .map(|(e, l)| (e.iter().map(|o| [o[0], o[1], 0.0]).collect(), *l))
+                .map(|(e, l)| (e.iter().map(|o| [o[0], o[1], 0.0, 0.0]).collect(), *l))
                 .collect();
-            prop_assert_eq!(fit_track_weights(&blind, 1.0)[2], 1.0);
+            prop_assert_eq!(fit_track_weights(&blind, 1.0, &[1, 2, 3])[2], 1.0);
+            // A track not free keeps 1 whatever its evidence.
+            prop_assert_eq!(fit_track_weights(&four, 1.0, &[2])[1], 1.0);
         }
     }
 }
