@@ -333,8 +333,10 @@ impl InteractionRecognizer {
     /// fourth track (weighed by [`InteractionConfig::track_weights`]`[3]`).
     /// The descriptor must know every interaction of the recogniser (it
     /// may know more: its probabilities are then over the recogniser's
-    /// interactions). Forgets every frame.
+    /// interactions) and hold together ([`Descriptor::validate`]). Forgets
+    /// every frame.
     pub fn with_descriptor(mut self, descriptor: Descriptor) -> Result<Self, InferError> {
+        descriptor.validate()?;
         let interactions = self.names.iter().filter(|n| *n != NONE);
         let classes = interactions
             .map(|n| {

@@ -335,6 +335,25 @@ fn the_recognizer_weighs_the_descriptors_probabilities_over_its_own_interactions
     let other =
         InteractionRecognizer::new(vec![common::grammar(Category::WaveHands)], None, &cfg).unwrap();
     assert!(other.with_descriptor(d.clone()).is_err());
+    // A descriptor whose models do not hold together (a file edited, say)
+    // is refused with the model and the field named, not scored.
+    let rec =
+        || InteractionRecognizer::new(vec![common::grammar(Category::PullUp)], None, &cfg).unwrap();
+    assert!(d.validate().is_ok());
+    let mut short = d.clone();
+    short.two.sd.pop();
+    let e = rec().with_descriptor(short).unwrap_err().to_string();
+    assert!(e.contains("two") && e.contains("sd"), "{e}");
+    let mut row = d.clone();
+    row.one.weights[1].push(0.0);
+    let e = rec().with_descriptor(row).unwrap_err().to_string();
+    assert!(e.contains("one") && e.contains("row 1"), "{e}");
+    let mut nan = d.clone();
+    nan.one.weights[0][3] = f64::NAN;
+    assert!(rec().with_descriptor(nan).is_err());
+    let mut classes = d.clone();
+    classes.classes.pop();
+    assert!(rec().with_descriptor(classes).is_err());
 }
 
 #[test]

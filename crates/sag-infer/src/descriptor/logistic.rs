@@ -28,11 +28,16 @@ pub struct Model {
 impl Model {
     /// The standardised inputs, each within [`Z_CAP`] of 0; a missing or
     /// non-finite input at its training mean (0); then 1 for the
-    /// intercept.
+    /// intercept. (A model whose `sd` is shorter than its `mean`, which
+    /// [`super::Descriptor::validate`] refuses, divides the rest by 1
+    /// rather than panic.)
     fn standardise(&self, x: &[Option<f64>]) -> Vec<f64> {
         let mut z: Vec<f64> = (0..self.mean.len())
             .map(|j| match x.get(j).copied().flatten() {
-                Some(v) if v.is_finite() => ((v - self.mean[j]) / self.sd[j]).clamp(-Z_CAP, Z_CAP),
+                Some(v) if v.is_finite() => {
+                    let sd = self.sd.get(j).copied().unwrap_or(1.0);
+                    ((v - self.mean[j]) / sd).clamp(-Z_CAP, Z_CAP)
+                }
                 _ => 0.0,
             })
             .collect();

@@ -211,6 +211,69 @@ pub const DEFAULT_L2: f64 = 0.03;
 const TRAINING_TENTHS: usize = 10;
 
 impl Descriptor {
+    /// Checks that the models fit together (a descriptor read from a file
+    /// may not): at least two classes, each model's inputs those of its
+    /// summaries ([`PERSON_FEATURES`] and `2 x PERSON_FEATURES +
+    /// PAIR_FEATURES` features, [`STATISTICS`] each), a weight row per
+    /// class of one more entry than inputs, finite numbers and positive
+    /// standard deviations. The error names the model and the field.
+    pub fn validate(&self) -> Result<(), InferError> {
+        let bad = |why: String| Err(InferError::Interaction(format!("descriptor: {why}")));
+        if self.classes.len() < 2 {
+            return bad(format!(
+                "classes: needs at least two, has {}",
+                self.classes.len()
+            ));
+        }
+        if !(self.min_seconds >= 0.0 && self.min_seconds.is_finite()) {
+            return bad(format!("min_seconds: {}", self.min_seconds));
+        }
+        for (name, m, inputs) in [
+            ("one", &self.one, PERSON_FEATURES * STATISTICS),
+            (
+                "two",
+                &self.two,
+                (2 * PERSON_FEATURES + PAIR_FEATURES) * STATISTICS,
+            ),
+        ] {
+            if m.mean.len() != inputs || m.sd.len() != inputs {
+                return bad(format!(
+                    "{name}: mean and sd need {inputs} entries, have {} and {}",
+                    m.mean.len(),
+                    m.sd.len()
+                ));
+            }
+            if m.weights.len() != self.classes.len() {
+                return bad(format!(
+                    "{name}: weights need a row per class ({}), have {}",
+                    self.classes.len(),
+                    m.weights.len()
+                ));
+            }
+            if let Some((c, w)) = m
+                .weights
+                .iter()
+                .enumerate()
+                .find(|(_, w)| w.len() != inputs + 1)
+            {
+                return bad(format!(
+                    "{name}: weights row {c} needs {} entries, has {}",
+                    inputs + 1,
+                    w.len()
+                ));
+            }
+            let finite = m.mean.iter().chain(m.weights.iter().flatten());
+            if finite.clone().any(|v| !v.is_finite())
+                || m.sd.iter().any(|v| !(v.is_finite() && *v > 0.0))
+            {
+                return bad(format!(
+                    "{name}: mean, sd and weights must be finite, sd positive"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Fits the descriptor to `recordings` (cleaned, each labelled by its
     /// category), grounded as the recogniser grounds them: per recording
     /// the summaries at every tenth of its frames, the interactions those
