@@ -1,6 +1,7 @@
 //! Recognising the interaction (`sag eval --recognize`): grammars learned
 //! per interaction from training recordings, a background grammar from all
-//! of them, the online posterior of [`sag_infer::InteractionRecognizer`]
+//! of them, a descriptor ([`sag_infer::descriptor`], unless asked not to),
+//! the online posterior of [`sag_infer::InteractionRecognizer`]
 //! run over agent 1 of each test recording, and its accuracy against the
 //! fraction of the interaction observed, the confusion matrices and the
 //! reliability of its probabilities.
