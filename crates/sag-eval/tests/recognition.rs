@@ -117,6 +117,30 @@ struct Learned {
 }
 
 impl Learned {
+    /// A recogniser over what was learned, set by `cfg`.
+    fn recognizer(&self, cfg: &InteractionConfig) -> sag_infer::InteractionRecognizer {
+        recognizer(
+            &self.grammars,
+            &self.background,
+            self.descriptor.as_ref(),
+            cfg,
+        )
+        .unwrap()
+    }
+
+    /// What a recogniser over what was learned, set by `cfg`, believed of
+    /// each prepared test recording.
+    fn beliefs(&self, test: &[Sequence], cfg: &InteractionConfig) -> TestBeliefs {
+        test_beliefs(
+            &self.grammars,
+            &self.background,
+            self.descriptor.as_ref(),
+            test,
+            cfg,
+        )
+        .unwrap()
+    }
+
     /// The test recordings prepared as the learner prepares its own.
     fn prepare(&self, test: &[Sequence]) -> Vec<Sequence> {
         test.iter()
@@ -146,14 +170,7 @@ impl Learned {
         let r = if cfg.min_spread == beliefs.min_spread() {
             score_beliefs(beliefs, &cfg).unwrap()
         } else {
-            evaluate_recognition(
-                &self.grammars,
-                &self.background,
-                self.descriptor.as_ref(),
-                test,
-                &cfg,
-            )
-            .unwrap()
+            score_beliefs(&self.beliefs(test, &cfg), &cfg).unwrap()
         };
         show(what, &r);
         (fitted, cfg, r)
@@ -220,14 +237,7 @@ fn measure(
     l: &Learned,
     test: &[Sequence],
 ) -> (RecognitionResults, RecognitionResults, TestBeliefs) {
-    let beliefs = test_beliefs(
-        &l.grammars,
-        &l.background,
-        l.descriptor.as_ref(),
-        test,
-        &l.cfg,
-    )
-    .unwrap();
+    let beliefs = l.beliefs(test, &l.cfg);
     let mut raw_cfg = l.cfg.clone();
     raw_cfg.temperature = 1.0;
     raw_cfg.none_bias = 0.0;
@@ -342,7 +352,7 @@ fn none_calibrated(
         (n - 1.0).ln()
     );
     let odds = |c: &InteractionConfig| {
-        let mut rec = recognizer(&l.grammars, &l.background, l.descriptor.as_ref(), c).unwrap();
+        let mut rec = l.recognizer(c);
         let b = timeline(&mut rec, &test[0]).unwrap();
         let p = &b.last().unwrap().probabilities;
         (p[p.len() - 1] / p[0]).ln()
@@ -426,27 +436,13 @@ fn sbu_eight_classes_are_recognised_above_chance() {
     // with a background bias and the tracks weighed otherwise), and another
     // spread is refused.
     let few = &test[..12];
-    let again = test_beliefs(
-        &l.grammars,
-        &l.background,
-        l.descriptor.as_ref(),
-        few,
-        &l.cfg,
-    )
-    .unwrap();
+    let again = l.beliefs(few, &l.cfg);
     let mut other = l.cfg.clone();
     other.temperature = 1.0;
     other.none_bias = -0.7;
     other.track_weights = [1.0, 0.5, 1.5, 0.7];
     let rescored = score_beliefs(&again, &other).unwrap();
-    let own = test_beliefs(
-        &l.grammars,
-        &l.background,
-        l.descriptor.as_ref(),
-        few,
-        &other,
-    )
-    .unwrap();
+    let own = l.beliefs(few, &other);
     for (file, (name, at, last)) in rescored.files.iter().zip(own.files()) {
         assert_eq!(file.source, name);
         let said: Vec<&String> = at.iter().map(|b| &rescored.options[b.best]).collect();
@@ -497,13 +493,7 @@ fn the_five_synthetic_interactions_are_recognised_above_chance() {
     if let Some(o) = &mut seq.object {
         o.drain(10..20);
     }
-    let mut rec = recognizer(
-        &learned.grammars,
-        &learned.background,
-        learned.descriptor.as_ref(),
-        &learned.cfg,
-    )
-    .unwrap();
+    let mut rec = learned.recognizer(&learned.cfg);
     let beliefs = timeline(&mut rec, &seq).unwrap();
     assert_eq!(beliefs.len(), seq.len());
     for (b, t) in beliefs.iter().zip(&seq.timestamps) {

@@ -455,11 +455,12 @@ impl DescriptorTracker {
         if self.span.is_none() || self.seconds() < d.min_seconds {
             return vec![-(d.classes.len().max(1) as f64).ln(); d.classes.len()];
         }
-        let (one, two) = self.values();
+        // Only the inputs of the model that answers (every frame: the
+        // other's were built for nothing).
         if self.seen_two {
-            d.two.ln_probabilities(&two)
+            d.two.ln_probabilities(&self.values().1)
         } else {
-            d.one.ln_probabilities(&one)
+            d.one.ln_probabilities(&self.one.values())
         }
     }
 }
